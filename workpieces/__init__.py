@@ -13,10 +13,12 @@ from workpieces.parts import BoxPart, HeightFieldPart, Part, SphereCapPart
 from workpieces.regions import LABELS, Region, SurfaceSample
 from workpieces.registry import get, names, register
 from workpieces.sensors import SENSORS, Scan, SensorProfile, Viewpoint
+from workpieces.tools import DEFAULT_TOOL, TOOLS, Tool, ToolError, get_tool, tool_names
 from workpieces.user import UserWorkpiece, from_files, polygon_labels
 from workpieces.workpiece import Workpiece
 
 __all__ = [
+    "DEFAULT_TOOL",
     "LABELS",
     "SENSORS",
     "BoxPart",
@@ -25,15 +27,20 @@ __all__ = [
     "Region",
     "Scan",
     "SensorProfile",
+    "TOOLS",
     "SphereCapPart",
     "SurfaceSample",
+    "Tool",
+    "ToolError",
     "UserWorkpiece",
     "Viewpoint",
     "Workpiece",
     "WorkpieceError",
     "from_files",
     "get",
+    "get_tool",
     "names",
     "polygon_labels",
     "register",
+    "tool_names",
 ]
