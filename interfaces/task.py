@@ -20,6 +20,7 @@ from scipy.spatial import cKDTree
 
 import planning
 import segmentation
+import workpieces
 
 if TYPE_CHECKING:  # pragma: no cover - imported for annotations only
     from planning import ToolPath
@@ -51,7 +52,10 @@ class TaskConfig:
     seed: int = 0
     poisson_depth: int = 8
     density_quantile: float = 0.05
-    tool_radius_m: float = 0.0625
+    tool: str = workpieces.DEFAULT_TOOL
+    """Name of the finishing tool (`workpieces.TOOLS`): its pad radius sets the raster and
+    the keep-out distances, its geometry and compliance the robot cell, its maximum force
+    bounds `force_n`."""
     overlap: float = 0.2
     feed_m_s: float = 0.05
     force_n: float = 10.0
@@ -70,12 +74,24 @@ class TaskConfig:
             raise TaskError(f"overlap must be in [0, 1); got {self.overlap!r}")
         if self.refit_rounds < 1:
             raise TaskError(f"refit_rounds must be >= 1; got {self.refit_rounds!r}")
-        if not self.tool_radius_m > 0:
-            raise TaskError(f"tool_radius_m must be > 0; got {self.tool_radius_m!r}")
+        try:
+            workpieces.get_tool(self.tool)
+        except workpieces.ToolError as err:
+            raise TaskError(str(err)) from None
         if not self.feed_m_s > 0:
             raise TaskError(f"feed_m_s must be > 0 m/s; got {self.feed_m_s!r}")
         if not self.force_n > 0:
             raise TaskError(f"force_n must be > 0 newtons; got {self.force_n!r}")
+
+    @property
+    def tool_spec(self) -> workpieces.Tool:
+        """The `workpieces.Tool` named by `tool`."""
+        return workpieces.get_tool(self.tool)
+
+    @property
+    def tool_radius_m(self) -> float:
+        """Pad radius of the tool (metres)."""
+        return self.tool_spec.pad_radius_m
 
 
 @dataclass(frozen=True)

@@ -87,6 +87,8 @@ def make_test_object() -> Workpiece:
         (base, block, ramp, dome, freeform),
         regions,
         default_target="freeform",
+        # its regions are 8-15 cm across: narrower than the Ø125 mm pad needs room for
+        default_tool="detail50",
         # ~0.8 m in front of and above the object, looking down at ~58 degrees.
         viewpoints=(Viewpoint((0.0, -0.4, 0.75), (0.0, 0.0, 0.07)),),
         description="test object 28 x 26 x 10 cm of shape primitives (segmentation evaluation)",

@@ -26,6 +26,7 @@ from workpieces.sensors import (
     check_outlier_fraction,
     resolve_sensor,
 )
+from workpieces.tools import DEFAULT_TOOL
 from workpieces.workpiece import Seed, as_points, as_rng, contacts_from_pool
 
 # What a loaded cloud is said to come from: an unknown sensor, no added noise.
@@ -76,6 +77,7 @@ class UserWorkpiece:
         self.targets = ("target",)
         self.excluded = tuple(n for n in self.regions if n == "excluded")
         self.default_target = "target"
+        self.default_tool = DEFAULT_TOOL
         self._tree = cKDTree(self.points)
 
     def __repr__(self) -> str:

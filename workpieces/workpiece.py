@@ -23,6 +23,7 @@ from workpieces.sensors import (
     resolve_sensor,
     resolve_viewpoints,
 )
+from workpieces.tools import DEFAULT_TOOL, get_tool
 
 Seed = int | np.random.Generator
 
@@ -86,8 +87,11 @@ class Workpiece:
         default_target: str,
         viewpoints: Sequence[Viewpoint],
         description: str = "",
+        default_tool: str = DEFAULT_TOOL,
     ) -> None:
         self.name = name
+        self.default_tool = get_tool(default_tool).name
+        """The tool a task on this workpiece uses unless told otherwise (workpieces.TOOLS)."""
         self.size_m = tuple(float(s) for s in size_m)
         self.parts: tuple[Part, ...] = tuple(parts)
         self.description = description

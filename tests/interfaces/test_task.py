@@ -116,7 +116,7 @@ def test_validator_gets_the_current_path_once(task: TaskModel) -> None:
         ({"tau": 0.0}, "tau must be > 0"),
         ({"overlap": 1.0}, r"overlap must be in \[0, 1\)"),
         ({"force_n": -1.0}, "force_n must be > 0 newtons"),
-        ({"tool_radius_m": 0.0}, "tool_radius_m must be > 0"),
+        ({"tool": "belt900"}, "unknown tool .belt900.; known tools: orbital125, detail50"),
         ({"refit_rounds": 0}, "refit_rounds must be >= 1"),
         ({"feed_m_s": 0.0}, "feed_m_s must be > 0 m/s"),
     ],

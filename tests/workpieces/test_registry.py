@@ -141,3 +141,20 @@ def test_workpiece_rejects_a_default_target_that_is_excluded():
         Workpiece(
             "x", box.size_m, box.parts, list(box.regions.values()), "protectors", box.viewpoints
         )
+
+
+def test_tools_share_one_definition_and_name_their_default():
+    import pytest
+
+    import workpieces
+
+    assert workpieces.tool_names() == ("orbital125", "detail50")
+    big, small = workpieces.get_tool("orbital125"), workpieces.get_tool("detail50")
+    assert big.pad_radius_m == pytest.approx(0.0625) and small.pad_radius_m == pytest.approx(0.025)
+    assert big.label == "Ø125 mm random-orbit sander"
+    assert workpieces.get("test_object").default_tool == "detail50"
+    assert workpieces.get("box").default_tool == workpieces.DEFAULT_TOOL == "orbital125"
+    with pytest.raises(workpieces.ToolError, match="unknown tool 'x'; known tools: orbital125"):
+        workpieces.get_tool("x")
+    with pytest.raises(workpieces.ToolError, match="pad_diameter_m must be > 0"):
+        workpieces.Tool("bad", "pad", 0.0, 0.01, 0.1, 0.1, 0.05, 1.0, 10.0)
