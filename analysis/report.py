@@ -1,11 +1,5 @@
 """The written report: `write_report` puts an `AnalysisResult` on disk as CSV tables,
-``figures/*.png``, ``report.md`` and a self-contained ``report.html``.
-
-This module is also the historical home of the analysis and its formatting, and re-exports
-them: `analyze` (`analysis.pipeline`), `AnalysisResult` (`analysis.result`), the APA sentences
-(`analysis.apa`), `validate_outcomes` (`analysis.outcomes`), `order_conditions`
-(`analysis.conditions`), `report_blocks` (`analysis.report_content`) and `Block`
-(`analysis.render`)."""
+``figures/*.png``, ``report.md`` and a self-contained ``report.html``."""
 
 from __future__ import annotations
 
@@ -13,41 +7,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from analysis.apa import (
-    apa_anova,
-    format_df,
-    format_p,
-    friedman_sentence,
-    mixed_sentence,
-    posthoc_sentence,
-    results_sentence,
-)
-from analysis.conditions import PAPER_CONDITIONS, order_conditions
-from analysis.outcomes import OUTCOME_COLUMNS, validate_outcomes
-from analysis.pipeline import MIXED_COLUMNS, analyze
-from analysis.render import Block, render_html, render_md
+from analysis.render import render_html, render_md
 from analysis.report_content import report_blocks
 from analysis.result import AnalysisResult
 
-__all__ = [
-    "MIXED_COLUMNS",
-    "OUTCOME_COLUMNS",
-    "PAPER_CONDITIONS",
-    "AnalysisResult",
-    "Block",
-    "analyze",
-    "apa_anova",
-    "format_df",
-    "format_p",
-    "friedman_sentence",
-    "mixed_sentence",
-    "order_conditions",
-    "posthoc_sentence",
-    "report_blocks",
-    "results_sentence",
-    "validate_outcomes",
-    "write_report",
-]
+__all__ = ["write_report"]
 
 _TITLE = "surfstudy analysis report"
 

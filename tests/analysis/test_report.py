@@ -9,19 +9,14 @@ import pandas as pd
 import pytest
 
 from analysis.anova import rm_anova
+from analysis.apa import apa_anova, format_df, posthoc_sentence, results_sentence
+from analysis.conditions import order_conditions
 from analysis.errors import AnalysisError, DataError
+from analysis.hypotheses import format_p
+from analysis.outcomes import validate_outcomes
+from analysis.pipeline import analyze
 from analysis.posthoc import posthoc
-from analysis.report import (
-    analyze,
-    apa_anova,
-    format_df,
-    format_p,
-    order_conditions,
-    posthoc_sentence,
-    results_sentence,
-    validate_outcomes,
-    write_report,
-)
+from analysis.report import write_report
 
 ROW = {
     "F": 12.7512,
