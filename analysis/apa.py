@@ -7,7 +7,7 @@ from __future__ import annotations
 import pandas as pd
 
 from analysis.errors import AnalysisError
-from analysis.hypotheses import format_p
+from analysis.hypotheses import ADJUST_NAMES, format_p
 
 __all__ = [
     "apa_anova",
@@ -37,14 +37,15 @@ def format_df(df: float) -> str:
     return str(round(df)) if abs(df - round(df)) < 1e-9 else f"{df:.2f}"
 
 
-def apa_anova(row: pd.Series | dict) -> str:
+def apa_anova(row: pd.Series | dict, *, alpha: float | None = None) -> str:
     """``F(df1, df2) = F, p, η²p`` of one `rm_anova` row, with the sphericity correction
     applied: e.g. ``F(2.35, 44.65) = 12.75, p < .001, η²p = .40, Greenhouse–Geisser
-    corrected (ε = .59)``. The ε of a Huynh–Feldt correction is the applied (capped) one."""
+    corrected (ε = .59)``. The ε of a Huynh–Feldt correction is the applied (capped) one.
+    With `alpha`, p gets the digits that keep it on its side of alpha (`format_p`)."""
     r = dict(row)
     text = (
         f"F({format_df(float(r['df1_corr']))}, {format_df(float(r['df2_corr']))}) = "
-        f"{float(r['F']):.2f}, {format_p(float(r['p_corr']))}, "
+        f"{float(r['F']):.2f}, {format_p(float(r['p_corr']), alpha=alpha)}, "
         f"η²p = {no_leading_zero(format(float(r['np2']), '.2f'))}"
     )
     corr = r["correction"]
@@ -60,32 +61,43 @@ def results_sentence(label: str, row: pd.Series | dict, *, alpha: float = 0.05) 
     """One APA results sentence for a measure's ANOVA row."""
     sig = float(row["p_corr"]) < alpha
     effect = "a significant" if sig else "no significant"
-    return f"{label}: {effect} main effect of condition, {apa_anova(row)}."
+    return f"{label}: {effect} main effect of condition, {apa_anova(row, alpha=alpha)}."
 
 
-def posthoc_sentence(pairs: pd.DataFrame, *, alpha: float = 0.05) -> str:
-    """The significant Bonferroni comparisons in words, e.g. ``T-T < R-X (p < .001)``."""
+def posthoc_sentence(pairs: pd.DataFrame, *, alpha: float = 0.05, padjust: str = "bonf") -> str:
+    """The significant adjusted comparisons in words, e.g. ``T-T < R-X (p < .001)``;
+    `padjust` names the adjustment of ``p_adj`` (``bonf``, ``holm``, ``none``)."""
+    if padjust not in ADJUST_NAMES:
+        raise AnalysisError(
+            f"padjust must be one of {', '.join(map(repr, ADJUST_NAMES))}; got {padjust!r}"
+        )
+    name = ADJUST_NAMES[padjust]
     sig = pairs.loc[pairs["p_adj"] < alpha]
     if sig.empty:
-        return "No pairwise difference is significant after Bonferroni correction."
+        if padjust == "none":
+            return "No pairwise difference is significant (paired t-tests, unadjusted)."
+        return f"No pairwise difference is significant after {name} correction."
     parts = []
     for a, b, ma, mb, p in zip(sig["A"], sig["B"], sig["mean_A"], sig["mean_B"], sig["p_adj"]):
         lo, hi = (a, b) if ma < mb else (b, a)
-        parts.append(f"{lo} < {hi} ({format_p(float(p))})")
-    return "Bonferroni post-hoc tests: " + "; ".join(parts) + "."
+        parts.append(f"{lo} < {hi} ({format_p(float(p), alpha=alpha)})")
+    label = (
+        "Post-hoc paired t-tests (unadjusted)" if padjust == "none" else f"{name} post-hoc tests"
+    )
+    return f"{label}: " + "; ".join(parts) + "."
 
 
-def friedman_sentence(row: pd.Series | dict) -> str:
+def friedman_sentence(row: pd.Series | dict, *, alpha: float | None = None) -> str:
     """The Friedman check in words: ``Friedman χ²(4) = 20.10, p < .001, W = .25``."""
     r = dict(row)
     w = no_leading_zero(format(float(r["kendall_w"]), ".2f"))
     return (
         f"Non-parametric check (single ordinal item): Friedman χ²({format_df(float(r['df']))}) "
-        f"= {float(r['chi2']):.2f}, {format_p(float(r['p']))}, Kendall's W = {w}."
+        f"= {float(r['chi2']):.2f}, {format_p(float(r['p']), alpha=alpha)}, Kendall's W = {w}."
     )
 
 
-def mixed_sentence(row: pd.Series | dict) -> str:
+def mixed_sentence(row: pd.Series | dict, *, alpha: float | None = None) -> str:
     """The mixed model in words: likelihood-ratio χ² and the participants it keeps."""
     r = dict(row)
     if r.get("error"):
@@ -94,5 +106,5 @@ def mixed_sentence(row: pd.Series | dict) -> str:
         f"Linear mixed model (random intercept per participant) keeping all "
         f"{int(r['n_subjects'])} participants ({int(r['n_incomplete'])} incomplete): "
         f"likelihood-ratio χ²({int(r['lr_df'])}) = {float(r['lr_chi2']):.2f}, "
-        f"{format_p(float(r['lr_p']))}."
+        f"{format_p(float(r['lr_p']), alpha=alpha)}."
     )

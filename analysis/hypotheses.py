@@ -13,7 +13,7 @@ Grammar (YAML: a list, or a mapping with key ``hypotheses`` holding the list)::
 ``lowest``/``lower_than``: the condition's mean is below the mean of every condition in
 ``vs``; ``highest``/``higher_than``: above. ``different``: differs from each (direction free).
 With ``significant: true`` (the default) the omnibus repeated-measures ANOVA (its corrected
-p) and every Bonferroni-adjusted paired post-hoc test against the conditions in ``vs`` must
+p) and every adjusted (Bonferroni by default) paired post-hoc test against the conditions in ``vs`` must
 be below alpha, in the claimed direction; with ``significant: false`` only the direction of
 the means is checked (``different`` then needs unequal means). The verdict lists the tests
 that decided it.
@@ -159,16 +159,38 @@ def load_hypotheses(path: str | Path) -> tuple[Hypothesis, ...]:
     return parse_hypotheses(data, source=str(p))
 
 
-def format_p(p: float) -> str:
+def format_p(p: float, *, alpha: float | None = None) -> str:
     """APA p: three decimals, no leading zero; ``p < .001`` below .001, ``p > .999`` when it
-    would round to 1.000."""
+    would round to 1.000. With `alpha`, as many more decimals as it takes for the printed value
+    to fall on the same side of alpha as p: p = .0499 at α = .05 is printed ``p = .0499``, not
+    ``p = .050``, which would read as not significant."""
     if not np.isfinite(p) or not 0 <= p <= 1:
         raise AnalysisError(f"p must be a probability in [0, 1]; got {p!r}")
+    if alpha is not None and not (isinstance(alpha, int | float) and 0 < float(alpha) < 1):
+        raise AnalysisError(f"alpha must be a number in (0, 1); got {alpha!r}")
     if p < 0.001:
-        return "p < .001"
+        if alpha is None or alpha >= 0.001:
+            return "p < .001"
+        if p < alpha:
+            return "p < " + np.format_float_positional(alpha, trim="-").removeprefix("0")
     if p >= 0.9995:
         return "p > .999"
-    return "p = " + f"{p:.3f}".removeprefix("0")
+    digits = 3
+    text = f"{p:.{digits}f}"
+    while alpha is not None and (float(text) < alpha) != (p < alpha) and digits < 15:
+        digits += 1
+        text = f"{p:.{digits}f}"
+    return "p = " + text.removeprefix("0")
+
+
+#: The post-hoc adjustments `analysis.posthoc` knows, by their `padjust` name, as the report
+#: names them.
+ADJUST_NAMES = {
+    "bonf": "Bonferroni",
+    "bonferroni": "Bonferroni",
+    "holm": "Holm",
+    "none": "unadjusted",
+}
 
 
 def evaluate_hypothesis(
@@ -178,9 +200,15 @@ def evaluate_hypothesis(
     posthoc: pd.DataFrame,
     anova_p: float | None,
     alpha: float = 0.05,
+    padjust: str = "bonf",
 ) -> Verdict:
     """Decide `h` from the condition means of its measure, its post-hoc table (columns A, B,
-    p_adj) and the omnibus corrected p (None when no ANOVA was possible)."""
+    p_adj) and the omnibus corrected p (None when no ANOVA was possible). `padjust` names the
+    adjustment the post-hoc p values carry (``bonf``, ``holm``, ``none``), for the wording."""
+    if padjust not in ADJUST_NAMES:
+        raise HypothesisError(
+            f"padjust must be one of {', '.join(map(repr, ADJUST_NAMES))}; got {padjust!r}"
+        )
     known = list(means)
     for c in (h.condition, *(h.vs or ())):
         if c not in means:
@@ -198,7 +226,7 @@ def evaluate_hypothesis(
             tests.append("omnibus ANOVA: not available")
             ok = False
         else:
-            tests.append(f"omnibus ANOVA: {format_p(anova_p)}")
+            tests.append(f"omnibus ANOVA: {format_p(anova_p, alpha=alpha)}")
             ok &= anova_p < alpha
     m0 = float(means[h.condition])
     for other in others:
@@ -215,7 +243,7 @@ def evaluate_hypothesis(
                 ok = False
                 continue
             p = float(row["p_adj"].iloc[0])
-            line += f", Bonferroni {format_p(p)}"
+            line += f", {ADJUST_NAMES[padjust]} {format_p(p, alpha=alpha)}"
             ok &= bool(direction) and p < alpha
         else:
             ok &= bool(direction)
