@@ -24,6 +24,14 @@ def validate_outcomes(outcomes: pd.DataFrame) -> pd.DataFrame:
             f"{', '.join(OUTCOME_COLUMNS)}"
         )
     df = outcomes.loc[:, list(OUTCOME_COLUMNS)].copy()
+    for col in ("participant", "condition", "measure"):
+        blank = df[col].isna().to_numpy() | (df[col].astype(str).str.strip() == "").to_numpy()
+        if blank.any():
+            row = df.loc[blank].iloc[0]
+            raise DataError(
+                f"empty {col} in the outcomes row {row.to_dict()}; every row needs a "
+                "participant, a condition and a measure"
+            )
     values = pd.to_numeric(df["value"], errors="coerce")
     bad = values.isna().to_numpy() | ~np.isfinite(values.to_numpy(dtype=float))
     if bad.any():

@@ -18,10 +18,11 @@ from analysis.errors import AnalysisError, DataError
 from analysis.hypotheses import Hypothesis, HypothesisError, Verdict, evaluate_hypothesis
 from analysis.nonparametric import friedman
 from analysis.outcomes import validate_outcomes
-from analysis.posthoc import posthoc
+from analysis.participants import validate_participants
+from analysis.posthoc import PADJUST_METHODS, posthoc
 from analysis.questionnaires import QuestionnaireRegistry, builtin_registry
 from analysis.result import AnalysisResult
-from analysis.scoring import measure_catalog, score_responses, validate_responses
+from analysis.scoring import KEYS, measure_catalog, score_responses, validate_responses
 from analysis.ueq import (
     DEFAULT_BENCHMARK,
     get_benchmark,
@@ -55,21 +56,41 @@ def analyze(
     hypotheses: Sequence[Hypothesis] = (),
     benchmark: str = DEFAULT_BENCHMARK,
     alpha: float = 0.05,
+    hf_threshold: float = 0.75,
+    padjust: str = "bonf",
     conditions: Sequence[str] | None = None,
     ueq_threshold: int = 3,
     mixed: bool = False,
+    participants: pd.DataFrame | None = None,
 ) -> AnalysisResult:
     """Score `responses`, add `outcomes` as further measures, and run per measure the
     descriptives (95 % CI), `rm_anova` (the paper's Mauchly → HF/GG rule at `alpha`) and the
-    Bonferroni `posthoc` tests; UEQ flags, α and benchmark categories when UEQ was answered;
-    verdicts for `hypotheses`. With ``mixed=True``, for each measure whose ANOVA had to drop
-    participants listwise, also the random-intercept linear mixed model that keeps them (off by
-    default: statsmodels' fit takes about a second per measure). Neither input is modified."""
+    paired `posthoc` tests adjusted by `padjust` (``bonf``, ``holm``, ``none``); UEQ flags, α
+    and benchmark categories when UEQ was answered; verdicts for `hypotheses`. With
+    ``mixed=True``, for each measure whose ANOVA had to drop participants listwise, also the
+    random-intercept linear mixed model that keeps them (off by default: statsmodels' fit takes
+    about a second per measure). `participants` (columns of
+    `analysis.participants.PARTICIPANT_COLUMNS`, all but ``participant`` optional) feeds the
+    report's participants paragraph and its simulated-data notice.
+
+    Participants without a value of a measure in every condition are listed in
+    ``result.dropped`` with the reason, also those with no value of it at all (e.g. no
+    NASA-TLX weights, so no ``tlx_weighted``). Outcome participant ids or conditions that match
+    no questionnaire respondent raise `DataError`. No input is modified."""
     if not (isinstance(alpha, int | float) and 0 < float(alpha) < 1):
         raise AnalysisError(f"alpha must be a number in (0, 1); got {alpha!r}")
+    if not (isinstance(hf_threshold, int | float) and 0 < float(hf_threshold) <= 1):
+        raise AnalysisError(f"hf_threshold must be a number in (0, 1]; got {hf_threshold!r}")
+    if padjust not in PADJUST_METHODS:
+        raise AnalysisError(
+            f"padjust must be one of {', '.join(map(repr, PADJUST_METHODS))}; got {padjust!r}"
+        )
     get_benchmark(benchmark)
+    people = None if participants is None else validate_participants(participants)
     reg = builtin_registry() if registry is None else registry
     clean, all_scores, catalog = _measures(responses, outcomes, reg)
+    causes = _absence_causes(clean, all_scores, reg)
+    everyone = list(dict.fromkeys(all_scores["participant"]))
     conds = order_conditions(all_scores["condition"].astype(str).tolist(), conditions)
     all_scores["condition"] = all_scores["condition"].astype(str)
 
@@ -79,7 +100,15 @@ def analyze(
         data["condition"] = pd.Categorical(
             data["condition"], categories=[c for c in conds if c in set(data["condition"])]
         )
-        _test_measure(rows, measure, data, alpha=alpha, mixed=mixed)
+        _test_measure(
+            rows,
+            measure,
+            data,
+            everyone=everyone,
+            causes=causes.get(measure, {}),
+            order=conds,
+            plan=_Plan(float(alpha), float(hf_threshold), padjust, mixed),
+        )
 
     desc, anova, post = _stack(rows.desc), _stack(rows.anova), _stack(rows.post)
     result_kwargs: dict = {}
@@ -92,7 +121,8 @@ def analyze(
         result_kwargs["ueq_alpha"] = ueq_alpha(clean, registry=reg)
         result_kwargs["ueq_benchmark"] = ueq_benchmark(all_scores, benchmark=benchmark)
     verdicts = [
-        _verdict(h, catalog, all_scores, desc, anova, post, alpha=alpha) for h in hypotheses
+        _verdict(h, catalog, all_scores, desc, anova, post, alpha=alpha, padjust=padjust)
+        for h in hypotheses
     ]
     titles = {d.name: d.title for d in reg}
     titles["outcomes"] = "Objective outcomes"
@@ -106,7 +136,10 @@ def analyze(
         dropped=pd.DataFrame(rows.dropped, columns=["measure", "participant", "reason"]),
         skipped=pd.DataFrame(rows.skipped, columns=["measure", "reason"]),
         alpha=float(alpha),
+        hf_threshold=float(hf_threshold),
+        padjust=padjust,
         benchmark=benchmark,
+        participants=people,
         verdicts=tuple(verdicts),
         notes=_notes(reg, catalog),
         group_titles={g: titles.get(g, g) for g in dict.fromkeys(catalog["group"])},
@@ -132,6 +165,8 @@ def _measures(
         clash = sorted(set(out["measure"]) & set(parts[0]["measure"])) if parts else []
         if clash:
             raise DataError(f"outcome measures {clash} clash with questionnaire measures")
+        if parts:
+            _check_outcome_ids(out, parts[0])
         parts.append(out)
         names = list(dict.fromkeys(out["measure"]))
         catalog_parts.append(
@@ -150,6 +185,77 @@ def _measures(
     return clean, pd.concat(parts, ignore_index=True), pd.concat(catalog_parts, ignore_index=True)
 
 
+def _check_outcome_ids(out: pd.DataFrame, scores: pd.DataFrame) -> None:
+    """Outcomes must belong to respondents: an outcome participant id or condition that no
+    questionnaire answer has is a typo or a mismatch, never a new participant."""
+    for col, what in (("participant", "participant ids"), ("condition", "conditions")):
+        known = list(dict.fromkeys(scores[col]))
+        known_set = set(known)
+        stray = [v for v in dict.fromkeys(out[col]) if v not in known_set]
+        if stray:
+            shown = ", ".join(map(repr, known[:10])) + (" …" if len(known) > 10 else "")
+            raise DataError(
+                f"outcome {what} {stray} match no questionnaire respondent (known: {shown}); "
+                "fix the ids (the same spelling and type in both tables), or analyse the "
+                "outcomes alone"
+            )
+
+
+def _absence_causes(
+    clean: pd.DataFrame | None, scores: pd.DataFrame, reg: QuestionnaireRegistry
+) -> dict[str, dict[tuple[object, object], str]]:
+    """Per weighted measure, the (participant, condition) cells whose ratings were answered but
+    have no score because the weights were not: the reason a participant is left out of it."""
+    causes: dict[str, dict[tuple[object, object], str]] = {}
+    if clean is None:
+        return causes
+    for d in reg:
+        if d.weights is None or not (clean["questionnaire"] == d.name).any():
+            continue
+        measure = f"{d.prefix}_weighted"
+        rated = clean.loc[clean["questionnaire"] == d.name, KEYS].drop_duplicates()
+        scored = scores.loc[scores["measure"] == measure, KEYS]
+        have = set(map(tuple, scored.to_numpy().tolist()))
+        cause = f"{d.name} answered without {d.weights}"
+        causes[measure] = {
+            (p, c): cause for p, c in rated.to_numpy().tolist() if (p, c) not in have
+        }
+    return causes
+
+
+def _with_cause(
+    reason: str,
+    participant: object,
+    causes: dict[tuple[object, object], str],
+    order: Sequence[str],
+) -> str:
+    """`reason` plus, where known, why the participant's cells are missing (conditions in
+    report `order`)."""
+    by_cause: dict[str, set[str]] = {}
+    for (p, c), why in causes.items():
+        if p == participant:
+            by_cause.setdefault(why, set()).add(str(c))
+    if not by_cause:
+        return reason
+    parts = []
+    for why, conds in by_cause.items():
+        where = (
+            "every condition" if conds >= set(order) else ", ".join(c for c in order if c in conds)
+        )
+        parts.append(f"{why} in {where}")
+    return f"{reason} ({'; '.join(parts)})"
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """The analysis plan every measure is tested with."""
+
+    alpha: float
+    hf_threshold: float
+    padjust: str
+    mixed: bool
+
+
 @dataclass
 class _Rows:
     """The per-measure results as they accumulate, one list per output table."""
@@ -164,12 +270,28 @@ class _Rows:
 
 
 def _test_measure(
-    rows: _Rows, measure: str, data: pd.DataFrame, *, alpha: float, mixed: bool
+    rows: _Rows,
+    measure: str,
+    data: pd.DataFrame,
+    *,
+    everyone: Sequence[object],
+    causes: dict[tuple[object, object], str],
+    order: Sequence[str],
+    plan: _Plan,
 ) -> None:
-    """Add one measure's tests to `rows`, or the reason there is no ANOVA to `rows.skipped`."""
+    """Add one measure's tests to `rows`, or the reason there is no ANOVA to `rows.skipped`.
+    Participants of the study (`everyone`) without a complete set of values are added to
+    `rows.dropped`, with the cause from `causes` where one is known."""
     try:
-        a = rm_anova(data, "value", "condition", "participant", alpha=alpha)
-        p = posthoc(data, "value", "condition", "participant", padjust="bonf")
+        a = rm_anova(
+            data,
+            "value",
+            "condition",
+            "participant",
+            alpha=plan.alpha,
+            hf_threshold=plan.hf_threshold,
+        )
+        p = posthoc(data, "value", "condition", "participant", padjust=plan.padjust)
         d = descriptives(data, "value", "condition", "participant", ci=0.95)
     except AnalysisError as exc:
         rows.skipped.append({"measure": measure, "reason": str(exc)})
@@ -195,9 +317,23 @@ def _test_measure(
     except (AnalysisError, ValueError):
         pass  # fewer than three conditions: no Friedman test (scipy needs k >= 3)
     dropped = a.attrs.get("dropped", [])
-    for participant, reason in dropped:
-        rows.dropped.append({"measure": measure, "participant": participant, "reason": reason})
-    if dropped and mixed:
+    reasons = {participant: reason for participant, reason in dropped}
+    present = set(data["participant"])
+    for participant in everyone:
+        if participant in reasons:
+            reason = reasons[participant]
+        elif participant not in present:
+            reason = "no value in any condition"
+        else:
+            continue
+        rows.dropped.append(
+            {
+                "measure": measure,
+                "participant": participant,
+                "reason": _with_cause(reason, participant, causes, order),
+            }
+        )
+    if dropped and plan.mixed:
         rows.mixed.append(_mixed_row(measure, data))
 
 
@@ -230,6 +366,7 @@ def _verdict(
     post: pd.DataFrame,
     *,
     alpha: float,
+    padjust: str,
 ) -> Verdict:
     """The verdict on `h`; from the raw means when its measure has no ANOVA."""
     if h.measure not in set(catalog["measure"]):
@@ -251,6 +388,7 @@ def _verdict(
         posthoc=post.loc[post["measure"] == h.measure],
         anova_p=a_p,
         alpha=alpha,
+        padjust=padjust,
     )
 
 

@@ -1,5 +1,5 @@
-"""What the report says, independent of its format: the sections in order (input and method,
-participants left out, one section per questionnaire or outcome group with its figure, mean (SD)
+"""What the report says, independent of its format: the sections in order (the simulated-data
+notice, the participants paragraph, input and method, participants left out, one section per questionnaire or outcome group with its figure, mean (SD)
 table and APA sentences, the UEQ benchmark, consistency and flags, the hypotheses) as
 renderer-neutral blocks, and the figures as PNG bytes."""
 
@@ -18,6 +18,7 @@ from analysis.apa import (
     results_sentence,
 )
 from analysis.figures import measure_figure, to_png, ueq_benchmark_figure
+from analysis.participants import participants_paragraph, simulated_note
 from analysis.render import Block
 from analysis.result import AnalysisResult
 from analysis.ueq import BenchmarkTable, get_benchmark
@@ -27,11 +28,17 @@ __all__ = ["report_blocks"]
 _METHOD = (
     "Method: one-way repeated-measures ANOVA per measure (within factor: condition). "
     "Mauchly's test of sphericity at α = {alpha}; when "
-    "significant, Huynh–Feldt correction if ε_GG > .75, else Greenhouse–Geisser (Girden "
-    "1992). Pairwise paired t-tests with Bonferroni adjustment. Error bars: 95 % confidence "
+    "significant, Huynh–Feldt correction if ε_GG > {hf}, else Greenhouse–Geisser (Girden "
+    "1992). Pairwise paired t-tests {adjust}. Error bars: 95 % confidence "
     "intervals; \\* p < .05, \\*\\* p < .001. Participants without a value in every condition "
-    "are left out of that measure's ANOVA (listwise)."
+    "are left out of that measure's ANOVA (listwise) and listed below."
 )
+_ADJUST_TEXT = {
+    "bonf": "with Bonferroni adjustment",
+    "bonferroni": "with Bonferroni adjustment",
+    "holm": "with Holm adjustment",
+    "none": "without adjustment for multiple comparisons",
+}
 _FLAG_COLUMNS = ["participant", "condition", "critical_scales", "critical", "identical_answers"]
 
 
@@ -51,9 +58,16 @@ def report_blocks(
 
 
 def _introduction(result: AnalysisResult, source: str) -> list[Block]:
-    """Title, what was analysed, the method, and the analysis' notes."""
-    n_part = result.scores["participant"].nunique()
+    """Title, the simulated-data notice, the participants, what was analysed, the method
+    (with what was done where Mauchly's test is undefined), and the analysis' notes."""
+    analysed = result.scores["participant"].tolist()
+    n_part = len(set(analysed))
     blocks: list[Block] = [("h1", "surfstudy analysis report")]
+    simulated = simulated_note(result.participants, analysed)
+    if simulated:
+        blocks.append(("p", f"Note: {simulated}"))
+    blocks.append(("h2", "Participants"))
+    blocks.append(("p", participants_paragraph(result.participants, analysed)))
     blocks.append(
         (
             "p",
@@ -64,10 +78,44 @@ def _introduction(result: AnalysisResult, source: str) -> list[Block]:
             ),
         )
     )
-    blocks.append(("p", _METHOD.format(alpha=no_leading_zero(f"{result.alpha:g}"))))
+    method = _METHOD.format(
+        alpha=no_leading_zero(f"{result.alpha:g}"),
+        hf=no_leading_zero(f"{result.hf_threshold:g}"),
+        adjust=_ADJUST_TEXT[result.padjust],
+    )
+    blocks.append(("p", method + _undefined_mauchly(result)))
     for note in result.notes:
         blocks.append(("p", f"Note: {note}"))
     return blocks
+
+
+def _undefined_mauchly(result: AnalysisResult) -> str:
+    """What was done for the measures whose Mauchly test is undefined (fewer complete
+    participants than conditions, or a singular covariance of the differences); "" if none."""
+    a = result.anova
+    if a.empty:
+        return ""
+    undefined = a.loc[(a["df1"] > 1) & a["mauchly_p"].isna()]
+    if undefined.empty:
+        return ""
+    parts = []
+    for _, row in undefined.iterrows():
+        corr = str(row["correction"])
+        eps = float(row["eps_gg"]) if corr == "GG" else min(float(row["eps_hf"]), 1.0)
+        parts.append(
+            f"{row['measure']} (n = {int(row['n_subjects'])}, {int(row['df1']) + 1} "
+            f"conditions: {corr}, ε = {no_leading_zero(f'{eps:.2f}')})"
+        )
+    hf = no_leading_zero(f"{result.hf_threshold:g}")
+    return (
+        f" Mauchly's test is undefined for {len(parts)} measure"
+        f"{'s' if len(parts) != 1 else ''} (fewer participants with complete data than "
+        "conditions, or a singular covariance of the differences), so sphericity could not be "
+        "tested and was not assumed: the correction was chosen from ε_GG alone, Huynh–Feldt if "
+        f"ε_GG > {hf}, else Greenhouse–Geisser (also where ε_HF is undefined): "
+        + "; ".join(parts)
+        + "."
+    )
 
 
 def _left_out(result: AnalysisResult) -> list[Block]:
@@ -135,15 +183,17 @@ def _measure_sentence(result: AnalysisResult, anova: pd.DataFrame, m: str) -> st
     sentence = results_sentence(name, row, alpha=result.alpha)
     if float(row["p_corr"]) < result.alpha:
         sentence += " " + posthoc_sentence(
-            result.posthoc.loc[result.posthoc["measure"] == m], alpha=result.alpha
+            result.posthoc.loc[result.posthoc["measure"] == m],
+            alpha=result.alpha,
+            padjust=result.padjust,
         )
     if single.get(m) == 1 and result.friedman is not None:
         frow = result.friedman.loc[result.friedman["measure"] == m]
         if len(frow):
-            sentence += " " + friedman_sentence(frow.iloc[0])
+            sentence += " " + friedman_sentence(frow.iloc[0], alpha=result.alpha)
     if result.mixed is not None and m in set(result.mixed["measure"]):
         mrow = result.mixed.loc[result.mixed["measure"] == m].iloc[0]
-        sentence += " " + mixed_sentence(mrow)
+        sentence += " " + mixed_sentence(mrow, alpha=result.alpha)
     return sentence
 
 

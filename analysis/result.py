@@ -28,6 +28,12 @@ class AnalysisResult:
     """measure, reason: measures for which no ANOVA was possible."""
     alpha: float
     benchmark: str
+    hf_threshold: float = 0.75
+    """ε_GG above which a sphericity violation is Huynh–Feldt corrected (else Greenhouse–Geisser)."""
+    padjust: str = "bonf"
+    """The post-hoc p adjustment: bonf, holm or none."""
+    participants: pd.DataFrame | None = None
+    """The validated participants table (id, simulated, demographics) when one was given."""
     ueq_flags: pd.DataFrame | None = None
     ueq_alpha: pd.DataFrame | None = None
     ueq_benchmark: pd.DataFrame | None = None

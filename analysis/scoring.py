@@ -73,8 +73,9 @@ def validate_responses(
     if df.empty:
         raise DataError("responses are empty; need at least one answered item")
     for c in ("participant", "condition"):
-        if df[c].isna().any():
-            row = _first(df, df[c].isna().to_numpy())
+        blank = df[c].isna().to_numpy() | (df[c].astype(str).str.strip() == "").to_numpy()
+        if blank.any():
+            row = _first(df, blank)
             raise DataError(f"empty {c} in the responses row {row.to_dict()}")
     df["questionnaire"] = df["questionnaire"].astype(str)
     df["item"] = _item_names(df["item"])
