@@ -20,6 +20,7 @@ from analysis.hypotheses import (
 )
 from analysis.nonparametric import FRIEDMAN_COLUMNS, WILCOXON_COLUMNS, friedman, wilcoxon_posthoc
 from analysis.outcomes import validate_outcomes
+from analysis.participants import PARTICIPANT_COLUMNS, validate_participants
 from analysis.pipeline import analyze
 from analysis.posthoc import POSTHOC_COLUMNS, posthoc
 from analysis.questionnaires import (
@@ -50,6 +51,7 @@ from analysis.scoring import (
     tlx_weights_from_comparisons,
     validate_responses,
 )
+from analysis.tables import read_table
 from analysis.ueq import (
     BENCHMARKS,
     CATEGORIES,
@@ -82,6 +84,7 @@ __all__ = [
     "DEFAULT_BENCHMARK",
     "DESCRIPTIVE_COLUMNS",
     "FRIEDMAN_COLUMNS",
+    "PARTICIPANT_COLUMNS",
     "POSTHOC_COLUMNS",
     "RESPONSE_COLUMNS",
     "SCORE_COLUMNS",
@@ -123,6 +126,7 @@ __all__ = [
     "mixed_model",
     "parse_hypotheses",
     "posthoc",
+    "read_table",
     "recode",
     "results_sentence",
     "rm_anova",
@@ -133,6 +137,7 @@ __all__ = [
     "ueq_benchmark",
     "ueq_inconsistency",
     "validate_outcomes",
+    "validate_participants",
     "validate_responses",
     "wilcoxon_posthoc",
     "write_report",

@@ -81,6 +81,20 @@ def test_report_states_effects_benchmark_flags_and_verdicts(example_report: Path
     assert hyp.loc["H2b", "verdict"] == "not confirmed"  # T-T mental demand is not below R-X
 
 
+def test_participants_without_tlx_weights_are_listed_as_left_out(example_report: Path):
+    responses = pd.read_csv(DATA / "example_responses.csv", dtype=str)
+    weighted = set(responses.loc[responses["questionnaire"] == "tlx_weights", "participant"])
+    without = sorted(set(responses["participant"]) - weighted)
+    assert without  # the example has participants who gave no weights
+    dropped = pd.read_csv(example_report / "dropped.csv")
+    assert sorted(dropped.loc[dropped["measure"] == "tlx_weighted", "participant"]) == without
+    anova = pd.read_csv(example_report / "anova.csv").set_index("measure")
+    assert anova.loc["tlx_weighted", "n_subjects"] == 20 - len(without)
+    md = (example_report / "report.md").read_text()
+    assert "None: every analysed participant" not in md
+    assert f"| tlx_weighted | {without[0]} | no value in any condition (tlx answered" in md
+
+
 def test_study_directory_input_and_the_2017_benchmark(tmp_path: Path):
     study = tmp_path / "study"
     study.mkdir()
@@ -221,3 +235,43 @@ def test_mixed_flag_fits_the_mixed_model_for_a_dropped_participant(tmp_path: Pat
         == 0
     )
     assert not (tmp_path / "o2" / "mixed.csv").exists()
+
+
+def test_participants_file_plan_options_and_na_ids_on_the_command_line(tmp_path: Path, capsys):
+    study = tmp_path / "study"
+    study.mkdir()
+    ids = ["NA", "None", "P3", "P4", "P5"]
+    rng = np.random.default_rng(8)
+    rows = [
+        (p, c, "understanding", f"q{q}", int(np.clip(round(3 + s + rng.normal(0, 0.7)), 1, 5)))
+        for p in ids
+        for c, s in (("A", -1.2), ("B", 0.0), ("C", 0.6))
+        for q in range(1, 6)
+    ]
+    pd.DataFrame(
+        rows, columns=["participant", "condition", "questionnaire", "item", "value"]
+    ).to_csv(study / "responses.csv", index=False)
+    (study / "participants.csv").write_text(
+        "participant,simulated,age,gender,robotics_experience,sanding_experience\n"
+        "NA,true,24,female,yes,no\nNone,true,NA,male,no,no\nP3,true,30,male,yes,no\n"
+        "P4,true,26,male,no,no\nP5,true,,female,no,no\n"
+    )
+    out = tmp_path / "o"
+    args = ["analyze", str(study), "--out", str(out), "--padjust", "holm", "--hf-threshold", "0.6"]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "analysed 6 measures of 5 participants" in printed
+    assert "SIMULATED DATA: All 5 analysed participants are simulated" in printed
+    md = (out / "report.md").read_text()
+    assert md.split("\n\n")[1].startswith("Note: SIMULATED DATA: All 5 analysed participants")
+    assert (
+        "The study involved 5 participants (3 male, 2 female) with a mean age of 26.67 ± 3.06 "
+        "years (SD; ranging from 24 to 30), age not given by 2. Two participants had robotics "
+        "experience. None had sanding experience."
+    ) in md
+    assert "Huynh–Feldt correction if ε_GG > .6, else" in md and "with Holm adjustment" in md
+    assert set(pd.read_csv(out / "scores.csv", keep_default_na=False)["participant"]) == set(ids)
+    bad = tmp_path / "people.csv"
+    bad.write_text("participant,age\nNA,young\n")
+    assert main(["analyze", str(study), "--out", str(out), "--participants", str(bad)]) == 2
+    assert "participant 'NA': age 'young' is not a number of years" in capsys.readouterr().err
