@@ -68,6 +68,7 @@ def _introduction(result: AnalysisResult, source: str) -> list[Block]:
         blocks.append(("p", f"Note: {simulated}"))
     blocks.append(("h2", "Participants"))
     blocks.append(("p", participants_paragraph(result.participants, analysed)))
+    blocks.append(("h2", "Data and method"))
     blocks.append(
         (
             "p",
