@@ -10,6 +10,7 @@ World frame = workpiece frame, metres: the table top is z = 0, x/y centred on th
 
 from workpieces.errors import WorkpieceError
 from workpieces.parts import BoxPart, HeightFieldPart, Part, SphereCapPart
+from workpieces.protocol import WorkpieceLike, missing_members
 from workpieces.regions import LABELS, Region, SurfaceSample
 from workpieces.registry import get, names, register
 from workpieces.sensors import SENSORS, Scan, SensorProfile, Viewpoint
@@ -36,9 +37,11 @@ __all__ = [
     "Viewpoint",
     "Workpiece",
     "WorkpieceError",
+    "WorkpieceLike",
     "from_files",
     "get",
     "get_tool",
+    "missing_members",
     "names",
     "polygon_labels",
     "register",
