@@ -1,4 +1,4 @@
-"""The MuJoCo work cell: 7-DOF torque-controlled arm, sanding tool, F/T sensor, controllers, demonstration recording, path validation, rendering."""
+"""The MuJoCo work cell: 7-DOF torque-controlled arm, sanding tool (a `workpieces.Tool`), F/T sensor, controllers, demonstration recording, path validation, rendering."""
 
 import os
 
@@ -7,7 +7,7 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from robot.arm import IIWA14, TOOL, ArmSpec, ToolSpec, link_masses_kg
-from robot.cell import BasePose, WorkCell, build_cell, choose_base_pose
+from robot.cell import build_cell
 from robot.contacts import ContactLog, ContactRecorder, ContactScan, scan_contacts
 from robot.controllers import (
     CartesianForceController,
@@ -23,10 +23,14 @@ from robot.controllers import (
 from robot.demonstration import Demonstration, Stroke, guide_to, record_demonstration
 from robot.errors import RobotError
 from robot.ik import IKResult, reach_poses, solve_pose
+from robot.placement import BasePose, choose_base_pose
 from robot.render import render, render_array
-from robot.validation import Collision, ValidationReport, validate
+from robot.report import CHECKS, Collision, ValidationReport
+from robot.validation import validate
+from robot.workcell import WorkCell
 
 __all__ = [
+    "CHECKS",
     "IIWA14",
     "TOOL",
     "ArmSpec",

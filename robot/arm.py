@@ -1,4 +1,4 @@
-"""MJCF of the KUKA LBR iiwa 14 R820 with a 125 mm sanding tool and a flange F/T sensor.
+"""MJCF of the KUKA LBR iiwa 14 R820 with a flange F/T sensor and a sanding tool (`workpieces.Tool`).
 
 Every number below carries its source. "Datasheet" is KUKA Roboter GmbH, *LBR iiwa 7 R800,
 LBR iiwa 14 R820 — Specification* (Spez LBR iiwa V8, section "Technical data, LBR iiwa 14
@@ -14,6 +14,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from robot.errors import RobotError
+from workpieces.tools import DEFAULT_TOOL, Tool, ToolError, get_tool
 
 __all__ = [
     "ARM_DOF",
@@ -86,22 +89,77 @@ IIWA14 = ArmSpec(
 
 @dataclass(frozen=True)
 class ToolSpec:
-    """The sanding tool on the flange: F/T sensor, sander body, round pad."""
+    """What hangs on the flange: the F/T sensor (the robot's) and a sander (a `workpieces.Tool`).
 
-    sensor_height_m: float
-    sensor_radius_m: float
-    sensor_mass_kg: float
-    body_height_m: float
-    body_radius_m: float
-    body_mass_kg: float
-    pad_radius_m: float
-    pad_half_height_m: float
-    pad_mass_kg: float
-    # Compliant pad contact (MuJoCo solref = (timeconst, dampratio), solimp); tuned in
-    # tests/robot so that a 10–20 N press gives a few millimetres of penetration.
-    pad_solref: tuple[float, float]
-    pad_solimp: tuple[float, float, float, float, float]
-    pad_friction: float
+    The sander's geometry, masses, pad compliance and force limit come from the `Tool` (one
+    definition shared with the planner); only the sensor's figures live here. The flat names
+    (``pad_radius_m``, ``body_mass_kg``, ...) read through to the tool.
+    """
+
+    tool: Tool
+    # Estimate of a compact 6-axis flange F/T sensor (about Ø 80 mm × 35 mm, 0.3 kg).
+    sensor_height_m: float = 0.035
+    sensor_radius_m: float = 0.040
+    sensor_mass_kg: float = 0.3
+
+    @classmethod
+    def of(cls, tool: str | Tool | ToolSpec | None = None) -> ToolSpec:
+        """The spec of a tool name, a `workpieces.Tool` or a spec; None is `workpieces.DEFAULT_TOOL`."""
+        if isinstance(tool, ToolSpec):
+            return tool
+        try:
+            return cls(get_tool(DEFAULT_TOOL if tool is None else tool))
+        except ToolError as exc:
+            raise RobotError(str(exc)) from None
+
+    @property
+    def name(self) -> str:
+        return self.tool.name
+
+    @property
+    def label(self) -> str:
+        return self.tool.label
+
+    @property
+    def max_force_n(self) -> float:
+        return self.tool.max_force_n
+
+    @property
+    def body_height_m(self) -> float:
+        return self.tool.body_height_m
+
+    @property
+    def body_radius_m(self) -> float:
+        return self.tool.body_radius_m
+
+    @property
+    def body_mass_kg(self) -> float:
+        return self.tool.body_mass_kg
+
+    @property
+    def pad_radius_m(self) -> float:
+        return self.tool.pad_radius_m
+
+    @property
+    def pad_half_height_m(self) -> float:
+        return self.tool.pad_thickness_m / 2.0
+
+    @property
+    def pad_mass_kg(self) -> float:
+        return self.tool.pad_mass_kg
+
+    @property
+    def pad_solref(self) -> tuple[float, float]:
+        """Compliant pad contact: MuJoCo solref = (timeconst, dampratio)."""
+        return self.tool.pad_solref
+
+    @property
+    def pad_solimp(self) -> tuple[float, float, float, float, float]:
+        return self.tool.pad_solimp
+
+    @property
+    def pad_friction(self) -> float:
+        return self.tool.pad_friction
 
     @property
     def length_m(self) -> float:
@@ -114,24 +172,8 @@ class ToolSpec:
         return self.body_mass_kg + self.pad_mass_kg
 
 
-TOOL = ToolSpec(
-    # Estimate of a compact 6-axis flange F/T sensor (about Ø 80 mm × 35 mm, 0.3 kg).
-    sensor_height_m=0.035,
-    sensor_radius_m=0.040,
-    sensor_mass_kg=0.3,
-    # Estimate of a 125 mm electric random-orbit sander without handle: about 1 kg
-    # (manufacturers of such sanders state ~1 kg), body Ø 120 mm × 90 mm.
-    body_height_m=0.090,
-    body_radius_m=0.060,
-    body_mass_kg=0.9,
-    # Pad Ø 125 mm (the task's tool), 10 mm thick, about 0.1 kg (estimate).
-    pad_radius_m=0.0625,
-    pad_half_height_m=0.005,
-    pad_mass_kg=0.1,
-    pad_solref=(0.02, 1.0),
-    pad_solimp=(0.1, 0.95, 0.01, 0.5, 2),
-    pad_friction=0.3,
-)
+#: the default tool (`workpieces.DEFAULT_TOOL`, the Ø125 mm random-orbit sander) on the sensor
+TOOL = ToolSpec.of(DEFAULT_TOOL)
 
 
 def _link_segments(spec: ArmSpec) -> list[tuple[float, float]]:

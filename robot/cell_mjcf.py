@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
-from robot.arm import actuator_xml, arm_xml, sensor_xml
+from robot.arm import TOOL, ToolSpec, actuator_xml, arm_xml, sensor_xml
 from robot.placement import TABLE_MARGIN_M, BasePose, footprint
 from robot.workpiece_mjcf import ENV_GEOM, fmt, part_xml
+from workpieces import WorkpieceLike
 
 __all__ = [
     "FLOOR_Z_M",
@@ -19,7 +18,7 @@ __all__ = [
     "cell_xml",
 ]
 
-# Physics step. The pad contact's time constant (TOOL.pad_solref, 20 ms) must span >= 2 steps;
+# Physics step. The pad contact's time constant (Tool.pad_solref, 20 ms) must span >= 2 steps;
 # 6 ms runs the chair and box validations and the demonstrations with the same forces and
 # tracking as 4 ms (docs/perf/robot.md); 8 ms gave force spikes.
 TIMESTEP_S = 0.006
@@ -30,7 +29,9 @@ TRACK_MASS_KG = 15.0
 TRACK_FORCE_N = 600.0
 
 
-def cell_xml(workpiece: Any, base: BasePose) -> tuple[str, dict[str, np.ndarray]]:
+def cell_xml(
+    workpiece: WorkpieceLike, base: BasePose, tool: ToolSpec = TOOL
+) -> tuple[str, dict[str, np.ndarray]]:
     """(MJCF document, hfield data by name to fill after compiling) of the whole cell."""
     assets, geoms, hdata = [], [], {}
     for i, part in enumerate(workpiece.parts):
@@ -89,7 +90,7 @@ def cell_xml(workpiece: Any, base: BasePose) -> tuple[str, dict[str, np.ndarray]
 <body name="mount" pos="{fmt(bx)} {fmt(by)} {fmt(bz)}">
 {track}
 <body name="base" euler="0 0 {fmt(base.yaw_rad)}">
-{arm_xml()}
+{arm_xml(tool=tool)}
 </body>
 {track_end}
 </body>

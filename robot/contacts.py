@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 if TYPE_CHECKING:
-    from robot.cell import WorkCell
+    from robot.workcell import WorkCell
 
 __all__ = ["ContactLog", "ContactRecorder", "ContactScan", "scan_contacts"]
 

@@ -1,7 +1,7 @@
 """Torque controllers of the cell: gravity compensation, the person's hand, Cartesian impedance
 with normal-force regulation, and the flange F/T sensor read as a contact force.
 
-All work on a :class:`~robot.cell.WorkCell` in place (``data.ctrl`` / ``data.xfrc_applied``)
+All work on a :class:`~robot.workcell.WorkCell` in place (``data.ctrl`` / ``data.xfrc_applied``)
 with buffers allocated once, because they run inside the simulation loop.
 """
 
@@ -13,10 +13,8 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from robot.arm import TOOL
-
 if TYPE_CHECKING:
-    from robot.cell import WorkCell
+    from robot.workcell import WorkCell
 
 __all__ = [
     "CartesianForceController",
@@ -143,7 +141,7 @@ def sensor_contact_force(cell: WorkCell) -> np.ndarray:
     ids, d = cell.ids, cell.data
     f_site = d.sensordata[ids.ft_force_adr : ids.ft_force_adr + 3]
     R = d.site_xmat[ids.ft_site].reshape(3, 3)
-    return -TOOL.mass_kg * GRAVITY - R @ f_site
+    return -cell.tool.mass_kg * GRAVITY - R @ f_site
 
 
 @dataclass(frozen=True)
@@ -189,7 +187,7 @@ class FTSensor:
         # Views into MjData (its buffers are allocated once; mj_resetData does not move them).
         self._f = d.sensordata[ids.ft_force_adr : ids.ft_force_adr + 3]
         self._R = d.site_xmat[ids.ft_site]
-        self._load = (-TOOL.mass_kg * GRAVITY).tolist()
+        self._load = (-cell.tool.mass_kg * GRAVITY).tolist()
 
     def force_world(self) -> tuple[float, float, float]:
         """External force on the tool, world frame (N): −m·g − R·f_sensor."""

@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from robot.cell import WorkCell
 from robot.contacts import ContactRecorder
 from robot.controllers import (
     FTSensor,
@@ -24,6 +23,7 @@ from robot.controllers import (
 )
 from robot.errors import RobotError
 from robot.ik import solve_pose
+from robot.workcell import WorkCell
 
 __all__ = ["Demonstration", "Stroke", "guide_to", "record_demonstration"]
 

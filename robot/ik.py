@@ -10,15 +10,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import mink
 import numpy as np
 
+from robot.arm import IIWA14
 from robot.errors import RobotError
-
-if TYPE_CHECKING:
-    from robot.cell import WorkCell
+from robot.placement import D_MAX_M, target_samples, wrist_offset_m
+from robot.workcell import WorkCell
 
 __all__ = ["IKResult", "home_configuration", "pad_rotation", "reach_poses", "solve_pose"]
 
@@ -189,11 +188,18 @@ def _seed(cell: WorkCell) -> np.ndarray:
     return arm
 
 
-def home_configuration(cell: WorkCell, *, height_m: float = 0.08) -> np.ndarray:
-    """Joints that put the pad ``height_m`` above the centre of the default target, facing down."""
-    from robot.cell import target_samples
+def home_configuration(
+    cell: WorkCell, *, target: str | None = None, height_m: float = 0.08
+) -> np.ndarray:
+    """Joints that put the pad ``height_m`` above the centre of ``target`` (default: the
+    workpiece's default target), facing down.
 
-    pts, nrm = target_samples(cell.workpiece, targets=(cell.workpiece.default_target,))
+    A RobotError when the robot's base cannot reach it says how far the pose is from the
+    shoulder and what to change.
+    """
+    wp = cell.workpiece
+    target = wp.default_target if target is None else target
+    pts, nrm = target_samples(wp, targets=(target,))
     c = pts.mean(axis=0)
     i = int(np.argmin(np.linalg.norm(pts - c, axis=1)))
     p, n = pts[i], nrm[i]
@@ -204,8 +210,36 @@ def home_configuration(cell: WorkCell, *, height_m: float = 0.08) -> np.ndarray:
         )
     res = solve_pose(cell, p + n * height_m, n, q0=seed, iters=200)
     if not res.reachable[0]:
-        raise RobotError(
-            f"the robot at {cell.base_pose} cannot reach the pad pose above the target centre {np.round(p, 3).tolist()} "
-            f"(position error {res.position_error_m[0]:.4f} m); choose another base_pose"
-        )
+        raise RobotError(_home_failure(cell, target, p, n, height_m, res))
     return res.q[0]
+
+
+def _home_failure(
+    cell: WorkCell, target: str, p: np.ndarray, n: np.ndarray, height_m: float, res: IKResult
+) -> str:
+    """The unreachable home pose in the user's terms: where, how far, and what to change."""
+    wrist = p + n * (height_m + wrist_offset_m(cell.tool))
+    bx, by, bz = cell.base_pose.xyz
+    shoulder = np.array([bx, by, bz + IIWA14.d_base_shoulder_m])
+    d = wrist - shoulder
+    if cell.has_track:
+        d[0] = 0.0  # the carriage follows x
+    dist = float(np.linalg.norm(d))
+    far = (
+        f"{dist - D_MAX_M:.3f} m beyond the arm's {D_MAX_M:.2f} m reach"
+        if dist > D_MAX_M
+        else f"{dist:.3f} m from the shoulder (the arm reaches {D_MAX_M:.2f} m)"
+    )
+    track = (
+        ""
+        if cell.has_track
+        else ", put the arm on a linear track (BasePose(..., track_m=(x_min, x_max)))"
+    )
+    return (
+        f"the robot at {cell.base_pose} cannot reach the pad pose above the target centre "
+        f"of {target!r} at {np.round(p, 3).tolist()} (position error "
+        f"{res.position_error_m[0]:.4f} m): its wrist would be {far}. To change: move the "
+        f"base_pose or the workpiece closer{track}, choose another target region "
+        "(known targets: " + ", ".join(cell.workpiece.targets) + "), or pass base_pose=None to "
+        "let the cell choose a placement"
+    )

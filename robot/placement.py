@@ -5,24 +5,24 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
-from robot.arm import IIWA14, TOOL
+from robot.arm import IIWA14, TOOL, ToolSpec
 from robot.errors import RobotError
+from workpieces import WorkpieceLike
 
 __all__ = [
     "BASE_CLEARANCE_M",
     "D_MAX_M",
     "D_MIN_M",
     "TABLE_MARGIN_M",
-    "WRIST_OFFSET_M",
     "BasePose",
     "as_base_pose",
     "choose_base_pose",
     "footprint",
     "target_samples",
+    "wrist_offset_m",
 ]
 
 # The table reaches this far beyond the workpiece's footprint; the robot stands in front of it.
@@ -39,7 +39,11 @@ D_MIN_M = math.sqrt(
     * IIWA14.d_elbow_wrist_m
     * math.cos(math.pi - IIWA14.joint_range_rad[3])
 )
-WRIST_OFFSET_M = TOOL.length_m + IIWA14.d_wrist_flange_m
+
+
+def wrist_offset_m(tool: ToolSpec = TOOL) -> float:
+    """Distance from the pad face centre back along the tool axis to the wrist centre (A6)."""
+    return tool.length_m + IIWA14.d_wrist_flange_m
 
 
 @dataclass(frozen=True)
@@ -68,19 +72,18 @@ class BasePose:
 
 
 def target_samples(
-    workpiece: Any, *, targets: Sequence[str] | None = None, spacing_m: float = 0.02, seed: int = 0
+    workpiece: WorkpieceLike,
+    *,
+    targets: Sequence[str] | None = None,
+    spacing_m: float = 0.02,
+    seed: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Surface samples (points, normals) of the target regions (default: all) of ``workpiece``."""
     names = tuple(workpiece.targets if targets is None else targets)
     s = workpiece.sample_surface(spacing_m, seed=seed)
-    region = np.asarray(s.region, dtype=object)
-    masks = getattr(s, "masks", None)
-    if masks:
-        mask = np.zeros(len(region), dtype=bool)
-        for t in names:
-            mask |= np.asarray(masks[t], dtype=bool)
-    else:
-        mask = np.isin(region, list(names))
+    mask = np.zeros(len(s.points), dtype=bool)
+    for t in names:
+        mask |= s.mask(t)
     if not mask.any():
         raise RobotError(
             f"workpiece {workpiece.name!r} has no surface samples in its targets {names}"
@@ -88,67 +91,132 @@ def target_samples(
     return np.asarray(s.points, dtype=float)[mask], np.asarray(s.normals, dtype=float)[mask]
 
 
-def footprint(workpiece: Any) -> tuple[np.ndarray, np.ndarray]:
+def footprint(workpiece: WorkpieceLike) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper) corners (3,) of the workpiece mesh's bounding box, metres, world frame."""
     v = np.asarray(workpiece.mesh()[0], dtype=float)
     return v.min(axis=0), v.max(axis=0)
 
 
-def _reach_margin(wrist: np.ndarray, shoulder: np.ndarray, track: bool) -> float:
+def _distances(wrist: np.ndarray, shoulder: np.ndarray, track: bool) -> np.ndarray:
+    """Shoulder-wrist distance of each wrist point (on a track along x: in the y-z plane)."""
     d = wrist - shoulder
     if track:
         d = d[:, 1:]
-    dist = np.linalg.norm(d, axis=1)
+    return np.linalg.norm(d, axis=1)
+
+
+def _reach_margin(wrist: np.ndarray, shoulder: np.ndarray, track: bool) -> float:
+    dist = _distances(wrist, shoulder, track)
     return float(np.min(np.minimum(dist - D_MIN_M, D_MAX_M - dist)))
 
 
-def choose_base_pose(workpiece: Any, *, min_margin_m: float = 0.04) -> BasePose:
+def choose_base_pose(
+    workpiece: WorkpieceLike,
+    *,
+    tool: ToolSpec = TOOL,
+    target: str | None = None,
+    min_margin_m: float = 0.04,
+) -> BasePose:
     """Place the robot in front of the workpiece (−y side) so every target is reachable.
 
-    The wrist centre for a pad pose on a target point p with normal n is p + n·(tool + 126 mm);
-    it must lie in the shell D_MIN..D_MAX around the shoulder. The base height and distance are
-    searched on a grid for the largest worst-case margin. When a fixed base cannot keep
-    ``min_margin_m`` (the 1.6 m box), the arm goes on a linear track along x: a standard
-    sanding-cell layout, where the carriage follows the part and only (y, z) must be in reach.
-    When no layout reaches all targets (the test object's dome: its rim normals are nearly
-    horizontal and point every way), the default target decides the placement.
+    The wrist centre for a pad pose on a target point p with normal n is p + n·(tool length +
+    126 mm) (``tool``: the tool on the flange); it must lie in the shell D_MIN..D_MAX around the
+    shoulder. The base height and distance are searched on a grid for the largest worst-case
+    margin. When a fixed base cannot keep ``min_margin_m`` (the 1.6 m box), the arm goes on a
+    linear track along x: a standard sanding-cell layout, where the carriage follows the part
+    and only (y, z) must be in reach. When no layout reaches all targets (the test object's
+    dome: its rim normals are nearly horizontal and point every way), ``target`` (default:
+    the workpiece's default target) decides the placement. A placement that cannot reach it
+    either is a RobotError saying how far each target is out of reach and what to change.
     """
+    target = workpiece.default_target if target is None else target
+    if target not in workpiece.targets:
+        raise RobotError(
+            f"unknown target region {target!r} of workpiece {workpiece.name!r}; "
+            f"known targets: {', '.join(workpiece.targets)}"
+        )
     try:
-        return _place(workpiece, tuple(workpiece.targets), min_margin_m)
+        return _place(workpiece, tuple(workpiece.targets), tool, min_margin_m)
     except RobotError:
         if len(workpiece.targets) == 1:
             raise
-        return _place(workpiece, (workpiece.default_target,), min_margin_m)
+        return _place(workpiece, (target,), tool, min_margin_m)
 
 
-def _place(workpiece: Any, targets: tuple[str, ...], min_margin_m: float) -> BasePose:
+def _best_layout(wrist: np.ndarray, edge_y: float, track: bool) -> tuple[float, np.ndarray, float]:
+    """(worst-case margin, shoulder position, base z) of the best base on the search grid."""
+    best: tuple[float, np.ndarray, float] | None = None
+    x = float(0.5 * (wrist[:, 0].min() + wrist[:, 0].max()))
+    for dy in np.arange(BASE_CLEARANCE_M, 0.9, 0.025):
+        for z in np.arange(-0.45, 0.2001, 0.025):
+            s = np.array([x, edge_y - dy, z + IIWA14.d_base_shoulder_m])
+            m = _reach_margin(wrist, s, track)
+            if best is None or m > best[0]:
+                best = (m, s, float(z))
+    assert best is not None
+    return best
+
+
+def _place(
+    workpiece: WorkpieceLike, targets: tuple[str, ...], tool: ToolSpec, min_margin_m: float
+) -> BasePose:
     pts, nrm = target_samples(workpiece, targets=targets)
-    wrist = pts + nrm * WRIST_OFFSET_M
+    wrist = pts + nrm * wrist_offset_m(tool)
     lo, _ = footprint(workpiece)
     edge_y = lo[1] - TABLE_MARGIN_M
-    best: tuple[float, float, float] | None = None
     for track in (False, True):
-        best = None
-        x = float(0.5 * (wrist[:, 0].min() + wrist[:, 0].max()))
-        for dy in np.arange(BASE_CLEARANCE_M, 0.9, 0.025):
-            for z in np.arange(-0.45, 0.2001, 0.025):
-                s = np.array([x, edge_y - dy, z + IIWA14.d_base_shoulder_m])
-                m = _reach_margin(wrist, s, track)
-                if best is None or m > best[0]:
-                    best = (m, float(edge_y - dy), float(z))
-        assert best is not None
-        if best[0] >= min_margin_m:
+        margin, s, z = _best_layout(wrist, edge_y, track)
+        if margin >= min_margin_m:
             track_m = None
             if track:
                 track_m = (float(wrist[:, 0].min() - 0.1), float(wrist[:, 0].max() + 0.1))
-            return BasePose(xyz=(x, best[1], best[2]), yaw_rad=math.pi / 2, track_m=track_m)
-    raise RobotError(
-        f"no robot placement reaches every point of {targets} on {workpiece.name!r} with {min_margin_m} m margin "
-        f"(best margin {best[0] if best else float('nan'):.3f} m); pass base_pose explicitly"
+            return BasePose(xyz=(float(s[0]), float(s[1]), z), yaw_rad=math.pi / 2, track_m=track_m)
+    raise RobotError(_placement_failure(workpiece, targets, tool, s, min_margin_m))
+
+
+def _placement_failure(
+    workpiece: WorkpieceLike,
+    targets: tuple[str, ...],
+    tool: ToolSpec,
+    shoulder: np.ndarray,
+    min_margin_m: float,
+) -> str:
+    """What is out of reach (per target, how far) at the best track layout, and what to change."""
+    parts = []
+    for t in targets:
+        pts, nrm = target_samples(workpiece, targets=(t,))
+        dist = _distances(pts + nrm * wrist_offset_m(tool), shoulder, True)
+        far, near = float(dist.max() - D_MAX_M), float(D_MIN_M - dist.min())
+        if far > -min_margin_m and far >= near:
+            parts.append(
+                f"{t!r} reaches {far + min_margin_m:.3f} m beyond the arm's "
+                f"{D_MAX_M - min_margin_m:.2f} m working reach"
+            )
+        elif near > -min_margin_m:
+            parts.append(
+                f"{t!r} comes {near + min_margin_m:.3f} m too close to the shoulder "
+                f"(the folded arm needs {D_MIN_M + min_margin_m:.2f} m)"
+            )
+        else:
+            parts.append(f"{t!r} is in reach on its own")
+    others = [t for t in workpiece.targets if t not in targets]
+    region_hint = (
+        f"choose another target region ({', '.join(others)})"
+        if others
+        else "choose a smaller region"
+    )
+    return (
+        f"no robot placement reaches every point of {', '.join(map(repr, targets))} on "
+        f"{workpiece.name!r} with the {tool.name} tool and {min_margin_m} m margin, on a fixed "
+        f"base or on a linear track along x: at the best layout (shoulder at "
+        f"{np.round(shoulder, 3).tolist()}) {'; '.join(parts)}. To change: {region_hint}, "
+        "move the workpiece nearer the table's front edge (−y, the robot's side) or turn it so "
+        "the region faces the robot, or pass base_pose explicitly (a BasePose with track_m "
+        "for a linear track)"
     )
 
 
-def as_base_pose(base_pose: Any) -> BasePose:
+def as_base_pose(base_pose: BasePose | Sequence[float]) -> BasePose:
     """``base_pose`` as a :class:`BasePose`; a bare (x, y, z) faces the table (yaw π/2)."""
     if isinstance(base_pose, BasePose):
         return base_pose

@@ -15,8 +15,8 @@ import matplotlib.image
 import mujoco
 import numpy as np
 
-from robot.cell import WorkCell
 from robot.errors import RobotError
+from robot.workcell import WorkCell
 
 __all__ = ["render", "render_array"]
 

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
 from robot.errors import RobotError
+from workpieces import BoxPart, HeightFieldPart, Part, SphereCapPart
 
 __all__ = ["ENV_GEOM", "HFIELD_CHORD_TOL_M", "HFIELD_MAX_RES_M", "fmt", "part_xml"]
 
@@ -28,28 +28,18 @@ def fmt(x: float) -> str:
     return f"{float(x):.12g}"
 
 
-def _part_kind(part: Any) -> str:
-    if callable(getattr(part, "height", None)) and hasattr(part, "size_xy"):
-        return "hfield"
-    if hasattr(part, "cap_height") and hasattr(part, "radius"):
-        return "cap"
-    if hasattr(part, "size") and hasattr(part, "center"):
-        return "box"
-    return type(part).__name__
-
-
-def _heights(part: Any, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+def _heights(part: HeightFieldPart, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
     gx, gy = np.meshgrid(xs, ys)  # rows along y, columns along x (MuJoCo's hfield layout)
-    try:
-        z = np.asarray(part.height(gx, gy), dtype=float)
-        if z.shape != gx.shape:
-            raise ValueError
-    except (TypeError, ValueError):
-        z = np.vectorize(lambda a, b: float(part.height(a, b)))(gx, gy)
+    z = np.asarray(part.height(gx, gy), dtype=float)
+    if z.shape != gx.shape:
+        raise RobotError(
+            f"height field part {part.name!r}: height(x, y) on a {gx.shape} grid returned shape "
+            f"{z.shape}; it must be vectorised (same shape as its inputs)"
+        )
     return z
 
 
-def _hfield_spacing(part: Any) -> float:
+def _hfield_spacing(part: HeightFieldPart) -> float:
     """Grid spacing for a height-field part from its curvature (see HFIELD_CHORD_TOL_M)."""
     cx, cy = (float(v) for v in part.center_xy)
     sx, sy = (float(v) for v in part.size_xy)
@@ -64,53 +54,70 @@ def _hfield_spacing(part: Any) -> float:
     return float(np.clip(h, h0, HFIELD_MAX_RES_M))
 
 
-def part_xml(part: Any, idx: int) -> tuple[str, str, dict[str, np.ndarray]]:
-    """(asset xml, geom xml, hfield data to fill after compiling) of one workpiece part."""
-    kind = _part_kind(part)
-    gname = f"wp_{idx}_{part.name}"
-    rgba = 'rgba="0.76 0.6 0.42 1"'
-    if kind == "box":
-        c = np.asarray(part.center, dtype=float)
-        s = np.asarray(part.size, dtype=float) / 2.0
-        yaw = float(getattr(part, "yaw_rad", 0.0))
-        return (
-            "",
-            f'<geom name="{gname}" type="box" pos="{fmt(c[0])} {fmt(c[1])} {fmt(c[2])}" '
-            f'size="{fmt(s[0])} {fmt(s[1])} {fmt(s[2])}" euler="0 0 {fmt(yaw)}" {rgba} {ENV_GEOM}/>',
-            {},
-        )
-    if kind == "hfield":
-        cx, cy = (float(v) for v in part.center_xy)
-        sx, sy = (float(v) for v in part.size_xy)
-        res = _hfield_spacing(part)
-        ncol = max(2, math.ceil(sx / res) + 1)
-        nrow = max(2, math.ceil(sy / res) + 1)
-        xs = np.linspace(cx - sx / 2, cx + sx / 2, ncol)
-        ys = np.linspace(cy - sy / 2, cy + sy / 2, nrow)
-        z = _heights(part, xs, ys)
-        zmin, zmax = float(z.min()), float(z.max())
-        base_z = float(part.base_z)
-        elev = max(zmax - zmin, 1e-6)
-        depth = max(zmin - base_z, 1e-3)
-        data = ((z - zmin) / elev).ravel()
-        hname = f"hf_{idx}_{part.name}"
-        return (
-            f'<hfield name="{hname}" nrow="{nrow}" ncol="{ncol}" '
-            f'size="{fmt(sx / 2)} {fmt(sy / 2)} {fmt(elev)} {fmt(depth)}"/>',
-            f'<geom name="{gname}" type="hfield" hfield="{hname}" pos="{fmt(cx)} {fmt(cy)} {fmt(zmin)}" {rgba} {ENV_GEOM}/>',
-            {hname: data},
-        )
-    if kind == "cap":
-        # Convex, so MuJoCo's convex-hull collision of a mesh is exact here.
-        v = np.vstack([np.asarray(part.face_mesh(f)[0], dtype=float) for f in part.faces])
-        mname = f"mesh_{idx}_{part.name}"
-        verts = " ".join(fmt(x) for x in v.ravel())
-        return (
-            f'<mesh name="{mname}" vertex="{verts}"/>',
-            f'<geom name="{gname}" type="mesh" mesh="{mname}" {rgba} {ENV_GEOM}/>',
-            {},
-        )
+_RGBA = 'rgba="0.76 0.6 0.42 1"'
+
+PartXml = tuple[str, str, dict[str, np.ndarray]]
+
+
+def _box_xml(part: BoxPart, idx: int) -> PartXml:
+    c = np.asarray(part.center, dtype=float)
+    s = np.asarray(part.size, dtype=float) / 2.0
+    return (
+        "",
+        f'<geom name="wp_{idx}_{part.name}" type="box" pos="{fmt(c[0])} {fmt(c[1])} {fmt(c[2])}" '
+        f'size="{fmt(s[0])} {fmt(s[1])} {fmt(s[2])}" euler="0 0 {fmt(part.yaw_rad)}" {_RGBA} {ENV_GEOM}/>',
+        {},
+    )
+
+
+def _hfield_xml(part: HeightFieldPart, idx: int) -> PartXml:
+    cx, cy = (float(v) for v in part.center_xy)
+    sx, sy = (float(v) for v in part.size_xy)
+    res = _hfield_spacing(part)
+    ncol = max(2, math.ceil(sx / res) + 1)
+    nrow = max(2, math.ceil(sy / res) + 1)
+    xs = np.linspace(cx - sx / 2, cx + sx / 2, ncol)
+    ys = np.linspace(cy - sy / 2, cy + sy / 2, nrow)
+    z = _heights(part, xs, ys)
+    zmin, zmax = float(z.min()), float(z.max())
+    elev = max(zmax - zmin, 1e-6)
+    depth = max(zmin - float(part.base_z), 1e-3)
+    data = ((z - zmin) / elev).ravel()
+    hname = f"hf_{idx}_{part.name}"
+    return (
+        f'<hfield name="{hname}" nrow="{nrow}" ncol="{ncol}" '
+        f'size="{fmt(sx / 2)} {fmt(sy / 2)} {fmt(elev)} {fmt(depth)}"/>',
+        f'<geom name="wp_{idx}_{part.name}" type="hfield" hfield="{hname}" '
+        f'pos="{fmt(cx)} {fmt(cy)} {fmt(zmin)}" {_RGBA} {ENV_GEOM}/>',
+        {hname: data},
+    )
+
+
+def _cap_xml(part: SphereCapPart, idx: int) -> PartXml:
+    # Convex, so MuJoCo's convex-hull collision of a mesh is exact here.
+    v = np.vstack([np.asarray(part.face_mesh(f)[0], dtype=float) for f in part.faces])
+    mname = f"mesh_{idx}_{part.name}"
+    verts = " ".join(fmt(x) for x in v.ravel())
+    return (
+        f'<mesh name="{mname}" vertex="{verts}"/>',
+        f'<geom name="wp_{idx}_{part.name}" type="mesh" mesh="{mname}" {_RGBA} {ENV_GEOM}/>',
+        {},
+    )
+
+
+def part_xml(part: Part, idx: int) -> PartXml:
+    """(asset xml, geom xml, hfield data to fill after compiling) of one workpiece part.
+
+    Dispatches on the part's class: BoxPart -> box geom, HeightFieldPart -> height field,
+    SphereCapPart -> convex mesh; any other Part is a RobotError naming the supported ones.
+    """
+    if isinstance(part, BoxPart):
+        return _box_xml(part, idx)
+    if isinstance(part, HeightFieldPart):
+        return _hfield_xml(part, idx)
+    if isinstance(part, SphereCapPart):
+        return _cap_xml(part, idx)
     raise RobotError(
-        f"workpiece part {getattr(part, 'name', idx)!r} has unsupported type {kind}; "
-        "known: BoxPart, HeightFieldPart, SphereCapPart"
+        f"workpiece part {getattr(part, 'name', idx)!r} has unsupported type "
+        f"{type(part).__name__}; the cell supports BoxPart, HeightFieldPart, SphereCapPart"
     )

@@ -8,7 +8,7 @@ import pytest
 
 import robot
 import workpieces
-from robot.cell import target_samples
+from robot.placement import target_samples
 
 
 @pytest.mark.parametrize("name", workpieces.names())

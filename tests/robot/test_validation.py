@@ -209,7 +209,7 @@ def test_coverage_searched_near_the_path_equals_coverage_over_all_samples(
 ):
     # Independent expectation: planning.coverage over every dense sample of the chair. Shifted
     # by 4 cm the footprint runs off the target, so the off-target area is exercised too.
-    from robot.validation import _executed_coverage
+    from robot.validation import executed_coverage
 
     s = chair_cell.dense_samples(0.005)
     tmask = np.asarray(s.masks["seat_area"], bool)
@@ -224,5 +224,8 @@ def test_coverage_searched_near_the_path_equals_coverage_over_all_samples(
         normals=s.normals,
         in_contact=ic,
     )
-    assert _executed_coverage(s, tmask, pos, ic) == (full.target_fraction, full.off_target_area_m2)
+    assert executed_coverage(s, tmask, pos, ic, pad_radius_m=0.0625) == (
+        full.target_fraction,
+        full.off_target_area_m2,
+    )
     assert 0.5 < full.target_fraction and (shift_y == 0.0 or full.off_target_area_m2 > 0.0)

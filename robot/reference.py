@@ -1,0 +1,102 @@
+"""The reference a validation run tracks: pad pose, joints and control mode at each control tick.
+
+Computed before the run so the control loop only indexes arrays. Times come from the feed
+along the path's polyline plus a dwell after each touch-down, where the pressing force ramps up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Reference", "reference", "timeline"]
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Per control tick k (n_tick of them, period ``dt_c`` = ``nstep`` physics steps)."""
+
+    dt_c: float
+    nstep: int
+    tt: np.ndarray  # (n,) tick start times
+    seg: np.ndarray  # (n,) int, the path segment (pose seg -> seg + 1) being executed
+    position: np.ndarray  # (n, 3) pad position
+    normal: np.ndarray  # (n, 3) unit outward surface normal
+    q: np.ndarray  # (n, nq) joints, interpolated between the poses' IK solutions
+    force_mode: np.ndarray  # (n,) bool: press along the normal (else position mode)
+    dwell: np.ndarray  # (n,) bool: dwelling on a touch-down pose
+    ramp: np.ndarray  # (n,) fraction of the commanded force (ramps up while dwelling)
+
+    @property
+    def n_tick(self) -> int:
+        return len(self.tt)
+
+
+def timeline(p: np.ndarray, ic: np.ndarray, feed: float, dwell_s: float) -> np.ndarray:
+    """Arrival time at each pose: feed along the polyline, plus a dwell after each touch-down."""
+    seg = np.linalg.norm(np.diff(p, axis=0), axis=1) / feed
+    touch = ic & np.r_[True, ~ic[:-1]]
+    t = np.zeros(len(p))
+    if len(p) > 1:
+        t[1:] = np.cumsum(seg + dwell_s * touch[:-1])
+    return t
+
+
+def reference(
+    P: np.ndarray,
+    N: np.ndarray,
+    IC: np.ndarray,
+    Q: np.ndarray,
+    *,
+    feed: float,
+    dwell_s: float,
+    control_hz: float,
+    dt_sim: float,
+) -> Reference:
+    """The reference of poses ``P``/``N`` (K, 3), contact flags ``IC`` and IK joints ``Q``.
+
+    Force mode on a segment whose both ends touch the surface (and while dwelling on a
+    touch-down pose); position mode on approach, lifts and retract. The control period is the
+    whole number of physics steps nearest to 1 / ``control_hz``; the run lasts to 0.2 s after
+    the last pose.
+    """
+    K = len(P)
+    T = timeline(P, IC, feed, dwell_s)
+    nstep = max(1, round(1.0 / (control_hz * dt_sim)))
+    dt_c = nstep * dt_sim
+    t_end = float(T[-1]) + 0.2
+    n_tick = math.ceil(t_end / dt_c)
+    tt = np.arange(n_tick) * dt_c
+    seg = np.clip(np.searchsorted(T, tt, side="right") - 1, 0, max(K - 2, 0))
+    touch = IC & np.r_[True, ~IC[:-1]]  # touch-down poses: the reference dwells there first
+    hold = np.where(touch, dwell_s, 0.0)
+    if K > 1:
+        span = np.maximum(T[seg + 1] - T[seg] - hold[seg], 1e-12)
+        a = np.clip((tt - T[seg] - hold[seg]) / span, 0.0, 1.0)[:, None]
+        nxt = seg + 1
+    else:
+        a = np.zeros((n_tick, 1))
+        nxt = seg
+    ref_p = (1 - a) * P[seg] + a * P[nxt]
+    ref_n = (1 - a) * N[seg] + a * N[nxt]
+    ref_n /= np.linalg.norm(ref_n, axis=1, keepdims=True)
+    ref_q = (1 - a) * Q[seg] + a * Q[nxt]
+    mode = IC[seg] & IC[nxt]
+    dwell = touch[seg] & (tt < T[seg] + hold[seg])
+    mode |= dwell
+    ramp = np.ones(n_tick)
+    ramp[dwell] = np.clip((tt[dwell] - T[seg][dwell]) / (0.5 * dwell_s), 0.0, 1.0)
+    return Reference(
+        dt_c=dt_c,
+        nstep=nstep,
+        tt=tt,
+        seg=seg,
+        position=ref_p,
+        normal=ref_n,
+        q=ref_q,
+        force_mode=mode,
+        dwell=dwell,
+        ramp=ramp,
+    )

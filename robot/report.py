@@ -1,0 +1,141 @@
+"""What a validation run reports: the figures, the contacts that should not happen, the checks.
+
+`ValidationReport.ok` is true when every check of `CHECKS` passes; `failed_checks` names the
+ones that did not (in `CHECKS` order), so a caller can tell "the path collides" from "the feed
+is too fast" without re-reading the figures, and `failure_reasons` says each in a sentence.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["CHECKS", "Collision", "ValidationReport"]
+
+#: The checks `ValidationReport.ok` is made of: name -> what passing means.
+CHECKS: dict[str, str] = {
+    "reach": "every pose of the path is reachable within the joint limits",
+    "collision": "no robot link, sensor, sander or pad edge touches the table or the workpiece",
+    "excluded_region": "the pad never touches an excluded region (e.g. the box's protectors)",
+    "joint_speed": "no joint moves faster than its datasheet speed limit",
+}
+
+
+@dataclass(frozen=True)
+class Collision:
+    """A contact that should not happen: where, when, between what."""
+
+    kind: str  # "excluded_region" | "robot_environment"
+    time_s: float
+    pose_index: int  # the path segment being executed (from this pose to the next)
+    position: tuple[float, float, float]
+    what: str  # e.g. "protectors (part protector_0)" or "link4_geom–table"
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    """What executing a ToolPath in simulation showed. Units: m, N, s, m²."""
+
+    workpiece: str
+    target: str
+    tool: str  # the workpieces.TOOLS name of the tool on the flange
+    n_poses: int
+    reachable: bool
+    unreachable_indices: tuple[int, ...]
+    unreachable_positions: tuple[tuple[float, float, float], ...]
+    ik_position_error_max_m: float
+    tracking_error_mean_m: float
+    tracking_error_max_m: float
+    force_commanded_n: float
+    force_mean_n: float
+    force_min_n: float
+    force_max_n: float
+    force_mean_contact_solver_n: float
+    contact_fraction: float
+    excluded_contact: bool
+    collision: bool
+    collisions: tuple[Collision, ...]
+    n_collision_steps: int
+    joint_speed_max_fraction: float  # max over time and joints of |q̇| / datasheet speed limit
+    joint_speed_worst_joint: int  # the arm joint (1..7, A1..A7) where that maximum occurred
+    coverage: float
+    off_target_area_m2: float
+    feed_m_s: float
+    path_length_m: float
+    sim_time_s: float
+    wall_time_s: float
+
+    @property
+    def failed_checks(self) -> tuple[str, ...]:
+        """Names (keys of `CHECKS`, in that order) of the checks that failed; () when ok."""
+        failed = {
+            "reach": not self.reachable,
+            "collision": self.collision,
+            "excluded_region": self.excluded_contact,
+            "joint_speed": not self.joint_speed_max_fraction <= 1.0,  # NaN fails too
+        }
+        return tuple(name for name in CHECKS if failed[name])
+
+    @property
+    def ok(self) -> bool:
+        """Reachable, no collision, no excluded contact, joint speeds within the datasheet's."""
+        return not self.failed_checks
+
+    @property
+    def failure_reasons(self) -> tuple[str, ...]:
+        """One sentence per failed check: what happened and what to change."""
+        out = []
+        for name in self.failed_checks:
+            if name == "reach":
+                idx = self.unreachable_indices
+                out.append(
+                    f"reach: {len(idx)} of {self.n_poses} poses are out of the arm's reach "
+                    f"(first at pose {idx[0]}, {list(self.unreachable_positions[0])}); choose "
+                    "another region, move the workpiece or use the linear track"
+                    if idx
+                    else "reach: a pose is out of the arm's reach"
+                )
+            elif name == "collision":
+                first = next((c for c in self.collisions if c.kind == "robot_environment"), None)
+                where = f" (first: {first.what} at t = {first.time_s:.2f} s)" if first else ""
+                out.append(
+                    f"collision: the robot touched the table or workpiece in "
+                    f"{self.n_collision_steps} recorded steps{where}"
+                )
+            elif name == "excluded_region":
+                first = next((c for c in self.collisions if c.kind == "excluded_region"), None)
+                where = f": {first.what} at pose {first.pose_index}" if first else ""
+                out.append(f"excluded_region: the pad touched an excluded region{where}")
+            else:
+                out.append(
+                    f"joint_speed: joint A{self.joint_speed_worst_joint} moved "
+                    f"{self.joint_speed_max_fraction:.1f} x its datasheet speed limit at the feed "
+                    f"{self.feed_m_s:g} m/s; lower the feed"
+                )
+        return tuple(out)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe dict (lists, floats, ints, strings, bools; NaN as None), with ``ok``,
+        ``failed_checks`` and ``failure_reasons``."""
+
+        def clean(v: Any) -> Any:
+            if isinstance(v, dict):
+                return {k: clean(x) for k, x in v.items()}
+            if isinstance(v, list | tuple):
+                return [clean(x) for x in v]
+            if isinstance(v, bool | np.bool_):
+                return bool(v)
+            if isinstance(v, int | np.integer):
+                return int(v)
+            if isinstance(v, float | np.floating):
+                return None if not math.isfinite(float(v)) else float(v)
+            return v
+
+        out = clean(asdict(self))
+        out["ok"] = self.ok
+        out["failed_checks"] = list(self.failed_checks)
+        out["failure_reasons"] = list(self.failure_reasons)
+        return out
