@@ -210,9 +210,9 @@ def _placement_failure(
         f"{workpiece.name!r} with the {tool.name} tool and {min_margin_m} m margin, on a fixed "
         f"base or on a linear track along x: at the best layout (shoulder at "
         f"{np.round(shoulder, 3).tolist()}) {'; '.join(parts)}. To change: {region_hint}, "
-        "move the workpiece nearer the table's front edge (−y, the robot's side) or turn it so "
-        "the region faces the robot, or pass base_pose explicitly (a BasePose with track_m "
-        "for a linear track)"
+        "move or turn the workpiece so the region lies nearer its front edge (−y, where the "
+        "robot stands) and faces the robot, or pass base_pose explicitly (a BasePose with "
+        "track_m for a linear track)"
     )
 
 

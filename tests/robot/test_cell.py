@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+import re
+
 import mujoco
 import numpy as np
 import pytest
@@ -93,10 +96,77 @@ def test_base_pose_accepts_a_tuple_and_rejects_bad_ones():
 
 
 def test_a_base_out_of_reach_is_an_error_that_says_so():
-    with pytest.raises(robot.RobotError, match="cannot reach the pad pose above the target centre"):
+    with pytest.raises(
+        robot.RobotError, match="cannot reach the pad pose above the target centre"
+    ) as e:
         robot.build_cell(workpieces.get("chair"), base_pose=(3.0, 3.0, 0.0))
+    msg = str(e.value)
+    # how far: the seat centre (~(0.11, 0, 0.2)) is ~4.2 m from a shoulder at (3, 3, 0.36)
+    far = float(re.search(r"its wrist would be ([0-9.]+) m beyond the arm's 0\.82 m reach", msg)[1])
+    assert 3.0 < far < 3.6
+    # and what the user can change
+    for hint in (
+        "move the base_pose or the workpiece closer",
+        "linear track",
+        "seat, seat_area",
+        "base_pose=None",
+    ):
+        assert hint in msg
 
 
-def test_not_a_workpiece_is_rejected():
-    with pytest.raises(robot.RobotError, match=r"workpiece must be a workpieces\.Workpiece"):
+def test_a_workpiece_no_layout_reaches_names_the_target_how_far_and_what_to_change():
+    # a 0.6 x 2.4 m slab: even on the linear track (x), its far edge stays out of reach in y
+    g = np.mgrid[-0.3:0.3:0.02, -1.2:1.2:0.02].reshape(2, -1).T
+    pts = np.column_stack([g, np.full(len(g), 0.05)])
+    slab = workpieces.UserWorkpiece("deep_slab", pts, np.full(len(pts), "target"))
+    with pytest.raises(
+        robot.RobotError, match="no robot placement reaches every point of 'target'"
+    ) as e:
+        robot.build_cell(slab)
+    msg = str(e.value)
+    short = float(
+        re.search(r"'target' reaches ([0-9.]+) m beyond the arm's 0\.78 m working reach", msg)[1]
+    )
+    # the base stands >= 0.21 m in front of the near edge (y = -1.2), the far edge is y = 1.18:
+    # >= 2.59 m away in y, against a working reach of 0.82 - 0.04 m
+    assert short >= 2.59 - 0.78 - 0.01
+    assert (
+        "choose a smaller region" in msg
+        and "move or turn the workpiece" in msg
+        and "track_m" in msg
+    )
+
+
+def test_the_cell_is_placed_and_homed_for_the_target_it_is_given():
+    wp = workpieces.get("test_object")
+    cell = robot.build_cell(wp, target="flat_top")
+    pad = cell.data.site_xpos[cell.ids.pad_site]
+    # home hovers 8 cm above the flat top's centre (the block's top, centre (-0.07, -0.065, 0.10))
+    np.testing.assert_allclose(pad, [-0.07, -0.065, 0.18], atol=0.01)
+    with pytest.raises(
+        robot.RobotError,
+        match=r"unknown target region 'seat' of workpiece 'test_object'; known targets: flat_top, slope",
+    ):
+        robot.build_cell(wp, target="seat")
+
+
+def test_not_a_workpiece_is_rejected_naming_what_it_lacks():
+    with pytest.raises(
+        robot.RobotError,
+        match=r"workpiece must be a workpieces\.WorkpieceLike .*got str, which lacks name, size_m, parts",
+    ):
         robot.build_cell("chair")
+
+
+def test_a_part_type_the_cell_cannot_build_is_named():
+    from robot.workpiece_mjcf import part_xml
+
+    @dataclasses.dataclass(frozen=True)
+    class Torus:
+        name: str = "ring"
+
+    with pytest.raises(
+        robot.RobotError,
+        match=r"part 'ring' has unsupported type Torus; the cell supports BoxPart, HeightFieldPart, SphereCapPart",
+    ):
+        part_xml(Torus(), 0)  # type: ignore[arg-type]

@@ -62,6 +62,7 @@ def test_the_executed_chair_path_covers_the_target(chair_report, chair_path):
 def test_the_report_is_json_safe(chair_report):
     d = json.loads(json.dumps(chair_report.to_dict()))
     assert d["reachable"] is True and d["ok"] is True
+    assert d["failed_checks"] == [] and d["failure_reasons"] == [] and d["tool"] == "orbital125"
     assert d["force_commanded_n"] == 10.0
     assert d["sim_time_s"] > 0 and d["wall_time_s"] > 0
 
@@ -85,6 +86,8 @@ def test_on_the_box_the_planned_path_keeps_off_the_protectors(box_cell):
 def test_a_path_over_a_protector_is_reported_with_where(box_cell):
     r = robot.validate(box_cell, _box_corner_path(keep_out=False), feed_m_s=0.15)
     assert r.excluded_contact and not r.ok
+    assert r.failed_checks == ("collision", "excluded_region")
+    assert [x.split(":")[0] for x in r.failure_reasons] == list(r.failed_checks)
     hits = [c for c in r.collisions if c.kind == "excluded_region"]
     assert hits and all("protectors" in c.what for c in hits)
     protectors = np.array([[0.75, 0.175], [0.75, -0.175]])
@@ -97,6 +100,22 @@ def test_a_path_over_a_protector_is_reported_with_where(box_cell):
     assert all(c.what.startswith("sander_geom–wp_") and "protector" in c.what for c in env)
     for c in env:
         assert np.min(np.abs(protectors - np.array(c.position[:2])).max(axis=1)) <= 0.05 + 1e-3
+
+
+def test_a_feed_too_fast_for_the_joints_fails_the_joint_speed_check(chair_cell, chair_path):
+    # 10 m/s along the seat raster: the joints would have to turn several times faster than
+    # the iiwa's datasheet speeds (75-135 deg/s), so the report is not ok and names the check.
+    piece = _sub(chair_path, slice(0, 40))
+    r = robot.validate(chair_cell, piece, feed_m_s=10.0)
+    assert r.joint_speed_max_fraction > 1.0 and 1 <= r.joint_speed_worst_joint <= 7
+    assert not r.ok and "joint_speed" in r.failed_checks
+    assert set(r.failed_checks) <= set(robot.CHECKS)
+    reason = r.failure_reasons[r.failed_checks.index("joint_speed")]
+    assert f"joint A{r.joint_speed_worst_joint} moved" in reason and "lower the feed" in reason
+    d = json.loads(json.dumps(r.to_dict()))
+    assert d["ok"] is False and "joint_speed" in d["failed_checks"]
+    # the same piece at the path's own feed (50 mm/s) passes every check
+    assert robot.validate(chair_cell, piece).failed_checks == ()
 
 
 def _sub(path, sl):
@@ -115,6 +134,8 @@ def test_a_pose_put_out_of_reach_is_reported_with_its_index(chair_cell, chair_pa
     far = dataclasses.replace(piece, positions=pos)
     r = robot.validate(chair_cell, far, feed_m_s=0.5)
     assert not r.reachable and not r.ok
+    assert r.failed_checks[0] == "reach"
+    assert "1 of 10 poses are out of the arm's reach (first at pose 6" in r.failure_reasons[0]
     assert r.unreachable_indices == (6,)
     np.testing.assert_allclose(r.unreachable_positions[0], pos[6])
 
