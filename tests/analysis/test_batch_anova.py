@@ -73,6 +73,17 @@ def test_options_alpha_and_hf_threshold_are_applied_as_rm_anova_applies_them():
     assert counts["HF"] >= 5 and counts["GG"] >= 5, counts
 
 
+def test_an_hf_epsilon_above_one_is_reported_uncapped_and_applied_capped_at_one():
+    # spherical data and alpha 0.99: Mauchly "rejects" nearly always, ε_GG is high, ε_HF > 1
+    y = heterogeneous(np.random.default_rng(21), 40, 12, 4, spread=0.0)
+    counts = assert_matches_rm_anova(y, alpha=0.99)
+    batch = batch_rm_anova(y, alpha=0.99)
+    capped = (batch.correction == "HF") & (batch.eps_hf > 1)
+    assert capped.sum() >= 5, counts
+    np.testing.assert_array_equal(batch.df1_corr[capped], batch.df1[capped])
+    np.testing.assert_array_equal(batch.p_corr[capped], batch.p[capped])
+
+
 @pytest.mark.parametrize("n", [2, 3, 4])
 @pytest.mark.parametrize("hf_threshold", [0.75, 0.2])
 def test_fewer_participants_than_conditions_leave_mauchly_undefined_as_rm_anova_does(
