@@ -12,7 +12,7 @@ Timed in the same run on the same arrays:
   * pingouin: `pingouin.rm_anova(correction=True)` called per replicate analysis;
   * surfstudy per replicate: `analysis.rm_anova` (and `+ analysis.posthoc`) per analysis.
 The per-replicate baselines are timed on `--sample` analyses (long tables built beforehand, not
-timed) and scaled to the full count, since 29,000 pingouin calls take ~10 min on this machine;
+timed) and scaled to the full count, since 29,000 pingouin calls take 15–30 min on this machine;
 the scaled figure is labelled as such. Ratios are per analysis: baseline / batch (> 1: faster).
 """
 
@@ -122,20 +122,21 @@ def main() -> None:
         f"per-replicate baselines timed on {sample} analyses and scaled to {total}"
     )
     print(f"{'path':<52}{'total s':>10}{'ms/analysis':>13}{'batch speed-up':>16}")
+    scaled = " (scaled)" if sample < total else ""
     per_batch_anova = t_batch_anova / total
     per_batch_full = t_batch_full / total
     rows = [
         ("batch_rm_anova (vectorised ANOVA)", t_batch_anova, per_batch_anova, None),
-        ("pingouin.rm_anova per replicate (scaled)", t_pg * total, t_pg, t_pg / per_batch_anova),
+        (f"pingouin.rm_anova per replicate{scaled}", t_pg * total, t_pg, t_pg / per_batch_anova),
         (
-            "analysis.rm_anova per replicate (scaled)",
+            f"analysis.rm_anova per replicate{scaled}",
             t_ours * total,
             t_ours,
             t_ours / per_batch_anova,
         ),
         ("batch ANOVA + post-hoc + verdict", t_batch_full, per_batch_full, None),
         (
-            "analysis.rm_anova + posthoc per replicate (scaled)",
+            f"analysis.rm_anova + posthoc per replicate{scaled}",
             t_ours_full * total,
             t_ours_full,
             t_ours_full / per_batch_full,
