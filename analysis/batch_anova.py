@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 from scipy import stats
 
 from analysis.anova import ANOVA_COLUMNS
@@ -103,6 +104,14 @@ class BatchAnova:
     def row(self, r: int) -> dict[str, object]:
         """Replicate `r` as one `rm_anova` row (keys `ANOVA_COLUMNS` without `source`)."""
         return {c: getattr(self, c)[r].item() for c in ANOVA_COLUMNS if c != "source"}
+
+    def to_frame(self, source: str = "condition") -> pd.DataFrame:
+        """One row per replicate: `replicate`, then `rm_anova`'s columns (`source` = the factor
+        name), then `defined`."""
+        columns: dict[str, object] = {"replicate": np.arange(self.n_replicates), "source": source}
+        columns.update({c: getattr(self, c) for c in ANOVA_COLUMNS if c != "source"})
+        columns["defined"] = self.defined
+        return pd.DataFrame(columns)
 
 
 def _sphericity(z: np.ndarray, n_cells: int) -> dict[str, np.ndarray]:

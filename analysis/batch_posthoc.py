@@ -8,14 +8,16 @@ replicate.
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import pandas as pd
 from scipy import stats
 
 from analysis.batch_anova import replicate_array
 from analysis.errors import AnalysisError
-from analysis.posthoc import PADJUST_METHODS, pairs
+from analysis.posthoc import PADJUST_METHODS, POSTHOC_COLUMNS, pairs
 
 __all__ = ["BatchPosthoc", "batch_adjust_p", "batch_posthoc"]
 
@@ -74,6 +76,28 @@ class BatchPosthoc:
     @property
     def mean_b(self) -> np.ndarray:
         return self.means[:, self.j]
+
+    def to_frame(self, conditions: Sequence[Hashable]) -> pd.DataFrame:
+        """Long table: `replicate`, then `posthoc`'s columns, one row per replicate and pair
+        (pairs in `posthoc`'s order); `conditions` names the k columns of the values."""
+        labels = np.asarray(list(conditions), dtype=object)
+        k = self.means.shape[1]
+        if labels.shape != (k,):
+            raise AnalysisError(
+                f"conditions must name the {k} conditions; got {list(conditions)!r}"
+            )
+        r, m = self.diff.shape
+        columns = {
+            "replicate": np.repeat(np.arange(r), m),
+            "A": np.tile(labels[self.i], r),
+            "B": np.tile(labels[self.j], r),
+            "mean_A": self.mean_a.ravel(),
+            "mean_B": self.mean_b.ravel(),
+            "df": self.df,
+        }
+        for c in ("diff", "ci_low", "ci_high", "t", "p_unc", "p_adj", "dz"):
+            columns[c] = getattr(self, c).ravel()
+        return pd.DataFrame(columns, columns=["replicate", *POSTHOC_COLUMNS])
 
 
 def batch_posthoc(y: object, *, padjust: str = "bonf") -> BatchPosthoc:

@@ -180,3 +180,17 @@ def test_non_finite_values_are_rejected_with_their_position(bad):
 def test_bad_options_are_rejected_as_rm_anova_rejects_them(options, message):
     with pytest.raises(AnalysisError, match=message):
         batch_rm_anova(np.ones((2, 5, 3)), **options)
+
+
+def test_the_table_of_a_batch_stacks_the_rm_anova_tables_of_its_replicates():
+    y = heterogeneous(np.random.default_rng(22), 5, 10, 4)
+    table = batch_rm_anova(y).to_frame()
+    assert table.columns.tolist() == ["replicate", *ANOVA_COLUMNS, "defined"]
+    reference = pd.concat(
+        [rm_anova(long_table(y[r]), "value", "condition", "participant") for r in range(5)],
+        ignore_index=True,
+    )
+    pd.testing.assert_frame_equal(
+        table[ANOVA_COLUMNS], reference, check_exact=False, rtol=RTOL, check_dtype=False
+    )
+    assert table["replicate"].tolist() == list(range(5)) and table["defined"].all()

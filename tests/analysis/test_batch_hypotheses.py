@@ -100,7 +100,7 @@ def reference_inputs(y: np.ndarray, *, alpha: float = 0.05) -> dict[str, object]
 
 
 def reference_verdicts(h: Hypothesis, inputs: list[dict[str, object]]) -> np.ndarray:
-    return np.array([evaluate_hypothesis(h, **kw).confirmed for kw in inputs])  # type: ignore[arg-type]
+    return np.array([evaluate_hypothesis(h, **kw).confirmed for kw in inputs])
 
 
 def replicates(seed: int, r: int, n: int) -> np.ndarray:

@@ -9,11 +9,11 @@ from statsmodels.stats.multitest import multipletests
 
 from analysis.batch_posthoc import batch_adjust_p, batch_posthoc
 from analysis.errors import AnalysisError, DataError
-from analysis.posthoc import posthoc
+from analysis.posthoc import POSTHOC_COLUMNS, posthoc
 
 RTOL = 1e-10
 # statsmodels' Holm calls gc.collect() on every call (~0.1 s each here): fewer replicates for it
-REPLICATES = {"bonf": 60, "holm": 12, "none": 60}
+REPLICATES = {"bonf": 60, "holm": 6, "none": 60}
 PAIR_FIELDS = ["diff", "ci_low", "ci_high", "t", "p_unc", "p_adj", "dz"]
 
 
@@ -81,7 +81,7 @@ def test_adjusted_p_values_equal_statsmodels_per_row_with_ties_and_nan(padjust, 
     rng = np.random.default_rng(34)
     p = rng.uniform(0.0, 0.3, size=(REPLICATES[padjust], 10))
     p[::3, 2] = p[::3, 5]  # ties
-    p[::7, 4] = np.nan
+    p[::4, 4] = np.nan
     got = batch_adjust_p(p, padjust)
     for r in range(p.shape[0]):
         ref = multipletests(p[r], method=method)[1]
@@ -110,3 +110,20 @@ def test_bad_values_are_rejected_as_by_the_batch_anova():
         batch_posthoc(y)
     with pytest.raises(DataError, match=r"got shape \(4, 3\)"):
         batch_posthoc(np.zeros((4, 3)))
+
+
+def test_the_table_of_a_batch_stacks_the_posthoc_tables_of_its_replicates():
+    y = np.random.default_rng(36).normal(size=(4, 7, 4))
+    labels = ["C0", "C1", "C2", "C3"]
+    table = batch_posthoc(y).to_frame(labels)
+    assert table.columns.tolist() == ["replicate", *POSTHOC_COLUMNS]
+    reference = pd.concat(
+        [posthoc(long_table(y[r]), "value", "condition", "participant") for r in range(4)],
+        ignore_index=True,
+    )
+    pd.testing.assert_frame_equal(
+        table[POSTHOC_COLUMNS], reference, check_exact=False, rtol=RTOL, check_dtype=False
+    )
+    assert table["replicate"].tolist() == np.repeat(np.arange(4), 6).tolist()
+    with pytest.raises(AnalysisError, match=r"conditions must name the 4 conditions"):
+        batch_posthoc(y).to_frame(labels[:3])
