@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import gc
+from collections.abc import Iterator
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -12,8 +15,18 @@ from analysis.errors import AnalysisError, DataError
 from analysis.posthoc import POSTHOC_COLUMNS, posthoc
 
 RTOL = 1e-10
-# statsmodels' Holm calls gc.collect() on every call (~0.1 s each here): fewer replicates for it
-REPLICATES = {"bonf": 60, "holm": 6, "none": 60}
+REPLICATES = {"bonf": 60, "holm": 30, "none": 60}
+
+
+@pytest.fixture(autouse=True)
+def frozen_heap() -> Iterator[None]:
+    """statsmodels' Holm (the reference here) runs gc.collect() on every call, 0.1-0.5 s in a
+    test process; with the heap that exists before the test frozen it takes microseconds."""
+    gc.freeze()
+    yield
+    gc.unfreeze()
+
+
 PAIR_FIELDS = ["diff", "ci_low", "ci_high", "t", "p_unc", "p_adj", "dz"]
 
 
@@ -79,9 +92,9 @@ def test_two_conditions_give_one_pair():
 @pytest.mark.parametrize(("padjust", "method"), [("bonf", "bonferroni"), ("holm", "holm")])
 def test_adjusted_p_values_equal_statsmodels_per_row_with_ties_and_nan(padjust, method):
     rng = np.random.default_rng(34)
-    p = rng.uniform(0.0, 0.3, size=(REPLICATES[padjust], 10))
+    p = rng.uniform(0.0, 0.3, size=(4 * REPLICATES[padjust], 10))
     p[::3, 2] = p[::3, 5]  # ties
-    p[::4, 4] = np.nan
+    p[::7, 4] = np.nan
     got = batch_adjust_p(p, padjust)
     for r in range(p.shape[0]):
         ref = multipletests(p[r], method=method)[1]
