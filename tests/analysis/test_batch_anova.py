@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import warnings
 from collections import Counter
 
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 
 from analysis.anova import ANOVA_COLUMNS, rm_anova
 from analysis.batch_anova import batch_rm_anova
@@ -194,3 +196,35 @@ def test_the_table_of_a_batch_stacks_the_rm_anova_tables_of_its_replicates():
         table[ANOVA_COLUMNS], reference, check_exact=False, rtol=RTOL, check_dtype=False
     )
     assert table["replicate"].tolist() == list(range(5)) and table["defined"].all()
+
+
+def test_f_mauchly_and_gg_correction_agree_with_pingouin_an_independent_implementation():
+    pg = pytest.importorskip("pingouin")
+    y = heterogeneous(np.random.default_rng(23), 8, 15, 5)
+    batch = batch_rm_anova(y)
+    for r in range(y.shape[0]):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # pingouin's pandas deprecation warnings
+            ref = pg.rm_anova(
+                data=long_table(y[r]),
+                dv="value",
+                within="condition",
+                subject="participant",
+                correction=True,
+                effsize="ng2",
+            ).iloc[0]
+        got = batch.row(r)
+        pairs = [
+            ("F", "F"),
+            ("p", "p_unc"),
+            ("W", "W_spher"),
+            ("mauchly_p", "p_spher"),
+            ("eps_gg", "eps"),
+            ("ng2", "ng2"),
+        ]
+        for ours, theirs in pairs:
+            np.testing.assert_allclose(got[ours], ref[theirs], rtol=1e-9, err_msg=f"{r} {ours}")
+        gg_p = stats.f.sf(got["F"], 4 * got["eps_gg"], 56 * got["eps_gg"])
+        np.testing.assert_allclose(gg_p, ref["p_GG_corr"], rtol=1e-9)
+        if got["correction"] == "GG":
+            assert got["p_corr"] == pytest.approx(ref["p_GG_corr"], rel=1e-9)
