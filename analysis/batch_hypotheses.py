@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
 import numpy as np
+import pandas as pd
 from scipy import stats
 
 from analysis.batch_anova import BatchAnova, batch_rm_anova, replicate_array
@@ -29,6 +30,7 @@ __all__ = [
     "batch_confirmed",
     "batch_verdicts",
     "power_estimate",
+    "power_table",
 ]
 
 
@@ -175,3 +177,36 @@ def power_estimate(
     k, n = int(arr.sum()), int(arr.size)
     ci = stats.binomtest(k, n).proportion_ci(confidence_level=float(confidence), method=method)
     return PowerEstimate(k / n, float(ci.low), float(ci.high))
+
+
+def power_table(
+    hypotheses: Sequence[Hypothesis],
+    verdicts: object,
+    *,
+    confidence: float = 0.95,
+    method: Literal["wilson", "exact"] = "wilson",
+) -> pd.DataFrame:
+    """One row per hypothesis: id, measure, condition, claim, replicates, confirmed, power,
+    ci_low, ci_high, from the (H, R) `verdicts` of `batch_verdicts`."""
+    table = np.asarray(verdicts)
+    if table.ndim != 2 or table.shape[0] != len(hypotheses):
+        raise AnalysisError(
+            f"verdicts must have shape ({len(hypotheses)}, replicates), one row per "
+            f"hypothesis; got shape {table.shape}"
+        )
+    rows = []
+    for h, row in zip(hypotheses, table):
+        est = power_estimate(row, confidence=confidence, method=method)
+        rows.append(
+            {
+                "id": h.id,
+                "measure": h.measure,
+                "condition": h.condition,
+                "claim": h.claim,
+                "replicates": int(row.size),
+                "confirmed": int(row.sum()),
+                **est._asdict(),
+            }
+        )
+    columns = ["id", "measure", "condition", "claim", "replicates", "confirmed"]
+    return pd.DataFrame(rows, columns=[*columns, *PowerEstimate._fields])

@@ -14,6 +14,7 @@ from analysis.batch_hypotheses import (
     batch_confirmed,
     batch_verdicts,
     power_estimate,
+    power_table,
 )
 from analysis.descriptives import descriptives
 from analysis.errors import AnalysisError, DataError
@@ -214,3 +215,25 @@ def test_power_with_the_exact_clopper_pearson_interval_matches_statsmodels(k, n)
 def test_bad_verdicts_and_options_are_rejected(confirmed, options, message):
     with pytest.raises(AnalysisError, match=message):
         power_estimate(confirmed, **options)
+
+
+def test_the_power_table_has_one_row_per_hypothesis_with_its_estimate():
+    verdicts = np.array([[True, False, True, True], [False, False, False, False]])
+    hs = HYPOTHESES[:2]
+    table = power_table(hs, verdicts)
+    assert table.columns.tolist() == [
+        "id",
+        "measure",
+        "condition",
+        "claim",
+        "replicates",
+        "confirmed",
+        "power",
+        "ci_low",
+        "ci_high",
+    ]
+    assert table["id"].tolist() == ["lowest", "highest"]
+    assert table["confirmed"].tolist() == [3, 0] and table["replicates"].tolist() == [4, 4]
+    assert tuple(table.iloc[0][["power", "ci_low", "ci_high"]]) == power_estimate(verdicts[0])
+    with pytest.raises(AnalysisError, match=r"verdicts must have shape \(2, replicates\)"):
+        power_table(hs, verdicts[:1])
