@@ -103,6 +103,8 @@ class BatchPosthoc:
 def batch_posthoc(y: object, *, padjust: str = "bonf") -> BatchPosthoc:
     """Paired t-tests of every pair of the k conditions for each replicate of `y` (R, n, k).
 
+    Pairs follow the columns of `y`: give them in the order `posthoc` sorts the labels
+    (sorted, or a categorical's order) to get its rows and signs exactly.
     Per replicate and pair: diff = mean of y[:, i] − y[:, j], its 95% CI, t = diff / (SD/√n),
     df = n − 1, two-sided p_unc, p_adj adjusted over the replicate's m pairs (`padjust` "bonf",
     "holm" or "none"), dz = diff / SD. A zero SD of the differences gives t = ±inf (p = 0) or
