@@ -10,6 +10,9 @@ points come from a file and the crop from an optional box.
 
 from __future__ import annotations
 
+import math
+import os
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,20 +26,165 @@ import segmentation
 import workpieces
 from interfaces.task import CropEdit, TaskConfig, TaskError, TaskModel
 
-__all__ = ["PipelineResult", "demonstration_strokes", "iou", "run_pipeline", "simulated_crop"]
+__all__ = [
+    "PipelineResult",
+    "PipelineSummary",
+    "check_out_dir",
+    "demonstration_strokes",
+    "failed_checks",
+    "iou",
+    "run_pipeline",
+    "simulated_crop",
+]
 
 #: a Poisson vertex counts as "on the target" within this distance of the true surface (m);
 #: the reconstruction deviates from the data by about the sensor noise.
 CROP_TOLERANCE_M = 0.01
 
+#: what the pipeline works on: a built-in workpiece or a user's labelled cloud
+AnyWorkpiece = workpieces.Workpiece | workpieces.UserWorkpiece
+
+
+def failed_checks(report: robot.ValidationReport) -> tuple[str, ...]:
+    """Names of the checks behind ``report.ok`` that failed, in the order ``ok`` tests them.
+
+    reachable (every pose has an IK solution), collision (nothing but the pad touches),
+    excluded_contact (the pad stays off excluded regions), joint_speed (every joint within its
+    datasheet speed).
+    """
+    # TODO(lead): return report.failed_checks once robot.ValidationReport has it (robot branch).
+    checks = {
+        "reachable": report.reachable,
+        "collision": not report.collision,
+        "excluded_contact": not report.excluded_contact,
+        "joint_speed": report.joint_speed_max_fraction <= 1.0,
+    }
+    return tuple(name for name, passed in checks.items() if not passed)
+
+
+def _measure(value: float | None) -> float | None:
+    """A figure as a float, or None when it does not apply (NaN, inf, missing)."""
+    if value is None or not math.isfinite(float(value)):
+        return None
+    return float(value)
+
+
+@dataclass(frozen=True)
+class PipelineSummary:
+    """The figures of one pipeline run; `to_dict` is what result.json holds.
+
+    A measure that does not apply to the run is None and left out of `to_dict` and `line`
+    (no IoU without ground truth, no demonstration time for sampled contacts).
+    """
+
+    points: int
+    """Object points segmented (N)."""
+    tool: str
+    """Name of the finishing tool (`workpieces.TOOLS`)."""
+    contact_source: str
+    """Where the contact points came from: "sampled", "demonstration" or "file"."""
+    contact_points: int
+    model: str | None
+    """Name of the fitted primitive (None when none fits)."""
+    score: float
+    """Score of eq. (1) of the accepted model."""
+    surface_area_m2: float
+    """Area of the edited (cropped) surface."""
+    path_length_m: float
+    coverage: float | None
+    """Share of the target the pad covered in simulation."""
+    off_target_area_m2: float | None
+    force_mean_n: float | None
+    reachable: bool
+    collision: bool
+    excluded_contact: bool
+    ok: bool
+    """The validation passed (`robot.ValidationReport.ok`)."""
+    failed_checks: tuple[str, ...]
+    """Names of the failed validation checks (`failed_checks`); empty when ok."""
+    sim_time_s: float
+    wall_time_s: float
+    validation: dict[str, Any] = field(repr=False)
+    """The full validation report (`robot.ValidationReport.to_dict()`)."""
+    workpiece: str | None = None
+    region: str | None = None
+    sensor: str | None = None
+    cloud: str | None = None
+    units: str | None = None
+    """Unit the cloud file was read in ("m", "cm", "mm"); None for a built-in workpiece."""
+    iou: float | None = None
+    """IoU of the object inliers with the true target (needs ground truth or labels)."""
+    iou_smooth_surface: float | None = None
+    """IoU with the whole smooth surface the target lies on (when that is larger)."""
+    iou_after_crop: float | None = None
+    demonstration_sim_time_s: float | None = None
+    image: str | None = None
+    """Path of cell.png when rendered."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe dict for result.json; measures that do not apply are left out."""
+        out: dict[str, Any] = {}
+        for name in self.__dataclass_fields__:
+            value = getattr(self, name)
+            if value is None:
+                continue
+            out[name] = list(value) if isinstance(value, tuple) else value
+        return out
+
+    def line(self) -> str:
+        """The one-line summary the commands print; measures that do not apply are left out."""
+        parts = [f"model {self.model or 'none'}"]
+        if self.iou is not None:
+            more = [
+                f"{what} {value:.3f}"
+                for what, value in (
+                    ("smooth surface", self.iou_smooth_surface),
+                    ("after crop", self.iou_after_crop),
+                )
+                if value is not None
+            ]
+            parts.append(f"IoU {self.iou:.3f}" + (f" ({', '.join(more)})" if more else ""))
+        parts.append(f"path {self.path_length_m:.2f} m")
+        if self.coverage is not None:
+            parts.append(f"coverage {self.coverage:.3f}")
+        if self.off_target_area_m2 is not None:
+            parts.append(f"off-target {self.off_target_area_m2:.4f} m²")
+        if self.force_mean_n is not None:
+            parts.append(f"force {self.force_mean_n:.1f} N")
+        parts.append(f"reachable {self.reachable}")
+        parts.append(
+            "validation ok" if self.ok else "validation FAILED: " + ", ".join(self.failed_checks)
+        )
+        parts.append(f"sim {self.sim_time_s:.1f} s in {self.wall_time_s:.1f} s wall")
+        return "  ".join(parts)
+
 
 @dataclass(frozen=True)
 class PipelineResult:
-    """What `run_pipeline` produced; `summary` is what `result.json` holds."""
+    """What `run_pipeline` produced: the summary, the task model and the contacts used."""
 
-    summary: dict[str, Any]
+    summary: PipelineSummary
     task: TaskModel = field(repr=False)
     contacts: NDArray[np.float64] = field(repr=False)
+
+
+def check_out_dir(out_dir: str | os.PathLike[str]) -> Path:
+    """Make sure ``out_dir`` is (or can be made) a writable folder; returns it as a Path.
+
+    Called before any work, so a wrong ``--out`` fails in a second, not after the simulation.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise TaskError(f"output folder {str(out)!r} is an existing file; give a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as err:
+        raise TaskError(
+            f"output folder {str(out)!r} cannot be written: {err.strerror or err}"
+        ) from None
+    return out
 
 
 def iou(mask: NDArray[np.bool_], truth: NDArray[np.bool_]) -> float:
@@ -45,7 +193,7 @@ def iou(mask: NDArray[np.bool_], truth: NDArray[np.bool_]) -> float:
     return float(np.count_nonzero(mask & truth) / union) if union else 0.0
 
 
-def simulated_crop(task: TaskModel, wp: Any, target: str) -> CropEdit | None:
+def simulated_crop(task: TaskModel, wp: AnyWorkpiece, target: str) -> CropEdit | None:
     """The edit a participant makes: remove every surface vertex that is not on the target."""
     vertices = task.surface.vertices
     on_target = wp.region_mask(vertices, target, tol_m=CROP_TOLERANCE_M)
@@ -56,7 +204,7 @@ def simulated_crop(task: TaskModel, wp: Any, target: str) -> CropEdit | None:
 
 
 def demonstration_strokes(
-    wp: Any, target: str, *, n_strokes: int = 3, seed: int = 0, press_force_n: float = 10.0
+    wp: AnyWorkpiece, target: str, *, n_strokes: int = 3, seed: int = 0, press_force_n: float = 10.0
 ) -> list[robot.Stroke]:
     """Hand-guided strokes a person would make: parallel sweeps across the target region.
 
@@ -93,20 +241,21 @@ class _Scene:
 
     points: NDArray[np.float64]
     target: str
-    workpiece: Any = None
+    workpiece: AnyWorkpiece | None = None
     truth: NDArray[np.bool_] | None = None
     smooth_truth: NDArray[np.bool_] | None = None
-    info: dict[str, Any] = field(default_factory=dict)
+    info: dict[str, str] = field(default_factory=dict)
 
 
-def _builtin_scene(name: str, region: str | None, sensor: str, seed: int) -> _Scene:
-    wp = workpieces.get(name)
+def _builtin_scene(wp: workpieces.Workpiece, region: str | None, sensor: str, seed: int) -> _Scene:
     target = region or wp.default_target
     if target not in wp.targets:
         raise TaskError(
             f"unknown target region {target!r} of workpiece {wp.name!r}; "
             f"known targets: {', '.join(wp.targets)}"
         )
+    if sensor not in workpieces.SENSORS:
+        raise TaskError(f"unknown sensor {sensor!r}; known: {', '.join(workpieces.SENSORS)}")
     scan = wp.scan(sensor, seed=seed)
     smooth = wp.smooth_surface(target)
     return _Scene(
@@ -120,12 +269,24 @@ def _builtin_scene(name: str, region: str | None, sensor: str, seed: int) -> _Sc
 
 
 def _cloud_scene(
-    cloud: str | Path, labels: str | Path | None, polygon: str | Path | None
+    cloud: str | Path, labels: str | Path | None, polygon: str | Path | None, units: str
 ) -> _Scene:
-    info = {"cloud": str(cloud)}
+    """A user's cloud read in ``units``, refused unless it can be a table-top workpiece."""
+    if labels is not None and polygon is not None:
+        raise TaskError("give one of labels (--labels) or a polygon (--polygon), not both")
+    scale = segmentation.unit_scale(units)
+    points = segmentation.load_point_cloud(cloud) * scale
+    segmentation.check_table_top(points, units=units, what=f"the cloud {str(cloud)!r}")
+    info = {"cloud": str(cloud), "units": units}
     if labels is None and polygon is None:
-        return _Scene(segmentation.load_point_cloud(cloud), "target", info=info)
-    wp = workpieces.from_files(cloud, labels=labels, polygon=polygon)
+        return _Scene(points, "target", info=info)
+    if polygon is not None:
+        vertices = segmentation.load_point_cloud(polygon) * scale
+        wp = workpieces.from_files(cloud, labels=workpieces.polygon_labels(points, vertices))
+    else:
+        wp = workpieces.from_files(cloud, labels=labels)
+    if scale != 1.0:
+        wp = workpieces.UserWorkpiece(wp.name, wp.points * scale, wp.point_labels, wp.normals)
     truth = wp.point_labels == "target"
     return _Scene(wp.points, wp.default_target, workpiece=wp, truth=truth, info=info)
 
@@ -140,11 +301,17 @@ def _user_workpiece(task: TaskModel, name: str) -> workpieces.UserWorkpiece:
     return workpieces.UserWorkpiece(name, task.object_points, labels)
 
 
+def _build_cell(wp: AnyWorkpiece, config: TaskConfig) -> robot.WorkCell:
+    # TODO(lead): robot.build_cell(wp, seed=config.seed, tool=config.tool) once robot has tool=.
+    return robot.build_cell(wp, seed=config.seed)
+
+
 def run_pipeline(
     *,
     workpiece: str | None = None,
     region: str | None = None,
     cloud: str | Path | None = None,
+    units: str = "m",
     labels: str | Path | None = None,
     polygon: str | Path | None = None,
     contacts: NDArray[np.float64] | None = None,
@@ -165,45 +332,63 @@ def run_pipeline(
     per-point ``labels`` or a ``polygon`` giving the target, which then drives the crop and the
     IoU; otherwise ``crop_box`` keeps what is inside it, and the robot cell is built from the
     cloud with the edited surface as the target).
+
+    ``units`` ("m", "cm", "mm") is the unit of the files read (cloud, polygon); arrays passed
+    in (``contacts``, ``crop_box``) are metres. A cloud that cannot be a table-top workpiece
+    (1 cm to 5 m), contacts far outside the cloud, or an unwritable ``out_dir`` are refused
+    before any work. Without ``config`` the workpiece's default tool is used. A failed
+    validation is not an error: the summary says ``ok`` False and names the failed checks.
     """
     wall0 = time.perf_counter()
-    config = config or TaskConfig()
     if (workpiece is None) == (cloud is None):
         raise TaskError("give exactly one of a built-in workpiece name or a point-cloud file")
     if cloud is not None and contacts is None:
         raise TaskError("a point-cloud file needs contact points (--contacts FILE)")
     if cloud is not None and demonstrate:
         raise TaskError("--demonstrate needs a built-in workpiece; give --contacts FILE")
+    if workpiece is not None and units != "m":
+        raise TaskError(
+            f"units apply to a point-cloud file, not to a built-in workpiece; got {units!r}"
+        )
+    if out_dir is not None:
+        check_out_dir(out_dir)
     if workpiece is not None:
-        scene = _builtin_scene(workpiece, region, sensor, config.seed)
+        builtin = workpieces.get(workpiece)
+        config = config or TaskConfig(tool=builtin.default_tool)
+        scene = _builtin_scene(builtin, region, sensor, config.seed)
     else:
         assert cloud is not None  # checked above; narrows the type for mypy
-        scene = _cloud_scene(cloud, labels, polygon)
-    summary: dict[str, Any] = {**scene.info, "points": len(scene.points)}
+        config = config or TaskConfig()
+        scene = _cloud_scene(cloud, labels, polygon, units)
+    segmentation.check_tau(config.tau, segmentation.extent_m(scene.points))  # before any work
+    info: dict[str, Any] = dict(scene.info)
     wp, target = scene.workpiece, scene.target
+    if contacts is not None:
+        contacts = segmentation.check_contacts_near_cloud(contacts, scene.points)
     cells: dict[str, robot.WorkCell] = {}
     if wp is not None:
-        cells["cell"] = robot.build_cell(wp, seed=config.seed)
+        cells["cell"] = _build_cell(wp, config)
 
     if contacts is None and demonstrate:
+        assert wp is not None  # a built-in workpiece: checked above
         strokes = demonstration_strokes(wp, target, seed=config.seed)
         demo = robot.record_demonstration(cells["cell"], strokes, seed=config.seed)
         if len(demo) == 0:
             raise TaskError("the demonstration recorded no contact above the force threshold")
         contacts = demo.points
-        summary["contact_source"] = "demonstration"
-        summary["demonstration_sim_time_s"] = demo.sim_time_s
-        cells["cell"] = robot.build_cell(wp, seed=config.seed)  # a fresh cell to validate on
+        info.update(contact_source="demonstration", demonstration_sim_time_s=demo.sim_time_s)
+        cells["cell"] = _build_cell(wp, config)  # a fresh cell to validate on
     elif contacts is None:
+        assert wp is not None
         contacts = wp.sample_contacts(target, k, seed=config.seed)
-        summary["contact_source"] = "sampled"
+        info["contact_source"] = "sampled"
     else:
-        summary["contact_source"] = "file"
+        info["contact_source"] = "file"
     contacts = segmentation.validate_points(contacts, what="contact points")
 
-    def validator(path: Any) -> Any:
+    def validator(path: Any) -> robot.ValidationReport:
         if "cell" not in cells:
-            cells["cell"] = robot.build_cell(_user_workpiece(task, "user_cloud"), seed=config.seed)
+            cells["cell"] = _build_cell(_user_workpiece(task, "user_cloud"), config)
         return robot.validate(cells["cell"], path, force_n=config.force_n, target=target)
 
     task = TaskModel(
@@ -214,11 +399,10 @@ def run_pipeline(
     seg = task.add_contact_points(contacts)
     if seg is None:  # unreachable: validate_points refuses an empty array
         raise TaskError("no contact points to segment with")
-    summary.update(model=seg.model, score=seg.score, contact_points=len(contacts))
     if scene.truth is not None:
-        summary["iou"] = iou(seg.object_inliers, scene.truth)
+        info["iou"] = iou(seg.object_inliers, scene.truth)
     if scene.smooth_truth is not None:
-        summary["iou_smooth_surface"] = iou(seg.object_inliers, scene.smooth_truth)
+        info["iou_smooth_surface"] = iou(seg.object_inliers, scene.smooth_truth)
 
     if wp is not None:
         edit = simulated_crop(task, wp, target)
@@ -228,25 +412,33 @@ def run_pipeline(
         task.crop(CropEdit(box=crop_box, keep_inside=True))
     if scene.truth is not None and task.edits:
         on_edited = task.cropped.distance(scene.points) <= config.tau
-        summary["iou_after_crop"] = iou(seg.object_inliers & on_edited, scene.truth)
+        info["iou_after_crop"] = iou(seg.object_inliers & on_edited, scene.truth)
     path = task.path
-    rep = task.validation.to_dict()
-    summary.update(
-        surface_area_m2=task.cropped.area_m2,
-        path_length_m=path.length_m,
-        coverage=rep["coverage"],
-        off_target_area_m2=rep["off_target_area_m2"],
-        force_mean_n=rep["force_mean_n"],
-        reachable=rep["reachable"],
-        collision=rep["collision"],
-        excluded_contact=rep["excluded_contact"],
-        sim_time_s=rep["sim_time_s"],
-        validation=rep,
-    )
+    report: robot.ValidationReport = task.validation
     if out_dir is not None and render:
         out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
         robot.render(cells["cell"], out / "cell.png", path=path)
-        summary["image"] = str(out / "cell.png")
-    summary["wall_time_s"] = time.perf_counter() - wall0
+        info["image"] = str(out / "cell.png")
+    summary = PipelineSummary(
+        points=len(scene.points),
+        tool=config.tool,
+        contact_source=info.pop("contact_source"),
+        contact_points=len(contacts),
+        model=seg.model,
+        score=float(seg.score),
+        surface_area_m2=float(task.cropped.area_m2),
+        path_length_m=float(path.length_m),
+        coverage=_measure(report.coverage),
+        off_target_area_m2=_measure(report.off_target_area_m2),
+        force_mean_n=_measure(report.force_mean_n),
+        reachable=bool(report.reachable),
+        collision=bool(report.collision),
+        excluded_contact=bool(report.excluded_contact),
+        ok=bool(report.ok),
+        failed_checks=failed_checks(report),
+        sim_time_s=float(report.sim_time_s),
+        validation=report.to_dict(),
+        wall_time_s=time.perf_counter() - wall0,
+        **info,
+    )
     return PipelineResult(summary=summary, task=task, contacts=contacts)

@@ -75,13 +75,16 @@ class TaskConfig:
         if self.refit_rounds < 1:
             raise TaskError(f"refit_rounds must be >= 1; got {self.refit_rounds!r}")
         try:
-            workpieces.get_tool(self.tool)
+            tool = workpieces.get_tool(self.tool)
         except workpieces.ToolError as err:
             raise TaskError(str(err)) from None
         if not self.feed_m_s > 0:
             raise TaskError(f"feed_m_s must be > 0 m/s; got {self.feed_m_s!r}")
-        if not self.force_n > 0:
-            raise TaskError(f"force_n must be > 0 newtons; got {self.force_n!r}")
+        if not 0 < self.force_n <= tool.max_force_n:
+            raise TaskError(
+                f"force_n must be > 0 and at most the {tool.max_force_n:g} N that the "
+                f"{tool.label} ({tool.name}) takes; got {self.force_n!r}"
+            )
 
     @property
     def tool_spec(self) -> workpieces.Tool:
@@ -117,7 +120,9 @@ class _Cache:
 class TaskModel:
     """The current task of one participant on one workpiece.
 
-    ``object_points``: (N, 3) metres, world frame (the environment point cloud OP).
+    ``object_points``: (N, 3) metres, world frame (the environment point cloud OP); the model
+    keeps a read-only copy, so the caller may reuse its array. ``config.tau`` must be below a
+    tenth of the cloud's largest side (a larger threshold makes every point an inlier).
     ``validator``: optional callable ``path -> report`` (e.g. ``functools.partial(robot.validate,
     cell)``); kept as a callable so this module needs no MuJoCo import.
     """
@@ -130,8 +135,16 @@ class TaskModel:
         validator: Callable[[ToolPath], Any] | None = None,
     ) -> None:
         self.config = config or TaskConfig()
+        points = np.array(
+            segmentation.validate_points(object_points, what="object points", min_count=3)
+        )
+        points.setflags(write=False)  # owned: a copy nobody else holds, and read-only
+        try:
+            segmentation.check_tau(self.config.tau, segmentation.extent_m(points))
+        except segmentation.PointCloudError as err:
+            raise TaskError(str(err)) from None
         self.segmenter = segmentation.ContactPointSegmenter(
-            object_points,
+            points,
             tau=self.config.tau,
             primitives=self.config.primitives,
             seed=self.config.seed,

@@ -32,12 +32,23 @@ from segmentation.surface_reconstruct import (
     default_trim_distance,
     reconstruct_surface,
 )
+from segmentation.units import (
+    TABLE_TOP_EXTENT_M,
+    UNITS,
+    check_contacts_near_cloud,
+    check_table_top,
+    check_tau,
+    extent_m,
+    unit_scale,
+)
 
 __all__ = [
     "DEFAULT_PRIMITIVES",
     "FORMATS",
     "MIN_SURFACE_POINTS",
     "PRIMITIVES",
+    "TABLE_TOP_EXTENT_M",
+    "UNITS",
     "BoundaryLoop",
     "Box3D",
     "ContactPointSegmenter",
@@ -61,13 +72,18 @@ __all__ = [
     "UnknownPrimitiveError",
     "boundary_contours",
     "boundary_loops",
+    "check_contacts_near_cloud",
+    "check_table_top",
+    "check_tau",
     "crop",
     "default_trim_distance",
     "downsample",
+    "extent_m",
     "get_primitive",
     "load_point_cloud",
     "reconstruct_surface",
     "remove_outliers",
     "submesh",
+    "unit_scale",
     "validate_points",
 ]

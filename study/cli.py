@@ -18,8 +18,13 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "segment": ("segmentation.cli", "fit a surface model to a point cloud from contact points"),
     "pipeline": ("interfaces.cli", "segment, reconstruct, crop, plan and validate on the robot"),
     "analyze": ("analysis.cli", "score questionnaires, run the statistics, write the report"),
+    "tools": ("workpieces.cli", "list the finishing tools (pad, maximum force, default for)"),
     "demo": ("study.demo", "run the built-in default job end to end"),
 }
+
+
+#: exit status after Ctrl-C (128 + SIGINT, as shells report it)
+EXIT_INTERRUPTED = 130
 
 
 class CommandError(Exception):
@@ -52,9 +57,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.argv = ["surfstudy", *argv]
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:])
-    module = importlib.import_module(args._module)
     try:
+        module = importlib.import_module(args._module)
         return int(module.run(args) or 0)
+    except KeyboardInterrupt:
+        print(f"surfstudy {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except (ValueError, KeyError, FileNotFoundError, CommandError) as exc:
         # Library errors subclass ValueError/KeyError and carry a full message.
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc

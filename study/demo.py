@@ -42,19 +42,9 @@ def run(args: argparse.Namespace) -> int:
     result = run_pipeline(
         workpiece=args.workpiece, config=TaskConfig(seed=args.seed), out_dir=pipe_dir
     )
-    (pipe_dir / "result.json").write_text(json.dumps(result.summary, indent=2) + "\n")
     s = result.summary
-    parts = [f"model {s['model']}", f"IoU with the target before editing {s['iou']:.3f}"]
-    if "iou_smooth_surface" in s:
-        parts.append(f"with the whole smooth surface {s['iou_smooth_surface']:.3f}")
-    if "iou_after_crop" in s:
-        parts.append(f"after the crop {s['iou_after_crop']:.3f}")
-    print("      " + ", ".join(parts))
-    print(
-        f"      path {s['path_length_m']:.2f} m, coverage {s['coverage']:.3f}, "
-        f"mean force {s['force_mean_n']:.1f} N, reachable {s['reachable']}, "
-        f"collision {s['collision']}"
-    )
+    (pipe_dir / "result.json").write_text(json.dumps(s.to_dict(), indent=2) + "\n")
+    print("      " + s.line())
     print(f"      wrote {pipe_dir / 'result.json'} and {pipe_dir / 'cell.png'}")
 
     if not EXAMPLE_RESPONSES.exists():
