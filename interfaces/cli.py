@@ -178,10 +178,10 @@ def run(args: argparse.Namespace) -> int:
     from interfaces.task import TaskConfig, TaskError
 
     check_options(args)
-    out = check_out_dir(args.out)
-    tool = _tool_name(args)
+    tool = _tool_name(args)  # also checks the workpiece name
     force = DEFAULTS["force"] if args.force is None else args.force
     _check_force(force, tool)
+    out = check_out_dir(args.out)
     units = args.units or DEFAULTS["units"]
     scale = segmentation.unit_scale(units)
     contacts = None

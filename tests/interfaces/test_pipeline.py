@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import re
+import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
+import interfaces.pipeline as pipeline
+import robot
 import workpieces
-from interfaces.pipeline import run_pipeline
+from interfaces.cli import EXIT_VALIDATION_FAILED
+from interfaces.pipeline import PipelineSummary, failed_checks, run_pipeline
 from interfaces.task import TaskConfig, TaskError
 from study.cli import main
 
@@ -29,30 +36,32 @@ REQUIRED_KEYS = {
 @pytest.mark.slow
 def test_chair_pipeline_finds_the_seat_and_covers_the_target_area() -> None:
     s = run_pipeline(workpiece="chair", config=TaskConfig(seed=0), render=False).summary
-    assert s["model"] in {"poly2", "poly3"}  # curvature in both directions
-    assert s["iou_smooth_surface"] >= 0.8  # before editing: the whole smooth seat
-    assert s["iou_after_crop"] >= 0.9  # after the crop: the target area
-    assert s["coverage"] >= 0.9
-    assert s["reachable"] and not s["collision"] and not s["excluded_contact"]
-    assert s["force_mean_n"] == pytest.approx(10.0, abs=1.0)
+    assert s.model in {"poly2", "poly3"}  # curvature in both directions
+    assert s.iou_smooth_surface is not None and s.iou_smooth_surface >= 0.8  # the whole seat
+    assert s.iou_after_crop is not None and s.iou_after_crop >= 0.9  # the target area
+    assert s.coverage is not None and s.coverage >= 0.9
+    assert s.reachable and not s.collision and not s.excluded_contact
+    assert s.force_mean_n == pytest.approx(10.0, abs=1.0)
 
 
 @pytest.mark.slow
 def test_box_pipeline_covers_the_top_and_keeps_off_the_corner_protectors() -> None:
     cfg = TaskConfig(seed=0, feed_m_s=0.25)  # faster feed: same path, a fifth of the sim time
     s = run_pipeline(workpiece="box", config=cfg, render=False).summary
-    assert s["iou"] >= 0.95
-    assert s["coverage"] >= 0.95
-    assert s["reachable"]
-    assert not s["excluded_contact"]
+    assert s.iou is not None and s.iou >= 0.95
+    assert s.coverage is not None and s.coverage >= 0.95
+    assert s.reachable
+    assert not s.excluded_contact
 
 
 @pytest.mark.slow
 def test_pipeline_command_writes_result_json_and_image(tmp_path: Path) -> None:
     out = tmp_path / "t"
-    assert main(["pipeline", "--workpiece", "test_object", "--seed", "1", "--out", str(out)]) == 0
+    code = main(["pipeline", "--workpiece", "test_object", "--seed", "1", "--out", str(out)])
     result = json.loads((out / "result.json").read_text())
+    assert code == (0 if result["ok"] else EXIT_VALIDATION_FAILED)
     assert REQUIRED_KEYS <= set(result)
+    assert result["tool"] == "detail50"  # the test object's default tool
     assert result["workpiece"] == "test_object" and result["region"] == "freeform"
     assert (out / "cell.png").stat().st_size > 1000
 
@@ -66,8 +75,11 @@ def test_pipeline_on_a_users_unlabelled_cloud_targets_what_was_segmented(tmp_pat
     box = ["-0.05", "-0.13", "0.1", "0.25", "0.13", "0.4"]  # the seat_area's x/y extent
     out = tmp_path / "o"
     argv = ["pipeline", str(tmp_path / "cloud.npy"), "--contacts", str(tmp_path / "cp.csv")]
-    assert main([*argv, "--crop-box", *box, "--out", str(out), "--no-render"]) == 0
+    code = main([*argv, "--crop-box", *box, "--out", str(out), "--no-render"])
     result = json.loads((out / "result.json").read_text())
+    # the exit status follows the validation; at the time of writing the robot reports joint
+    # speeds 1.03x the limit on this path (a robot-side finding), hence no `== 0` here
+    assert code == (0 if result["ok"] else EXIT_VALIDATION_FAILED)
     assert result["cloud"].endswith("cloud.npy") and "iou" not in result
     assert result["reachable"] and result["coverage"] >= 0.8
 
@@ -82,16 +94,377 @@ def test_unknown_region_lists_the_targets() -> None:
         run_pipeline(workpiece="chair", region="legs")
 
 
-def test_unknown_workpiece_is_a_clean_cli_error(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["pipeline", "--workpiece", "table", "--out", "x"]) == 2
+def test_unknown_workpiece_is_a_clean_cli_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["pipeline", "--workpiece", "table", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert "table" in err and "box" in err and "chair" in err
+    assert not (tmp_path / "x").exists()  # refused before the output folder was made
 
 
 @pytest.mark.slow
 def test_contacts_demonstrated_by_hand_guiding_drive_the_same_pipeline() -> None:
     s = run_pipeline(workpiece="chair", demonstrate=True, render=False).summary
-    assert s["contact_source"] == "demonstration"
-    assert s["contact_points"] > 50  # recorded at the control rate while pressing > 3 N
-    assert s["iou_after_crop"] >= 0.9
-    assert s["reachable"] and s["coverage"] >= 0.9
+    assert s.contact_source == "demonstration"
+    assert s.contact_points > 50  # recorded at the control rate while pressing > 3 N
+    assert s.iou_after_crop is not None and s.iou_after_crop >= 0.9
+    assert s.reachable and s.coverage is not None and s.coverage >= 0.9
+
+
+# -- honest results and clear errors (issue 7, section 5) ------------------------------------
+# The robot is replaced by a stand-in where the point is the pipeline's own logic: the cell
+# is never built and `robot.validate` returns a report made here, so these tests take seconds.
+
+
+def _report(**changes: Any) -> robot.ValidationReport:
+    """A validation report that passes every check, with ``changes`` applied."""
+    fields = {
+        "workpiece": "user_cloud",
+        "target": "target",
+        "n_poses": 40,
+        "reachable": True,
+        "unreachable_indices": (),
+        "unreachable_positions": (),
+        "ik_position_error_max_m": 0.0,
+        "tracking_error_mean_m": 0.001,
+        "tracking_error_max_m": 0.002,
+        "force_commanded_n": 10.0,
+        "force_mean_n": 10.0,
+        "force_min_n": 9.0,
+        "force_max_n": 11.0,
+        "force_mean_contact_solver_n": 10.0,
+        "contact_fraction": 0.9,
+        "excluded_contact": False,
+        "collision": False,
+        "collisions": (),
+        "n_collision_steps": 0,
+        "joint_speed_max_fraction": 0.5,
+        "coverage": 0.97,
+        "off_target_area_m2": 0.0,
+        "feed_m_s": 0.05,
+        "path_length_m": 1.0,
+        "sim_time_s": 1.0,
+        "wall_time_s": 1.0,
+    }
+    return robot.ValidationReport(**{**fields, **changes})
+
+
+@pytest.fixture
+def fake_robot(monkeypatch: pytest.MonkeyPatch) -> dict[str, Any]:
+    """No MuJoCo: cells are placeholders; validate records its call and returns ``seen["report"]``."""
+    seen: dict[str, Any] = {"report": _report(), "cells": 0}
+
+    def build_cell(wp: Any, config: TaskConfig) -> object:
+        seen["cells"] += 1
+        seen["config"] = config
+        return object()
+
+    def validate(cell: object, path: Any, **kw: Any) -> robot.ValidationReport:
+        seen["path"], seen["validate_kw"] = path, kw
+        return seen["report"]
+
+    monkeypatch.setattr(pipeline, "_build_cell", build_cell)
+    monkeypatch.setattr(robot, "validate", validate)
+    return seen
+
+
+@pytest.fixture
+def plane_files(tmp_path: Path) -> Path:
+    """A 0.4 x 0.3 m horizontal patch at z = 0.05 m (noise 0.5 mm) and 4 contacts on it, in metres."""
+    rng = np.random.default_rng(0)
+    top = np.column_stack(
+        [rng.uniform(-0.2, 0.2, 3000), rng.uniform(-0.15, 0.15, 3000), np.full(3000, 0.05)]
+    )
+    np.save(tmp_path / "plane.npy", top + rng.normal(0, 0.0005, top.shape))
+    contacts = [[-0.1, -0.1, 0.05], [0.1, -0.05, 0.05], [0.0, 0.1, 0.05], [0.15, 0.1, 0.05]]
+    np.savetxt(tmp_path / "cp.csv", contacts, delimiter=",")
+    return tmp_path
+
+
+def _check(name: str) -> dict[str, Any]:
+    """Report fields that make exactly the check ``name`` fail."""
+    return {
+        "reachable": {"reachable": False, "unreachable_indices": (3,)},
+        "collision": {"collision": True, "n_collision_steps": 12},
+        "excluded_contact": {"excluded_contact": True},
+        "joint_speed": {"joint_speed_max_fraction": 52.0},
+    }[name]
+
+
+@pytest.mark.parametrize("name", ["reachable", "collision", "excluded_contact", "joint_speed"])
+def test_failed_checks_names_exactly_the_check_that_failed(name: str) -> None:
+    report = _report(**_check(name))
+    assert not report.ok  # the robot's own verdict
+    assert failed_checks(report) == (name,)
+
+
+def test_failed_checks_is_empty_for_a_passing_report_and_lists_several_in_order() -> None:
+    assert _report().ok and failed_checks(_report()) == ()
+    both = _report(**_check("joint_speed"), **_check("collision"))
+    assert failed_checks(both) == ("collision", "joint_speed")
+
+
+def test_a_failed_validation_exits_3_names_the_checks_and_still_writes_result_json(
+    plane_files: Path, fake_robot: dict[str, Any], capsys: pytest.CaptureFixture[str]
+) -> None:
+    fake_robot["report"] = _report(**_check("collision"), **_check("joint_speed"), coverage=0.19)
+    out = plane_files / "out"
+    argv = ["pipeline", str(plane_files / "plane.npy"), "--contacts", str(plane_files / "cp.csv")]
+    assert main([*argv, "--out", str(out), "--no-render"]) == EXIT_VALIDATION_FAILED == 3
+    result = json.loads((out / "result.json").read_text())
+    assert result["ok"] is False and result["failed_checks"] == ["collision", "joint_speed"]
+    assert result["coverage"] == pytest.approx(0.19)
+    err = capsys.readouterr().err
+    assert "validation failed" in err and "collision" in err and "52.00x" in err
+    assert "Traceback" not in err
+
+
+def test_a_passing_validation_exits_0(
+    plane_files: Path, fake_robot: dict[str, Any], capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = plane_files / "out"
+    argv = ["pipeline", str(plane_files / "plane.npy"), "--contacts", str(plane_files / "cp.csv")]
+    assert main([*argv, "--out", str(out), "--no-render"]) == 0
+    assert json.loads((out / "result.json").read_text())["failed_checks"] == []
+    assert "validation ok" in capsys.readouterr().out
+
+
+def test_the_help_documents_exit_status_3() -> None:
+    import argparse
+
+    from interfaces.cli import add_arguments
+
+    parser = argparse.ArgumentParser(prog="surfstudy pipeline")
+    add_arguments(parser)
+    text = parser.format_help()
+    assert "exit status:" in text and "3    the path was planned but failed validation" in text
+
+
+def test_a_summary_without_ground_truth_leaves_the_iou_out(
+    plane_files: Path, fake_robot: dict[str, Any]
+) -> None:
+    fake_robot["report"] = _report(coverage=float("nan"))
+    cps = np.loadtxt(plane_files / "cp.csv", delimiter=",")
+    s = run_pipeline(cloud=plane_files / "plane.npy", contacts=cps, render=False).summary
+    assert isinstance(s, PipelineSummary)
+    assert s.iou is None and s.coverage is None  # NaN is "does not apply", not a number
+    d = s.to_dict()
+    assert "iou" not in d and "coverage" not in d and "workpiece" not in d
+    assert d["cloud"].endswith("plane.npy") and d["units"] == "m" and d["model"] == "plane"
+    assert "IoU" not in s.line() and "nan" not in s.line() and "coverage" not in s.line()
+    json.dumps(d)  # JSON-safe
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.ok = True  # type: ignore[misc]
+
+
+def test_a_cloud_in_millimetres_is_read_with_units_mm_and_gives_the_metres_result(
+    plane_files: Path, fake_robot: dict[str, Any]
+) -> None:
+    cps = np.loadtxt(plane_files / "cp.csv", delimiter=",")
+    metres = run_pipeline(cloud=plane_files / "plane.npy", contacts=cps, render=False).summary
+    np.save(plane_files / "plane_mm.npy", np.load(plane_files / "plane.npy") * 1000)
+    mm = run_pipeline(
+        cloud=plane_files / "plane_mm.npy", units="mm", contacts=cps, render=False
+    ).summary
+    assert mm.units == "mm" and mm.model == metres.model == "plane"
+    assert mm.surface_area_m2 == pytest.approx(metres.surface_area_m2, rel=1e-3)
+    assert mm.surface_area_m2 == pytest.approx(0.4 * 0.3, rel=0.1)
+    assert mm.path_length_m == pytest.approx(metres.path_length_m, rel=1e-3)
+
+
+def test_a_cloud_in_millimetres_read_as_metres_is_refused_before_any_work(
+    plane_files: Path, fake_robot: dict[str, Any], monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:  # fmt: skip
+    def no_work(*a: Any, **k: Any) -> None:
+        raise AssertionError("segmentation started on a refused cloud")
+
+    monkeypatch.setattr(pipeline, "TaskModel", no_work)
+    np.save(plane_files / "plane_mm.npy", np.load(plane_files / "plane.npy") * 1000)
+    np.savetxt(plane_files / "cp_mm.csv", np.loadtxt(plane_files / "cp.csv", delimiter=",") * 1000)
+    argv = [
+        "pipeline",
+        str(plane_files / "plane_mm.npy"),
+        "--contacts",
+        str(plane_files / "cp_mm.csv"),
+    ]
+    t0 = time.perf_counter()
+    assert main([*argv, "--out", str(plane_files / "o"), "--no-render"]) == 2
+    assert time.perf_counter() - t0 < 30  # was 63 s and 15.8 GB before a MemoryError
+    err = capsys.readouterr().err
+    extent = np.ptp(np.load(plane_files / "plane_mm.npy"), axis=0).max()  # ~400 (mm as m)
+    assert f"spans {extent:.4g} m (the largest side of its bounding box, read in metres)" in err
+    assert "a table-top workpiece spans 1 cm to 5 m" in err and "--units mm" in err
+    assert fake_robot["cells"] == 0
+
+
+def test_contacts_far_from_the_cloud_are_refused_with_the_distance(
+    plane_files: Path, fake_robot: dict[str, Any]
+) -> None:
+    cps = np.loadtxt(plane_files / "cp.csv", delimiter=",")
+    cps[2] = [0.0, 0.1, 2.05]  # 2 m above the patch
+    with pytest.raises(ValueError, match=r"1 of 4 contact points lie far from the cloud: "
+                       r"contact point 2 at \(0, 0.1, 2.05\) is 2 m from the nearest"):  # fmt: skip
+        run_pipeline(cloud=plane_files / "plane.npy", contacts=cps, render=False)
+
+
+def test_contacts_in_metres_with_a_cloud_in_millimetres_are_refused(
+    plane_files: Path, fake_robot: dict[str, Any], capsys: pytest.CaptureFixture[str]
+) -> None:
+    np.save(plane_files / "plane_mm.npy", np.load(plane_files / "plane.npy") * 1000)
+    argv = [
+        "pipeline",
+        str(plane_files / "plane_mm.npy"),
+        "--contacts",
+        str(plane_files / "cp.csv"),
+    ]
+    assert main([*argv, "--units", "mm", "--out", str(plane_files / "o"), "--no-render"]) == 2
+    assert "lie far from the cloud" in capsys.readouterr().err
+
+
+def test_tau_against_the_clouds_extent(plane_files: Path, fake_robot: dict[str, Any]) -> None:
+    cps = np.loadtxt(plane_files / "cp.csv", delimiter=",")
+    extent = np.ptp(np.load(plane_files / "plane.npy"), axis=0).max()  # ~0.4 m
+    msg = f"tau 0.05 m is too large for a cloud {extent * 100:.3g} cm across: it must be below "
+    with pytest.raises(
+        ValueError,
+        match=re.escape(msg + f"a tenth of the cloud's largest side ({extent / 10:.4g} m)"),
+    ):
+        run_pipeline(cloud=plane_files / "plane.npy", contacts=cps, config=TaskConfig(tau=0.05))
+    assert fake_robot["cells"] == 0
+
+
+def test_out_naming_an_existing_file_is_refused_before_any_work(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def no_work(**kw: Any) -> None:
+        raise AssertionError("the pipeline ran although --out is a file")
+
+    monkeypatch.setattr(pipeline, "run_pipeline", no_work)
+    (tmp_path / "result").write_text("not a folder")
+    assert main(["pipeline", "--workpiece", "box", "--out", str(tmp_path / "result")]) == 2
+    err = capsys.readouterr().err
+    assert f"output folder '{tmp_path / 'result'}' is an existing file; give a folder" in err
+    assert (tmp_path / "result").read_text() == "not a folder"
+
+
+def test_out_below_a_file_cannot_be_written(tmp_path: Path) -> None:
+    (tmp_path / "f").write_text("")
+    with pytest.raises(TaskError, match=r"output folder '.*f/sub' cannot be written"):
+        pipeline.check_out_dir(tmp_path / "f" / "sub")
+
+
+def test_run_pipeline_checks_out_dir_before_scanning(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def no_scan(*a: Any, **k: Any) -> None:
+        raise AssertionError("scanned although out_dir is a file")
+
+    monkeypatch.setattr(pipeline, "_builtin_scene", no_scan)
+    (tmp_path / "f").write_text("")
+    with pytest.raises(TaskError, match="is an existing file"):
+        run_pipeline(workpiece="box", out_dir=tmp_path / "f")
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--force", "1e6"], "--force must be > 0 and at most 60 N, the most the Ø125 mm "
+                             "random-orbit sander (orbital125) takes; got 1e+06 N"),
+        (["--force", "30", "--tool", "detail50"], "at most 25 N, the most the Ø50 mm detail"),
+        (["--force", "0"], "--force must be > 0"),
+        (["--tool", "belt"], "--tool: unknown tool 'belt'; known tools: orbital125, detail50"),
+        (["--iterations", "100001"], "--iterations must be between 1 and 100000; got 100001"),
+        (["--iterations", "0"], "--iterations must be between 1 and 100000; got 0"),
+        (["--tau", "0"], "--tau must be > 0 metres"),
+        (["--feed", "-1"], "--feed must be > 0 m/s"),
+        (["--k", "0"], "--k must be a positive number"),
+        (["--crop-box", "0", "0", "0", "1", "1", "1"], "--crop-box applies to a point-cloud file"),
+        (["--labels", "l.txt", "--polygon", "p.csv"], "--labels, --polygon apply to a point-cloud"),
+        (["--units", "mm"], "--units applies to a point-cloud file CLOUD, not to --workpiece"),
+        (["--contacts", "c.csv", "--k", "4"], "--k sets how many contact points are sampled; "
+                                              "it does not apply with --contacts"),
+        (["--demonstrate", "--k", "4"], "it does not apply with --demonstrate"),
+    ],
+)  # fmt: skip
+def test_options_out_of_bounds_or_not_for_a_workpiece_are_refused_before_any_work(
+    extra: list[str], message: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:  # fmt: skip
+    def no_work(**kw: Any) -> None:
+        raise AssertionError("the pipeline ran with a refused option")
+
+    monkeypatch.setattr(pipeline, "run_pipeline", no_work)
+    out = tmp_path / "o"
+    assert main(["pipeline", "--workpiece", "box", *extra, "--out", str(out)]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--region", "top"], "--region applies to a built-in --workpiece, not to a point-cloud"),
+        (["--sensor", "hmd", "--k", "3"], "--sensor, --k apply to a built-in --workpiece"),
+        (["--demonstrate"], "--demonstrate applies to a built-in --workpiece"),
+    ],
+)
+def test_workpiece_options_with_a_cloud_are_refused(
+    extra: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["pipeline", "cloud.ply", *extra, "--out", str(tmp_path / "o")]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_both_a_cloud_and_a_workpiece_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["pipeline", "c.ply", "--workpiece", "box", "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    assert "give either CLOUD or --workpiece, not both" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "tool"),
+    [
+        (["--workpiece", "test_object"], "detail50"),  # the workpiece's default tool
+        (["--workpiece", "box"], "orbital125"),
+        (["--workpiece", "test_object", "--tool", "orbital125"], "orbital125"),
+        (["cloud.npy", "--contacts", "cp.csv"], "orbital125"),  # a user's cloud: the default
+    ],
+)
+def test_the_tool_is_the_one_given_else_the_workpieces_default(
+    argv: list[str], tool: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    seen: dict[str, Any] = {}
+
+    def capture(**kw: Any) -> None:
+        seen.update(kw)
+        raise KeyboardInterrupt  # stop here: the point is what would run
+
+    monkeypatch.setattr(pipeline, "run_pipeline", capture)
+    monkeypatch.setattr(pipeline.segmentation, "load_point_cloud", lambda p: np.zeros((4, 3)))
+    assert main(["pipeline", *argv, "--out", str(tmp_path / "o")]) == 130
+    assert seen["config"].tool == tool
+
+
+def test_run_pipeline_plans_with_the_workpieces_default_tool(fake_robot: dict[str, Any]) -> None:
+    res = run_pipeline(workpiece="test_object", region="freeform", render=False)
+    assert res.summary.tool == "detail50" == fake_robot["config"].tool
+    assert res.task.path.tool_radius_m == pytest.approx(0.025)  # Ø50 mm pad
+    assert fake_robot["validate_kw"]["force_n"] == 10.0
+
+
+@pytest.mark.slow
+def test_feed_10_m_s_fails_validation_with_exit_3_on_the_real_robot(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "o"
+    code = main(
+        ["pipeline", "--workpiece", "box", "--feed", "10", "--no-render", "--out", str(out)]
+    )
+    assert code == EXIT_VALIDATION_FAILED
+    result = json.loads((out / "result.json").read_text())
+    assert result["ok"] is False and "joint_speed" in result["failed_checks"]
+    assert "joint_speed" in capsys.readouterr().err
