@@ -50,7 +50,7 @@ def extent_m(points: ArrayLike) -> float:
 
 def _fmt_length(metres: float) -> str:
     if metres >= 1.0:
-        return f"{metres:.3g} m"
+        return f"{metres:.4g} m"
     if metres >= 0.01:
         return f"{metres * 100:.3g} cm"
     return f"{metres * 1000:.3g} mm"
@@ -78,7 +78,9 @@ def check_table_top(points: ArrayLike, *, units: str = "m", what: str = "the clo
         if fits
         else ""
     )
-    shown = f"{raw:.4g} {units}" + (f" = {_fmt_length(extent)}" if units != "m" else "")
+    shown = f"{raw:.4g} {units}"
+    if units != "m" and _fmt_length(extent) != shown:
+        shown += f" = {_fmt_length(extent)}"
     raise PointCloudError(
         f"{what} spans {shown} (the largest side of its bounding box, read in "
         f"{_UNIT_WORDS[units]}); a table-top workpiece spans {_fmt_length(lo)} to "

@@ -305,7 +305,7 @@ def test_contacts_far_from_the_cloud_are_refused_with_the_distance(
     cps = np.loadtxt(plane_files / "cp.csv", delimiter=",")
     cps[2] = [0.0, 0.1, 2.05]  # 2 m above the patch
     with pytest.raises(ValueError, match=r"1 of 4 contact points lie far from the cloud: "
-                       r"contact point 2 at \(0, 0.1, 2.05\) is 2 m from the nearest"):  # fmt: skip
+                       r"contact point 2 at \(0, 0.1, 2.05\) is (1.99\d|2) m from the nearest"):  # fmt: skip
         run_pipeline(cloud=plane_files / "plane.npy", contacts=cps, render=False)
 
 

@@ -96,3 +96,108 @@ def test_builtin_workpiece_reports_iou(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["workpiece"] == "box" and out["model"] == "plane"
     assert out["iou"]["top"] > 0.9
+
+
+# -- units, bounds, options that do not apply, the mask path (issue 7, section 5) -------------
+
+
+def _cloud_args(d, cloud="cloud.npy", contacts="contacts.csv"):
+    return ["segment", str(d / cloud), "--contacts", str(d / contacts), "--iterations", "20"]
+
+
+def test_a_cloud_in_millimetres_with_units_mm_gives_the_result_in_metres(floor_files, capsys):
+    d = floor_files
+    np.save(d / "cloud_mm.npy", np.load(d / "cloud.npy") * 1000)
+    contacts = np.loadtxt(d / "contacts.csv", delimiter=",", skiprows=1)
+    np.savetxt(d / "contacts_mm.csv", contacts * 1000, delimiter=",")
+    assert main([*_cloud_args(d), "--seed", "3", "--json"]) == 0
+    metres = json.loads(capsys.readouterr().out)
+    argv = _cloud_args(d, "cloud_mm.npy", "contacts_mm.csv")
+    assert main([*argv, "--seed", "3", "--json", "--units", "mm"]) == 0
+    mm = json.loads(capsys.readouterr().out)
+    assert mm["units"] == "mm" and mm["model"] == metres["model"] == "plane"
+    assert mm["object_inliers"] == metres["object_inliers"] == 1500
+    assert mm["params"]["offset"] == pytest.approx(metres["params"]["offset"], abs=1e-9)
+
+
+def test_a_cloud_in_millimetres_read_as_metres_is_refused_with_the_hint(floor_files, capsys):
+    d = floor_files
+    np.save(d / "cloud_mm.npy", np.load(d / "cloud.npy") * 1000)
+    assert main(_cloud_args(d, "cloud_mm.npy")) == 2
+    err = capsys.readouterr().err
+    extent = np.ptp(np.load(d / "cloud_mm.npy"), axis=0).max()
+    assert f"spans {extent:.4g} m (the largest side of its bounding box" in err
+    assert "--units mm" in err
+
+
+def test_a_tiny_cloud_read_in_millimetres_is_refused_with_the_hint_for_metres(floor_files, capsys):
+    assert main([*_cloud_args(floor_files), "--units", "mm"]) == 2
+    err = capsys.readouterr().err
+    assert "spans 1.1 mm (the largest side of its bounding box, read in millimetres)" in err
+    assert "give --units m or --units cm." in err
+
+
+def test_contacts_far_from_the_cloud_are_refused(floor_files, capsys):
+    d = floor_files
+    contacts = np.loadtxt(d / "contacts.csv", delimiter=",", skiprows=1)
+    np.savetxt(d / "far.csv", contacts + np.array([0, 0, 3.0]), delimiter=",")
+    assert main(_cloud_args(d, contacts="far.csv")) == 2
+    assert "8 of 8 contact points lie far from the cloud" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--region", "top"], "--region applies to a built-in --workpiece, not to a point cloud"),
+        (["--sensor", "hmd", "--k", "3"], "--sensor, --k apply to a built-in --workpiece"),
+        (["--iterations", "100001"], "--iterations must be between 1 and 100000; got 100001"),
+        (["--tau", "0.2"], "--tau 0.2 m is too large for a cloud 1.1 m across"),
+        (["--tool", "belt"], "--tool: unknown tool 'belt'; known tools: orbital125, detail50"),
+    ],
+)
+def test_options_for_a_cloud_are_checked(floor_files, capsys, extra, message):
+    assert main([*_cloud_args(floor_files), *extra]) == 2
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--units", "mm"], "--units applies to a point cloud file CLOUD, not to --workpiece"),
+        (["--contacts", "c.csv", "--k", "3"], "it does not apply with --contacts"),
+        (["--k", "0"], "--k must be a positive number of contact points; got 0"),
+    ],
+)
+def test_options_for_a_workpiece_are_checked(capsys, extra, message):
+    assert main(["segment", "--workpiece", "box", *extra]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_the_mask_path_actually_written_is_reported(floor_files, capsys):
+    d = floor_files
+    assert main([*_cloud_args(d), "--mask", str(d / "inliers")]) == 0
+    out = capsys.readouterr().out
+    assert f"mask written:    {d / 'inliers.npy'}" in out  # np.save appends .npy
+    assert np.load(d / "inliers.npy").sum() == 1500
+
+
+def test_a_mask_in_a_missing_folder_is_refused_before_any_work(floor_files, capsys, monkeypatch):
+    import segmentation.cli as cli
+
+    def no_work(*a, **k):
+        raise AssertionError("segmented although --mask cannot be written")
+
+    monkeypatch.setattr(cli, "ContactPointSegmenter", no_work)
+    d = floor_files
+    assert main([*_cloud_args(d), "--mask", str(d / "none" / "m.npy")]) == 2
+    assert f"--mask: folder '{d / 'none'}' does not exist" in capsys.readouterr().err
+    (d / "dir.npy").mkdir()
+    assert main([*_cloud_args(d), "--mask", str(d / "dir.npy")]) == 2
+    assert "is a folder; give a file name" in capsys.readouterr().err
+
+
+def test_the_tool_defaults_to_the_workpieces(capsys):
+    code = main(["segment", "--workpiece", "test_object", "--k", "6", "--iterations", "5",
+                 "--json", "--primitives", "plane"])  # fmt: skip
+    assert code == 0
+    assert json.loads(capsys.readouterr().out)["tool"] == "detail50"
