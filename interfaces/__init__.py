@@ -19,6 +19,7 @@ __all__ = [
     "ConditionError",
     "CropEdit",
     "PipelineResult",
+    "PipelineSummary",
     "TaskConfig",
     "TaskError",
     "TaskModel",
@@ -32,7 +33,7 @@ __all__ = [
 def __getattr__(name: str) -> Any:
     # The pipeline needs the MuJoCo cell; import it only when asked for, so front-ends that
     # only hold a TaskModel do not load MuJoCo.
-    if name in ("run_pipeline", "PipelineResult"):
+    if name in ("run_pipeline", "PipelineResult", "PipelineSummary"):
         from interfaces import pipeline
 
         return getattr(pipeline, name)
