@@ -468,3 +468,32 @@ def test_feed_10_m_s_fails_validation_with_exit_3_on_the_real_robot(
     result = json.loads((out / "result.json").read_text())
     assert result["ok"] is False and "joint_speed" in result["failed_checks"]
     assert "joint_speed" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("target_from", ["labels", "polygon"])
+def test_labels_and_polygon_of_a_millimetre_cloud_give_the_same_iou_as_in_metres(
+    target_from: str, plane_files: Path, fake_robot: dict[str, Any]
+) -> None:
+    d = plane_files
+    points = np.load(d / "plane.npy")
+    np.save(d / "plane_mm.npy", points * 1000)
+    if target_from == "labels":  # the half with x < 0 is the target
+        np.savetxt(d / "labels.txt", np.where(points[:, 0] < 0, "target", "other"), fmt="%s")
+        metres_arg = mm_arg = {"labels": d / "labels.txt"}
+    else:
+        square = np.array(
+            [[-0.25, -0.2, 0.05], [0.0, -0.2, 0.05], [0.0, 0.2, 0.05], [-0.25, 0.2, 0.05]]
+        )
+        np.save(d / "poly.npy", square)
+        np.save(d / "poly_mm.npy", square * 1000)
+        metres_arg, mm_arg = {"polygon": d / "poly.npy"}, {"polygon": d / "poly_mm.npy"}
+    cps = np.loadtxt(d / "cp.csv", delimiter=",")
+    metres = run_pipeline(cloud=d / "plane.npy", contacts=cps, render=False, **metres_arg).summary
+    mm = run_pipeline(
+        cloud=d / "plane_mm.npy", units="mm", contacts=cps, render=False, **mm_arg
+    ).summary
+    assert metres.iou is not None and mm.iou is not None
+    # the inliers are the whole patch, the target its half: IoU ~ 0.5 in both units
+    assert mm.iou == pytest.approx(metres.iou, abs=1e-3) and metres.iou == pytest.approx(
+        0.5, abs=0.05
+    )
