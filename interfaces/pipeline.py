@@ -139,7 +139,7 @@ class PipelineSummary:
                 f"{what} {value:.3f}"
                 for what, value in (
                     ("smooth surface", self.iou_smooth_surface),
-                    ("after crop", self.iou_after_crop),
+                    ("after the crop", self.iou_after_crop),
                 )
                 if value is not None
             ]

@@ -82,7 +82,7 @@ class TaskConfig:
             raise TaskError(f"feed_m_s must be > 0 m/s; got {self.feed_m_s!r}")
         if not 0 < self.force_n <= tool.max_force_n:
             raise TaskError(
-                f"force_n must be > 0 and at most the {tool.max_force_n:g} N that the "
+                f"force_n must be > 0 newtons and at most {tool.max_force_n:g} N, the most the "
                 f"{tool.label} ({tool.name}) takes; got {self.force_n!r}"
             )
 

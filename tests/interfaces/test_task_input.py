@@ -68,7 +68,9 @@ def test_too_few_object_points_are_refused_before_the_tau_check() -> None:
     ("tool", "force", "limit"), [("orbital125", 61.0, "60 N"), ("detail50", 26.0, "25 N")]
 )
 def test_a_force_above_the_tools_maximum_is_refused(tool: str, force: float, limit: str) -> None:
-    with pytest.raises(TaskError, match=rf"force_n must be > 0 and at most the {limit} that the"):
+    with pytest.raises(
+        TaskError, match=rf"force_n must be > 0 newtons and at most {limit}, the most the"
+    ):
         TaskConfig(tool=tool, force_n=force)
 
 
