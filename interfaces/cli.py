@@ -160,11 +160,11 @@ def explain_failures(summary: PipelineSummary) -> str:
     """What failed in the validation, in the user's terms (one clause per failed check)."""
     v = summary.validation
     why = {
-        "reachable": f"reachable: {len(v['unreachable_indices'])} of {v['n_poses']} poses are out "
+        "reach": f"reach: {len(v['unreachable_indices'])} of {v['n_poses']} poses are out "
         "of the arm's reach",
         "collision": f"collision: the arm or tool touches the cell in {v['n_collision_steps']} "
         "simulation steps",
-        "excluded_contact": "excluded_contact: the pad touches a region marked not to process",
+        "excluded_region": "excluded_region: the pad touches a region marked not to process",
         "joint_speed": f"joint_speed: joints reach {v['joint_speed_max_fraction']:.2f}x their "
         "speed limit (lower --feed)",
     }

@@ -46,20 +46,8 @@ AnyWorkpiece = workpieces.Workpiece | workpieces.UserWorkpiece
 
 
 def failed_checks(report: robot.ValidationReport) -> tuple[str, ...]:
-    """Names of the checks behind ``report.ok`` that failed, in the order ``ok`` tests them.
-
-    reachable (every pose has an IK solution), collision (nothing but the pad touches),
-    excluded_contact (the pad stays off excluded regions), joint_speed (every joint within its
-    datasheet speed).
-    """
-    # TODO(lead): return report.failed_checks once robot.ValidationReport has it (robot branch).
-    checks = {
-        "reachable": report.reachable,
-        "collision": not report.collision,
-        "excluded_contact": not report.excluded_contact,
-        "joint_speed": report.joint_speed_max_fraction <= 1.0,
-    }
-    return tuple(name for name, passed in checks.items() if not passed)
+    """Names of the validation checks that failed (`robot.CHECKS` keys, in that order)."""
+    return tuple(report.failed_checks)
 
 
 def _measure(value: float | None) -> float | None:
@@ -301,9 +289,9 @@ def _user_workpiece(task: TaskModel, name: str) -> workpieces.UserWorkpiece:
     return workpieces.UserWorkpiece(name, task.object_points, labels)
 
 
-def _build_cell(wp: AnyWorkpiece, config: TaskConfig) -> robot.WorkCell:
-    # TODO(lead): robot.build_cell(wp, seed=config.seed, tool=config.tool) once robot has tool=.
-    return robot.build_cell(wp, seed=config.seed)
+def _build_cell(wp: AnyWorkpiece, config: TaskConfig, target: str | None = None) -> robot.WorkCell:
+    """The robot cell carrying the task's tool, placed over ``target`` when not all reach."""
+    return robot.build_cell(wp, seed=config.seed, tool=config.tool, target=target)
 
 
 def run_pipeline(
@@ -367,7 +355,7 @@ def run_pipeline(
         contacts = segmentation.check_contacts_near_cloud(contacts, scene.points)
     cells: dict[str, robot.WorkCell] = {}
     if wp is not None:
-        cells["cell"] = _build_cell(wp, config)
+        cells["cell"] = _build_cell(wp, config, target)
 
     if contacts is None and demonstrate:
         assert wp is not None  # a built-in workpiece: checked above
@@ -377,7 +365,7 @@ def run_pipeline(
             raise TaskError("the demonstration recorded no contact above the force threshold")
         contacts = demo.points
         info.update(contact_source="demonstration", demonstration_sim_time_s=demo.sim_time_s)
-        cells["cell"] = _build_cell(wp, config)  # a fresh cell to validate on
+        cells["cell"] = _build_cell(wp, config, target)  # a fresh cell to validate on
     elif contacts is None:
         assert wp is not None
         contacts = wp.sample_contacts(target, k, seed=config.seed)

@@ -122,6 +122,7 @@ def _report(**changes: Any) -> robot.ValidationReport:
     fields = {
         "workpiece": "user_cloud",
         "target": "target",
+        "tool": "orbital125",
         "n_poses": 40,
         "reachable": True,
         "unreachable_indices": (),
@@ -140,6 +141,7 @@ def _report(**changes: Any) -> robot.ValidationReport:
         "collisions": (),
         "n_collision_steps": 0,
         "joint_speed_max_fraction": 0.5,
+        "joint_speed_worst_joint": 4,
         "coverage": 0.97,
         "off_target_area_m2": 0.0,
         "feed_m_s": 0.05,
@@ -155,7 +157,7 @@ def fake_robot(monkeypatch: pytest.MonkeyPatch) -> dict[str, Any]:
     """No MuJoCo: cells are placeholders; validate records its call and returns ``seen["report"]``."""
     seen: dict[str, Any] = {"report": _report(), "cells": 0}
 
-    def build_cell(wp: Any, config: TaskConfig) -> object:
+    def build_cell(wp: Any, config: TaskConfig, target: str | None = None) -> object:
         seen["cells"] += 1
         seen["config"] = config
         return object()
@@ -185,14 +187,14 @@ def plane_files(tmp_path: Path) -> Path:
 def _check(name: str) -> dict[str, Any]:
     """Report fields that make exactly the check ``name`` fail."""
     return {
-        "reachable": {"reachable": False, "unreachable_indices": (3,)},
+        "reach": {"reachable": False, "unreachable_indices": (3,)},
         "collision": {"collision": True, "n_collision_steps": 12},
-        "excluded_contact": {"excluded_contact": True},
+        "excluded_region": {"excluded_contact": True},
         "joint_speed": {"joint_speed_max_fraction": 52.0},
     }[name]
 
 
-@pytest.mark.parametrize("name", ["reachable", "collision", "excluded_contact", "joint_speed"])
+@pytest.mark.parametrize("name", ["reach", "collision", "excluded_region", "joint_speed"])
 def test_failed_checks_names_exactly_the_check_that_failed(name: str) -> None:
     report = _report(**_check(name))
     assert not report.ok  # the robot's own verdict
