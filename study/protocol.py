@@ -334,6 +334,8 @@ def _from_validation(path: Path, exc: ValidationError) -> ProtocolError:
         if err["type"] == "extra_forbidden":
             accepted = _accepted_keys(loc)
             lines.append(f"{key}: unknown key; accepted: {', '.join(accepted)}")
+        elif err["type"] == "missing" and loc and isinstance(loc[-1], int):
+            lines.append(f"{key}: value missing (list too short); got {err.get('input')!r}")
         elif err["type"] == "missing":
             lines.append(f"{key}: required key missing")
         else:
@@ -471,7 +473,8 @@ def _check_hypotheses(path: Path, proto: Protocol) -> tuple[Hypothesis, ...]:
     try:
         parsed = parse_hypotheses(list(proto.hypotheses_raw), source=str(path))
     except HypothesisError as exc:
-        raise ProtocolError(path, "hypotheses", str(exc).removeprefix(f"{path}: ")) from None
+        key, _, problem = str(exc).removeprefix(f"{path}: ").partition(": ")
+        raise ProtocolError(path, key, problem) from None
     asked = set(proto.questionnaires.after_each)
     catalog = builtin_registry()
     measures = [m for m in _measures(catalog) if m[1] in asked]
@@ -484,11 +487,11 @@ def _check_hypotheses(path: Path, proto: Protocol) -> tuple[Hypothesis, ...]:
                 f"{h.measure!r} is no measure of this protocol's questionnaires or outcomes; "
                 f"accepted: {', '.join(known)}",
             )
-        for c in (h.condition, *(h.vs or ())):
+        for key, c in [("condition", h.condition), *(("vs", v) for v in h.vs or ())]:
             if c not in proto.condition_names:
                 raise ProtocolError(
                     path,
-                    f"hypotheses[{i}]",
+                    f"hypotheses[{i}].{key}",
                     f"condition {c!r} is not in the protocol's conditions: "
                     f"{', '.join(proto.condition_names)}",
                 )
