@@ -17,7 +17,17 @@ from collections.abc import Sequence
 COMMANDS: dict[str, tuple[str, str]] = {
     "segment": ("segmentation.cli", "fit a surface model to a point cloud from contact points"),
     "pipeline": ("interfaces.cli", "segment, reconstruct, crop, plan and validate on the robot"),
-    "analyze": ("analysis.cli", "score questionnaires, run the statistics, write the report"),
+    "analyze": (
+        "study.commands.analyze",
+        "score questionnaires, run the statistics, write the report",
+    ),
+    "init": ("study.commands.init", "create a study directory from a protocol, with its plan"),
+    "plan": ("study.commands.plan", "show the counterbalanced order of a study's conditions"),
+    "status": ("study.commands.status", "show how far a study is and what runs next"),
+    "export": (
+        "study.commands.export",
+        "export a study's data (tidy CSVs, wide, events, Psych-DS)",
+    ),
     "demo": ("study.demo", "run the built-in default job end to end"),
 }
 

@@ -77,9 +77,9 @@ def _wide(
     order = {c: i for i, c in enumerate(store.protocol.condition_names)}
     for cond in store.protocol.condition_names:
         columns.append(f"{cond}.position")
-    for row in plan.itertuples(index=False):
-        if row.participant in cells:
-            cells[row.participant][f"{row.condition}.position"] = int(row.position)
+    for pid, cond, pos in zip(plan["participant"], plan["condition"], plan["position"]):
+        if pid in cells:
+            cells[pid][f"{cond}.position"] = int(pos)
     qorder = {q: i for i, q in enumerate(store.protocol.questionnaires.after_each)}
     resp = responses.assign(
         _c=responses["condition"].map(order), _q=responses["questionnaire"].map(qorder)
@@ -108,15 +108,15 @@ def events_lines(store: Store) -> list[str]:
     keys = [rank[(p, c)] for p, c in zip(ev["participant"], ev["condition"])]
     ev = ev.assign(_r=keys).sort_values(["_r", "seq"], kind="stable")
     lines = []
-    for r in ev.itertuples(index=False):
+    for r in ev.to_dict("records"):
         record = {
-            "participant": r.participant,
-            "condition": r.condition,
-            "position": int(positions[(r.participant, r.condition)]),
-            "seq": int(r.seq),
-            "t": float(r.t),
-            "type": r.type,
-            "payload": r.payload,
+            "participant": r["participant"],
+            "condition": r["condition"],
+            "position": int(positions[(r["participant"], r["condition"])]),
+            "seq": int(r["seq"]),
+            "t": float(r["t"]),
+            "type": r["type"],
+            "payload": r["payload"],
         }
         lines.append(json.dumps(record, sort_keys=True, separators=(",", ":")))
     return lines

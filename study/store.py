@@ -50,8 +50,7 @@ CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE participants (
     participant TEXT PRIMARY KEY,
     simulated INTEGER NOT NULL CHECK (simulated IN (0, 1)),
-    age REAL, gender TEXT, robotics_experience TEXT, sanding_experience TEXT,
-    rank INTEGER NOT NULL
+    age REAL, gender TEXT, robotics_experience TEXT, sanding_experience TEXT
 );
 CREATE TABLE plan (
     participant TEXT NOT NULL, position INTEGER NOT NULL, condition TEXT NOT NULL,
@@ -294,14 +293,8 @@ class Store:
         with self._write(f"add participant {participant!r}") as conn:
             if overwrite and has_data:
                 self._delete_data(conn, participant)
-            rank = conn.execute("SELECT COALESCE(MAX(rank), 0) + 1 FROM participants").fetchone()[0]
-            if old is not None:
-                rank = conn.execute(
-                    "SELECT rank FROM participants WHERE participant = ?", (participant,)
-                ).fetchone()[0]
             conn.execute(
-                "INSERT OR REPLACE INTO participants VALUES (?, ?, ?, ?, ?, ?, ?)",
-                (participant, *new, rank),
+                "INSERT OR REPLACE INTO participants VALUES (?, ?, ?, ?, ?, ?)", (participant, *new)
             )
 
     @staticmethod
@@ -371,10 +364,12 @@ class Store:
 
     def participants(self) -> pd.DataFrame:
         """participant, simulated (bool), age, gender, robotics_experience, sanding_experience;
-        in the order they were added."""
+        in plan order, then those not in the plan by id (never in the order they were added,
+        which parallel workers change)."""
         df = pd.read_sql_query(
             "SELECT participant, simulated, age, gender, robotics_experience, sanding_experience "
-            "FROM participants ORDER BY rank",
+            "FROM participants LEFT JOIN (SELECT participant, MIN(rank) AS r FROM plan GROUP BY "
+            "participant) USING (participant) ORDER BY r IS NULL, r, participant",
             self._conn,
         )
         df["simulated"] = df["simulated"].astype(bool)
