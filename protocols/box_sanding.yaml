@@ -10,10 +10,12 @@ target: top
 # The HoloLens 2 depth cloud: sparse, about 1 cm noise (workpieces.SENSORS["hmd"]).
 sensor: hmd
 task:
-  # tau = 2 sigma of the HMD's ~1 cm depth noise: 95 % of the top plane's points lie within
-  # the band (Gaussian noise along the normal), so the inliers cover the plane; the rgbd
-  # default of 5 mm would keep only 38 % of them and leave holes. A wider band (3 sigma,
-  # 99.7 %) would gain little and take in more of what stands up from the plane.
+  # tau = 2 sigma of the HMD's ~1 cm depth noise (95 % of the plane's points within the band).
+  # Measured over 10 seeds (HMD scan, 8 contacts on the top, 20 iterations; docs/STUDY.md):
+  # median IoU of the inliers with the top 0.37 / 0.66 / 0.82 / 0.88 / 0.89 / 0.88 at tau
+  # 5 / 10 / 15 / 20 / 25 / 30 mm, while the share of corner-protector points taken in grows
+  # 0.07 / 0.20 / 0.40 / 0.62 / 0.71 / 0.87. 20 mm is where the IoU levels off with the fewest
+  # protector points (the participant crops those out in S2).
   tau: 0.02
 conditions: [R-H/D, R-H/M, R-X, R-H, H-H]
 counterbalancing:

@@ -514,4 +514,8 @@ def _check_simulation(path: Path, simulation: Mapping[str, Any]) -> None:
     try:
         simulated.SimulationParams.from_mapping(simulation)
     except ValueError as exc:
-        raise ProtocolError(path, "simulation", str(exc)) from None
+        # the parameters' own errors name simulation.<key>
+        key, _, problem = str(exc).partition(": ")
+        if not (key.startswith("simulation") and problem):
+            key, problem = "simulation", str(exc)
+        raise ProtocolError(path, key, problem) from None

@@ -455,3 +455,32 @@ def test_a_missing_file_is_refused_by_name(tmp_path: Path) -> None:
 
 def test_a_protocol_error_is_a_value_error() -> None:
     assert issubclass(ProtocolError, ValueError)
+
+
+def test_simulation_parameters_are_checked_by_the_simulated_participants(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """`simulation:` is validated by study.simulated.SimulationParams.from_mapping; its error
+    (naming simulation.<key>) comes back as a ProtocolError with the file."""
+    import sys
+    import types
+
+    class Params:
+        @classmethod
+        def from_mapping(cls, data: dict[str, Any]) -> Params:
+            if data.get("patience_s", 1) <= 0:
+                raise ValueError(f"simulation.patience_s: must be > 0 s; got {data['patience_s']!r}")
+            return cls()
+
+    fake = types.ModuleType("study.simulated")
+    fake.SimulationParams = Params  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "study.simulated", fake)
+    data = _chair()
+    data["simulation"] = {"patience_s": 30}
+    load_protocol(_write(tmp_path, data))
+    data["simulation"] = {"patience_s": -1}
+    path = _write(tmp_path, data)
+    with pytest.raises(ProtocolError) as info:
+        load_protocol(path)
+    assert info.value.key == "simulation.patience_s"
+    assert str(info.value) == f"{path}: simulation.patience_s: must be > 0 s; got -1"
