@@ -10,6 +10,7 @@ from study.counterbalance import (
     participant_ids,
     williams,
 )
+from study.export import export_study
 from study.protocol import OUTCOME_MEASURES, STEPS, Protocol, ProtocolError, load_protocol
 from study.store import DEMOGRAPHICS, EXPERIENCE_LEVELS, SCHEMA_VERSION, Store, StoreError
 
@@ -27,6 +28,7 @@ __all__ = [
     "Store",
     "StoreError",
     "assign_orders",
+    "export_study",
     "is_participant_id",
     "latin_square",
     "load_protocol",

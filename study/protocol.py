@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import importlib
+import typing
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal, get_args
@@ -25,10 +26,12 @@ from pydantic import (
     Field,
     PrivateAttr,
     StrictBool,
+    TypeAdapter,
     ValidationError,
     model_validator,
 )
 
+import segmentation
 import workpieces
 from analysis import BUILTIN_NAMES, Hypothesis, HypothesisError, builtin_registry, parse_hypotheses
 from interfaces import CONDITIONS, Condition, ConditionError, TaskConfig, TaskError
@@ -202,7 +205,8 @@ class Protocol(_Frozen):
     """The intended region; empty = the workpiece's default target."""
     sensor: str = "rgbd"
     task: dict[str, Any] = Field(default_factory=dict)
-    """`TaskConfig` fields (not ``seed``: the runner sets it per session)."""
+    """`TaskConfig` fields (not ``seed``: the runner sets it per session), type-checked
+    (lists become tuples)."""
     condition_specs: tuple[ConditionSpec, ...] = Field((), alias="conditions")
     counterbalancing: Counterbalancing = Counterbalancing()
     steps: tuple[Step, ...] = STEPS  # type: ignore[assignment]
@@ -284,11 +288,10 @@ def load_protocol(path: str | Path) -> Protocol:
     except ValidationError as exc:
         raise _from_validation(p, exc) from None
     _check_workpiece(p, proto)
-    if not proto.target:
-        proto = proto.model_copy(update={"target": workpieces.get(proto.workpiece).default_target})
+    target = proto.target or workpieces.get(proto.workpiece).default_target
+    proto = proto.model_copy(update={"target": target, "task": _check_task(p, proto.task)})
     proto._path = p
     proto._text = text
-    _check_task(p, proto.task)
     _check_kind(p, proto)
     proto._hypotheses = _check_hypotheses(p, proto)
     _check_simulation(p, proto.simulation)
@@ -372,8 +375,12 @@ def _check_workpiece(path: Path, proto: Protocol) -> None:
         )
 
 
-def _check_task(path: Path, task: Mapping[str, Any]) -> None:
-    for key in task:
+def _check_task(path: Path, task: Mapping[str, Any]) -> dict[str, Any]:
+    """The task parameters type-checked against `TaskConfig`'s fields and its own checks,
+    one key at a time (the others at their defaults) so the error names its key."""
+    hints = typing.get_type_hints(TaskConfig)
+    out: dict[str, Any] = {}
+    for key, value in task.items():
         if key == "seed":
             raise ProtocolError(
                 path, "task.seed", "the seed is set per session by the runner, not in the protocol"
@@ -382,31 +389,33 @@ def _check_task(path: Path, task: Mapping[str, Any]) -> None:
             raise ProtocolError(
                 path, f"task.{key}", f"unknown task parameter; accepted: {', '.join(_TASK_FIELDS)}"
             )
-    fields = {f.name: f for f in dataclasses.fields(TaskConfig)}
-    for key, value in task.items():
-        # one key at a time (the others at their defaults) so the error names its key
-        expected = fields[key].default
-        if isinstance(expected, tuple):
-            if not isinstance(value, list | tuple) or not all(isinstance(v, str) for v in value):
-                raise ProtocolError(path, f"task.{key}", f"expected a list of names; got {value!r}")
-            value = tuple(value)
-        elif isinstance(expected, bool) or isinstance(value, bool):
-            raise ProtocolError(path, f"task.{key}", f"expected a number; got {value!r}")
-        elif isinstance(expected, int | float) and not isinstance(value, int | float):
-            raise ProtocolError(path, f"task.{key}", f"expected a number; got {value!r}")
-        elif isinstance(expected, str) and not isinstance(value, str):
-            raise ProtocolError(path, f"task.{key}", f"expected a name; got {value!r}")
+        raw = tuple(value) if isinstance(value, list) else value
         try:
-            TaskConfig(**{key: value})
-        except (TaskError, TypeError) as exc:
-            raise ProtocolError(path, f"task.{key}", f"{exc}") from None
+            out[key] = TypeAdapter(hints[key]).validate_python(raw, strict=True)
+        except ValidationError as exc:
+            wanted = str(hints[key]).replace("<class '", "").replace("'>", "")
+            raise ProtocolError(
+                path, f"task.{key}", f"expected {wanted}; got {value!r} ({exc.errors()[0]['msg']})"
+            ) from None
+        if key == "primitives":
+            unknown = [n for n in out[key] if n not in segmentation.PRIMITIVES]
+            if unknown or not out[key]:
+                raise ProtocolError(
+                    path,
+                    "task.primitives",
+                    f"unknown primitives {unknown}; accepted: {', '.join(segmentation.PRIMITIVES)}"
+                    if unknown
+                    else "needs at least one primitive",
+                )
+        try:
+            TaskConfig(**{key: out[key]})
+        except TaskError as exc:
+            raise ProtocolError(path, f"task.{key}", str(exc)) from None
     try:
-        values: dict[str, Any] = {
-            k: tuple(v) if isinstance(v, list) else v for k, v in task.items()
-        }
-        TaskConfig(**values)
-    except (TaskError, TypeError) as exc:
+        TaskConfig(**out)
+    except TaskError as exc:
         raise ProtocolError(path, "task", str(exc)) from None
+    return out
 
 
 def _check_kind(path: Path, proto: Protocol) -> None:

@@ -53,8 +53,7 @@ def test_every_protocol_in_protocols_loads_with_a_consistent_task(path: Path) ->
     config = proto.task_config(seed=7)
     assert isinstance(config, interfaces.TaskConfig) and config.seed == 7
     for key, value in proto.task.items():
-        got = getattr(config, key)
-        assert got == (tuple(value) if isinstance(value, list) else value)
+        assert getattr(config, key) == value
     if proto.kind == "study":
         assert len(proto.conditions) >= 2
         assert all(isinstance(c, interfaces.Condition) for c in proto.conditions)
@@ -221,8 +220,30 @@ BAD: list[tuple[str, Callable[[dict[str, Any]], Any], str, tuple[str, ...]]] = [
     ("missing title", lambda d: d.pop("title"), "title", ("required key missing",)),
     ("missing workpiece", lambda d: d.pop("workpiece"), "workpiece", ("required key missing",)),
     ("negative tau", lambda d: d["task"].__setitem__("tau", -1), "task.tau", ("> 0", "-1")),
-    ("text tau", lambda d: d["task"].__setitem__("tau", "abc"), "task.tau", ("number", "'abc'")),
-    ("bool tau", lambda d: d["task"].__setitem__("tau", True), "task.tau", ("number", "True")),
+    (
+        "text tau",
+        lambda d: d["task"].__setitem__("tau", "abc"),
+        "task.tau",
+        ("expected float", "'abc'"),
+    ),
+    (
+        "bool tau",
+        lambda d: d["task"].__setitem__("tau", True),
+        "task.tau",
+        ("expected float", "True"),
+    ),
+    (
+        "fractional iterations",
+        lambda d: d["task"].__setitem__("iterations_per_update", 2.5),
+        "task.iterations_per_update",
+        ("expected int", "2.5"),
+    ),
+    (
+        "text obstacle height",
+        lambda d: d["task"].__setitem__("obstacle_height_m", "high"),
+        "task.obstacle_height_m",
+        ("expected float | None", "'high'"),
+    ),
     (
         "unknown task key",
         lambda d: d["task"].__setitem__("taus", 1),
@@ -240,7 +261,19 @@ BAD: list[tuple[str, Callable[[dict[str, Any]], Any], str, tuple[str, ...]]] = [
         "primitives not names",
         lambda d: d["task"].__setitem__("primitives", "plane"),
         "task.primitives",
-        ("list of names",),
+        ("expected tuple[str, ...]", "'plane'"),
+    ),
+    (
+        "unknown primitive",
+        lambda d: d["task"].__setitem__("primitives", ["plane", "cone"]),
+        "task.primitives",
+        ("unknown primitives ['cone']", "accepted: line, plane"),
+    ),
+    (
+        "no primitive",
+        lambda d: d["task"].__setitem__("primitives", []),
+        "task.primitives",
+        ("at least one primitive",),
     ),
     (
         "unknown workpiece",
@@ -469,7 +502,9 @@ def test_simulation_parameters_are_checked_by_the_simulated_participants(
         @classmethod
         def from_mapping(cls, data: dict[str, Any]) -> Params:
             if data.get("patience_s", 1) <= 0:
-                raise ValueError(f"simulation.patience_s: must be > 0 s; got {data['patience_s']!r}")
+                raise ValueError(
+                    f"simulation.patience_s: must be > 0 s; got {data['patience_s']!r}"
+                )
             return cls()
 
     fake = types.ModuleType("study.simulated")
