@@ -626,14 +626,15 @@ class Store:
     def responses_table(self) -> pd.DataFrame:
         """participant, condition, questionnaire, item, value, order_position of done sessions
         (the tidy responses `surfstudy analyze` reads), in plan order."""
-        df = pd.read_sql_query(
+        return pd.read_sql_query(
             "SELECT s.participant, s.condition, r.questionnaire, r.item, r.value, "
             "s.position AS order_position FROM responses r JOIN sessions s USING (session_id) "
             "JOIN plan p ON p.participant = s.participant AND p.condition = s.condition "
-            "WHERE s.state = 'done' ORDER BY p.rank, s.position, r.questionnaire",
+            "WHERE s.state = 'done' ORDER BY p.rank, s.position, r.questionnaire, "
+            # items that are numbers by value ('2' before '10'), then the named ones
+            "r.item GLOB '*[^0-9]*', CAST(r.item AS INTEGER), r.item",
             self._conn,
         )
-        return _natural_items(df)
 
     def outcomes_table(self) -> pd.DataFrame:
         """participant, condition, measure, value of done sessions, in plan order."""
@@ -643,21 +644,3 @@ class Store:
             "p.condition = s.condition WHERE s.state = 'done' ORDER BY p.rank, s.position, o.measure",
             self._conn,
         )
-
-
-def _natural_items(df: pd.DataFrame) -> pd.DataFrame:
-    """Rows in a fixed order with items as numbers where they are ('2' before '10')."""
-    if df.empty:
-        return df
-    key = df["item"].map(lambda s: (0, int(s), "") if s.isdigit() else (1, 0, s))
-    df = df.assign(_k=key)
-    df["_i"] = range(len(df))
-    # the SQL order, then items naturally within one participant x condition x questionnaire
-    groups = (
-        (df["participant"] != df["participant"].shift())
-        | (df["condition"] != df["condition"].shift())
-        | (df["questionnaire"] != df["questionnaire"].shift())
-    )
-    df["_g"] = groups.cumsum()
-    df = df.sort_values(["_g", "_k"], kind="stable")
-    return df.drop(columns=["_k", "_i", "_g"]).reset_index(drop=True)

@@ -253,3 +253,19 @@ def test_commands_on_what_is_no_study_fail_cleanly(tmp_path: Path, capsys) -> No
         assert main(cmd) == 2
         err = capsys.readouterr().err
         assert "not a study directory" in err and "Traceback" not in err
+
+
+def test_the_entry_point_and_analyze_of_csv_do_not_load_the_task_core() -> None:
+    """`study` loads its names lazily: `surfstudy analyze data.csv` needs neither open3d nor
+    MuJoCo."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, study.cli, study.commands.analyze, study; "
+        "print('open3d' in sys.modules, 'mujoco' in sys.modules, 'interfaces' in sys.modules)"
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
+    )
+    assert res.stdout.split() == ["False", "False", "False"]
