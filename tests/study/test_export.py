@@ -269,3 +269,32 @@ def test_the_entry_point_and_analyze_of_csv_do_not_load_the_task_core() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
     )
     assert res.stdout.split() == ["False", "False", "False"]
+
+
+def test_ids_that_look_missing_stay_ids_through_the_export(tmp_path: Path) -> None:
+    from analysis.tables import read_table
+
+    d = tmp_path / "s"
+    main(["init", str(d), "--protocol", str(BOX), "--participants", "10"])
+    store = Store.open(d)
+    conds = list(store.protocol.condition_names)
+    store.write_plan({"NA": conds, "None": conds[::-1]})
+    for pid in ("NA", "None"):
+        store.add_participant(pid, simulated=False)
+        for c in conds:
+            sid = store.start_session(pid, c)
+            store.add_outcomes(sid, {"iou": 0.5})
+            store.finish_session(sid)
+    out = tmp_path / "out"
+    export_study(store, out)
+    assert set(read_table(out / "outcomes.csv", "outcomes")["participant"]) == {"NA", "None"}
+    people = read_table(out / "participants.csv", "participants")
+    assert people["participant"].tolist() == ["NA", "None"]
+    assert people["age"].isna().all()  # a missing age is an empty cell, not the text NA
+
+
+def test_plan_writes_the_order_table_as_csv(study_dir: Path, tmp_path: Path) -> None:
+    target = tmp_path / "plan.csv"
+    assert main(["plan", str(study_dir), "--csv", str(target)]) == 0
+    table = pd.read_csv(target)
+    pd.testing.assert_frame_equal(table, Store.open(study_dir).plan())
