@@ -519,3 +519,19 @@ def test_simulation_parameters_are_checked_by_the_simulated_participants(
         load_protocol(path)
     assert info.value.key == "simulation.patience_s"
     assert str(info.value) == f"{path}: simulation.patience_s: must be > 0 s; got -1"
+
+
+def test_every_contact_set_of_the_evaluation_can_be_sampled_on_its_region() -> None:
+    proto = load_protocol(TEST_OBJECT)
+    wp = workpieces.get(proto.workpiece)
+    for region, sets in proto.contact_sets.items():
+        for cs in sets:
+            assert cs.k is not None and cs.seed is not None
+            pts = wp.sample_contacts(
+                region, cs.k, seed=cs.seed, outside_fraction=cs.outside_fraction, noise_m=cs.noise_m
+            )
+            assert pts.shape == (cs.k, 3)
+            # most of them on the region (sample_contacts puts 10 % just outside it; on the
+            # slope and the sphere cap one or two more fall outside region_mask)
+            inside = wp.region_mask(pts, region, tol_m=0.005)
+            assert inside.sum() >= 0.75 * cs.k
