@@ -3,7 +3,9 @@
 Layout: ``dataset_description.json`` (schema.org ``@context``/``@type: Dataset``, ``name``,
 ``description``, ``variableMeasured`` naming every column of every data file as a
 ``PropertyValue``), ``README.md``, and ``data/`` with keyword-named files
-``study-<workpiece>_table-<name>_data.csv`` (keywords ``[a-z]+-[a-zA-Z0-9]+``). Simulated
+``study-<workpiece>_description-<table>_data.csv`` (keywords ``[a-z]+-[a-zA-Z0-9]+``, both
+from the official vocabulary: study, site, subject, session, task, condition, trial,
+stimulus, description). Simulated
 participants are flagged in every table (column ``simulated``) and in the description.
 """
 
@@ -17,11 +19,13 @@ import pandas as pd
 
 from study.store import Store
 
-__all__ = ["DATA_FILE_PATTERN", "VARIABLES", "data_file_name", "write_psychds"]
+__all__ = ["DATA_FILE_PATTERN", "SCHEMA_VERSION", "VARIABLES", "data_file_name", "write_psychds"]
 
+#: the version of the Psych-DS specification the dataset follows
+SCHEMA_VERSION = "Psych-DS 1.5.0"
 #: the Psych-DS keyword file name of a data file
 DATA_FILE_PATTERN = r"([a-z]+-[a-zA-Z0-9]+)(_[a-z]+-[a-zA-Z0-9]+)*_data\.csv"
-#: the tables of the dataset (file keyword table-<name>)
+#: the tables of the dataset (file keyword description-<name>)
 TABLES = ("participants", "responses", "outcomes")
 
 #: what every column means
@@ -53,8 +57,8 @@ def _keyword(text: str) -> str:
 
 
 def data_file_name(workpiece: str, table: str) -> str:
-    """``study-<workpiece>_table-<table>_data.csv`` with the non-alphanumerics dropped."""
-    return f"study-{_keyword(workpiece)}_table-{_keyword(table)}_data.csv"
+    """``study-<workpiece>_description-<table>_data.csv`` with the non-alphanumerics dropped."""
+    return f"study-{_keyword(workpiece)}_description-{_keyword(table)}_data.csv"
 
 
 def _description(store: Store, people: pd.DataFrame) -> str:
@@ -87,6 +91,7 @@ def write_psychds(store: Store, tables: dict[str, pd.DataFrame], out: Path) -> l
         "@context": "https://schema.org/",
         "@type": "Dataset",
         "name": store.protocol.title,
+        "schemaVersion": SCHEMA_VERSION,
         "description": _description(store, people),
         "keywords": ["surface finishing", "robot programming", "user study"]
         + (["simulated data"] if n_sim else []),

@@ -162,12 +162,14 @@ def test_the_psych_ds_dataset_names_every_column_and_flags_simulated_data(
     desc = json.loads((ds / "dataset_description.json").read_text())
     assert desc["@context"] == "https://schema.org/" and desc["@type"] == "Dataset"
     assert desc["name"] and desc["description"].startswith("SIMULATED DATA")
+    assert desc["schemaVersion"].startswith("Psych-DS 1.5")
+    assert "simulated data" in desc["keywords"]
     named = {v["name"] for v in desc["variableMeasured"]}
     files = sorted((ds / "data").iterdir())
     assert {f.name for f in files} == {
-        "study-box_table-participants_data.csv",
-        "study-box_table-responses_data.csv",
-        "study-box_table-outcomes_data.csv",
+        "study-box_description-participants_data.csv",
+        "study-box_description-responses_data.csv",
+        "study-box_description-outcomes_data.csv",
     }
     for f in files:
         assert re.fullmatch(DATA_FILE_PATTERN, f.name)
