@@ -141,8 +141,8 @@ class Store:
             )
         if d.exists() and (not d.is_dir() or any(d.iterdir())):
             raise StoreError(
-                f"{d} exists and is not an empty directory; a new study needs a new directory "
-                "(open an existing one with Store.open)"
+                f"{d} exists and is not an empty directory; a new study needs a new (or empty) "
+                "directory (`surfstudy status DIR` shows an existing study)"
             )
         try:
             d.mkdir(parents=True, exist_ok=True)

@@ -257,6 +257,7 @@ def test_commands_on_what_is_no_study_fail_cleanly(tmp_path: Path, capsys) -> No
         assert "not a study directory" in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 def test_the_entry_point_and_analyze_of_csv_do_not_load_the_task_core() -> None:
     """`study` loads its names lazily: `surfstudy analyze data.csv` needs neither open3d nor
     MuJoCo."""
