@@ -378,3 +378,44 @@ def test_a_writer_killed_with_sigkill_loses_nothing_committed(store: Store) -> N
     assert len(seqs) >= last and seqs == list(range(1, len(seqs) + 1))
     assert [p["i"] for p in ev["payload"]] == seqs
     assert again._conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+
+_PARALLEL = """
+import sys
+from study import Store
+s = Store.open(sys.argv[1])
+for cond in sys.argv[3:]:
+    sid = s.start_session(sys.argv[2], cond)
+    for i in range(40):
+        s.log_event(sid, "tick", {"i": i}, float(i))
+    s.add_outcomes(sid, {"iou": 0.5})
+    s.finish_session(sid)
+"""
+
+
+@pytest.mark.slow
+def test_two_processes_write_one_store_at_once(store: Store) -> None:
+    """Parallel workers (one per participant) share the store without losing or mixing data."""
+    plan = store.plan()
+    orders = {p: g["condition"].tolist() for p, g in plan.groupby("participant", sort=False)}
+    store.close()
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", _PARALLEL, str(store.directory), pid, *orders[pid]],
+            env=env,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for pid in ("P01", "P02")
+    ]
+    for p in procs:
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 0, err
+    again = Store.open(store.directory)
+    ev = again.events()
+    assert len(ev) == 2 * 5 * 40
+    for _, g in ev.groupby("session_id"):
+        assert g["seq"].tolist() == list(range(1, 41))
+    assert len(again.outcomes_table()) == 10
+    assert set(again.sessions().query("participant in ['P01', 'P02']")["state"]) == {"done"}
