@@ -8,6 +8,17 @@ from typing import TYPE_CHECKING, Any
 
 from analysis.anova import ANOVA_COLUMNS, dropped_participants, rm_anova
 from analysis.apa import apa_anova, format_df, format_p, results_sentence
+from analysis.batch_anova import BatchAnova, batch_rm_anova
+from analysis.batch_hypotheses import (
+    BatchMeasure,
+    PowerEstimate,
+    batch_analysis,
+    batch_confirmed,
+    batch_verdicts,
+    power_estimate,
+    power_table,
+)
+from analysis.batch_posthoc import BatchPosthoc, batch_adjust_p, batch_posthoc
 from analysis.descriptives import DESCRIPTIVE_COLUMNS, descriptives
 from analysis.errors import AnalysisError, DataError, QuestionnaireError
 from analysis.hypotheses import (
@@ -91,6 +102,9 @@ __all__ = [
     "WILCOXON_COLUMNS",
     "AnalysisError",
     "AnalysisResult",
+    "BatchAnova",
+    "BatchMeasure",
+    "BatchPosthoc",
     "BenchmarkTable",
     "DataError",
     "DefinitionError",
@@ -101,6 +115,7 @@ __all__ = [
     "MixedModelResult",
     "NonNumericValueError",
     "OutOfRangeError",
+    "PowerEstimate",
     "Questionnaire",
     "QuestionnaireError",
     "QuestionnaireRegistry",
@@ -111,6 +126,12 @@ __all__ = [
     "WeightsError",
     "analyze",
     "apa_anova",
+    "batch_adjust_p",
+    "batch_analysis",
+    "batch_confirmed",
+    "batch_posthoc",
+    "batch_rm_anova",
+    "batch_verdicts",
     "builtin_questionnaire",
     "builtin_registry",
     "descriptives",
@@ -126,6 +147,8 @@ __all__ = [
     "mixed_model",
     "parse_hypotheses",
     "posthoc",
+    "power_estimate",
+    "power_table",
     "read_table",
     "recode",
     "results_sentence",
