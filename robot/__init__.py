@@ -1,4 +1,4 @@
-"""The MuJoCo work cell: 7-DOF torque-controlled arm, sanding tool (a `workpieces.Tool`), F/T sensor, controllers, demonstration recording, path validation, rendering."""
+"""The MuJoCo work cell: 7-DOF torque-controlled arm, sanding tool (a `workpieces.Tool`), F/T sensor, controllers, demonstration recording, path validation, rendering, the live robot driver."""
 
 import os
 
@@ -21,6 +21,7 @@ from robot.controllers import (
     sensor_contact_force,
 )
 from robot.demonstration import Demonstration, Stroke, guide_to, record_demonstration
+from robot.driver import DriverContact, MujocoDriver, RobotDriver, RobotState, Wrench
 from robot.errors import RobotError
 from robot.ik import IKResult, reach_poses, solve_pose
 from robot.placement import BasePose, choose_base_pose
@@ -41,16 +42,21 @@ __all__ = [
     "ContactRecorder",
     "ContactScan",
     "Demonstration",
+    "DriverContact",
     "FTSensor",
     "ForceGains",
     "HandGains",
     "IKResult",
     "ImpedanceGains",
+    "MujocoDriver",
+    "RobotDriver",
     "RobotError",
+    "RobotState",
     "Stroke",
     "ToolSpec",
     "ValidationReport",
     "WorkCell",
+    "Wrench",
     "build_cell",
     "choose_base_pose",
     "gravity_compensation",
