@@ -1,0 +1,43 @@
+"""The HMD bridge: a versioned JSON-over-WebSocket protocol for a head-mounted client, its
+server (served next to the session), a reference Python client and an HMD emulator page."""
+
+from interfaces.hmd.client import HmdClient
+from interfaces.hmd.picking import RayPick, pick_on_ray
+from interfaces.hmd.protocol import (
+    CLIENT_TYPES,
+    ERROR_CODES,
+    PROTOCOL,
+    SERVER_TYPES,
+    VERSION,
+    HmdProtocolError,
+    parse_client_message,
+)
+from interfaces.hmd.server import (
+    HMD_FOV_DEG,
+    Action,
+    CropAction,
+    HmdServer,
+    PickAction,
+    StepAction,
+    accepted_inputs,
+)
+
+__all__ = [
+    "CLIENT_TYPES",
+    "ERROR_CODES",
+    "HMD_FOV_DEG",
+    "PROTOCOL",
+    "SERVER_TYPES",
+    "VERSION",
+    "Action",
+    "CropAction",
+    "HmdClient",
+    "HmdProtocolError",
+    "HmdServer",
+    "PickAction",
+    "RayPick",
+    "StepAction",
+    "accepted_inputs",
+    "parse_client_message",
+    "pick_on_ray",
+]

@@ -1,0 +1,581 @@
+"""The HMD bridge: a JSON-over-WebSocket server a head-mounted client connects to (docs/HMD.md).
+
+The session owns the task and decides what the participant may see: it calls
+:meth:`HmdServer.show` with a view (any object with the fields of `interfaces.View`: stage,
+condition, contact_points, object_points, inlier_mask, model, model_params, surface, path) and
+the server sends the HMD what the view carries (a field that is None is cleared on the client),
+sending only what changed. Client input becomes actions (:class:`PickAction`,
+:class:`CropAction`, :class:`StepAction`) handed to the session's ``on_action`` callback and put
+on :attr:`HmdServer.actions`; what the view's condition and stage do not allow is refused with
+an ``error`` message, and the connection stays open.
+
+Security: bound to 127.0.0.1 unless told otherwise; a client must present the session's token
+(``?token=`` in the URL or in its first message, ``hello``), else it gets nothing and is closed.
+The same port serves the HMD emulator page (``/hmd?token=...``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hmac
+import json
+import queue
+import threading
+import urllib.parse
+from collections.abc import Callable
+from dataclasses import dataclass
+from http import HTTPStatus
+from importlib import resources
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from websockets.datastructures import Headers
+from websockets.exceptions import ConnectionClosed
+from websockets.http11 import Request, Response
+from websockets.sync.server import Server, ServerConnection, serve
+
+import segmentation
+from interfaces.hmd.picking import pick_on_ray
+from interfaces.hmd.protocol import (
+    PROTOCOL,
+    VERSION,
+    ClientMessage,
+    HmdProtocolError,
+    encode_f32,
+    encode_mask,
+    encode_u32,
+    parse_client_message,
+)
+from interfaces.task import CropEdit
+
+__all__ = [
+    "HMD_FOV_DEG",
+    "Action",
+    "CropAction",
+    "HmdServer",
+    "PickAction",
+    "StepAction",
+    "accepted_inputs",
+]
+
+#: HoloLens 2 hologram field of view, horizontal x vertical (degrees)
+HMD_FOV_DEG = (43.0, 29.0)
+CLOSE_UNAUTHORIZED = 4001
+CLOSE_VERSION = 4002
+PICK_TYPES = ("pick_ray", "pick_points")
+CROP_TYPES = ("crop_box", "crop_rect")
+
+
+@dataclass(frozen=True, eq=False)
+class PickAction:
+    """Contact points picked in the HMD: ``points`` (k, 3) world, metres; ``cloud_indices``
+    (k,) their indices in the view's object_points (-1 for points given directly)."""
+
+    points: NDArray[np.float64]
+    cloud_indices: NDArray[np.int64]
+    source: str = "hmd"
+
+
+@dataclass(frozen=True, eq=False)
+class CropAction:
+    """A surface edit (box or screen rectangle with the HMD's camera)."""
+
+    edit: CropEdit
+
+
+@dataclass(frozen=True)
+class StepAction:
+    """``next`` (end the step), ``undo`` (the last input), ``clear`` (every input of the step)."""
+
+    command: str
+
+
+Action = PickAction | CropAction | StepAction
+
+
+def accepted_inputs(view: Any) -> tuple[str, ...]:
+    """Client message types the view's condition and stage allow (``step`` always): picking
+    in the contacts stage when the condition's input device is the HMD, cropping in the edit
+    stage when the condition has editing. A view without a condition allows every input of
+    its stage."""
+    cond = getattr(view, "condition", None)
+    stage = getattr(view, "stage", None)
+    out = ["step"]
+    if stage == "contacts" and (cond is None or cond.input_device == "hmd"):
+        out += PICK_TYPES
+    if stage == "edit" and (cond is None or cond.edit_and_validate):
+        out += CROP_TYPES
+    return tuple(out)
+
+
+def _jsonable(x: Any) -> Any:
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        return {f.name: _jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)}
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_jsonable(v) for v in x]
+    return x
+
+
+class HmdServer:
+    """The WebSocket bridge of one session (see the module docstring and docs/HMD.md).
+
+    ``token``: the session's access token (made by the session; compared in constant time).
+    ``port`` 0 picks a free port (:attr:`port` after :meth:`start`). ``max_points``: the cloud
+    is downsampled to at most this many points (seeded by ``seed``) for the device.
+    ``pick_radius_deg``: default angular radius of a ``pick_ray``. ``viewpoint``: optional
+    (eye, target, up) the emulator's head starts at. ``on_action(action)`` is called from the
+    connection's thread; a ValueError it raises is sent back as a ``rejected`` error; what it
+    returns (a JSON-able dict or None) goes into the ``ack``.
+    """
+
+    def __init__(
+        self,
+        token: str,
+        *,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        max_points: int = 20000,
+        seed: int = 0,
+        pick_radius_deg: float = 2.0,
+        depth_tolerance_m: float = 0.02,
+        viewpoint: tuple[ArrayLike, ArrayLike, ArrayLike] | None = None,
+        session: str = "",
+        on_action: Callable[[Action], dict[str, Any] | None] | None = None,
+        auth_timeout_s: float = 10.0,
+    ) -> None:
+        if not isinstance(token, str) or len(token) < 8:
+            raise ValueError("token must be a string of at least 8 characters (the session's)")
+        if not isinstance(max_points, int) or max_points < 1:
+            raise ValueError(f"max_points must be a positive integer; got {max_points!r}")
+        if not 0 < pick_radius_deg <= 10:
+            raise ValueError(f"pick_radius_deg must be in (0, 10]; got {pick_radius_deg}")
+        self._token = token
+        self.host = host
+        self._port = int(port)
+        self.max_points = max_points
+        self.seed = int(seed)
+        self.pick_radius_deg = float(pick_radius_deg)
+        self.depth_tolerance_m = float(depth_tolerance_m)
+        self.viewpoint = (
+            None
+            if viewpoint is None
+            else {
+                k: np.asarray(v, dtype=float).tolist()
+                for k, v in zip(("eye", "target", "up"), viewpoint, strict=True)
+            }
+        )
+        self.session = session
+        self.on_action = on_action
+        self.auth_timeout_s = float(auth_timeout_s)
+        self.actions: queue.Queue[Action] = queue.Queue()
+        self._lock = threading.RLock()
+        self._clients: dict[ServerConnection, threading.Lock] = {}
+        self._url_authed: set[int] = set()
+        self._state: dict[str, str] = {}  # last message text per type (stage, cloud, ...)
+        self._accepts: tuple[str, ...] = ("step",)
+        self._stage: str | None = None
+        self._cloud_source: Any = None
+        self._cloud_idx: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
+        self._cloud: NDArray[np.float64] = np.zeros((0, 3))
+        self._revision = 0
+        self._server: Server | None = None
+        self._thread: threading.Thread | None = None
+
+    # -- life cycle -------------------------------------------------------------------------
+    def start(self) -> HmdServer:
+        if self._server is not None:
+            raise RuntimeError("the HMD server is already running")
+        self._server = serve(
+            self._handle,
+            self.host,
+            self._port,
+            process_request=self._process_request,
+            compression=None,
+            max_size=2**20,
+        )
+        self._port = int(self._server.socket.getsockname()[1])
+        self._thread = threading.Thread(
+            target=self._server.serve_forever, name="HmdServer", daemon=True
+        )
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        if self._server is not None:
+            self._server.shutdown()
+            if self._thread is not None:
+                self._thread.join(timeout=5)
+            self._server = None
+            self._thread = None
+
+    def __enter__(self) -> HmdServer:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    @property
+    def port(self) -> int:
+        return self._port
+
+    @property
+    def url(self) -> str:
+        """WebSocket URL without the token (send it in ``hello``)."""
+        return f"ws://{self.host}:{self._port}/ws"
+
+    def page_url(self) -> str:
+        """The HMD emulator page's URL with the token (hand it only to the lab's own browser)."""
+        return f"http://{self.host}:{self._port}/hmd?token={urllib.parse.quote(self._token)}"
+
+    @property
+    def n_clients(self) -> int:
+        with self._lock:
+            return len(self._clients)
+
+    @property
+    def cloud_points(self) -> NDArray[np.float64]:
+        """The downsampled cloud the device has (what a ``pick_ray`` picks from)."""
+        with self._lock:
+            return self._cloud.copy()
+
+    @property
+    def cloud_indices(self) -> NDArray[np.int64]:
+        """Indices of :attr:`cloud_points` in the view's object_points."""
+        with self._lock:
+            return self._cloud_idx.copy()
+
+    # -- session -> device ------------------------------------------------------------------
+    def show(self, view: Any) -> None:
+        """Send the device what ``view`` carries (see the module docstring); only changes go out."""
+        with self._lock:
+            msgs = self._messages(view)
+            changed = [t for t in msgs if self._state.get(t[0]) != t[1]]
+            for kind, text in changed:
+                self._state[kind] = text
+            clients = list(self._clients.items())
+        for conn, lock in clients:
+            for _, text in changed:
+                self._send(conn, lock, text)
+
+    def _messages(self, view: Any) -> list[tuple[str, str]]:
+        self._stage = str(view.stage)
+        self._accepts = accepted_inputs(view)
+        out = [
+            (
+                "stage",
+                _dump(
+                    {
+                        "type": "stage",
+                        "stage": self._stage,
+                        "accepts": list(self._accepts),
+                        "condition": getattr(getattr(view, "condition", None), "name", None),
+                        "message": str(getattr(view, "message", "") or ""),
+                    }
+                ),
+            )
+        ]
+        obj = getattr(view, "object_points", None)
+        if obj is None:
+            if self._cloud_source is not None:
+                self._cloud_source = None
+                self._cloud_idx = np.zeros(0, dtype=np.int64)
+                self._cloud = np.zeros((0, 3))
+                self._revision += 1
+            out.append(("cloud", _dump({"type": "cloud", "revision": self._revision, "n": 0})))
+        else:
+            if obj is not self._cloud_source:
+                self._set_cloud(obj)
+            out.append(
+                (
+                    "cloud",
+                    _dump(
+                        {
+                            "type": "cloud",
+                            "revision": self._revision,
+                            "n": len(self._cloud),
+                            "frame": "world",
+                            "units": "m",
+                            "points": encode_f32(self._cloud),
+                        }
+                    ),
+                )
+            )
+        mask = getattr(view, "inlier_mask", None)
+        inl: dict[str, Any] = {"type": "inliers", "revision": self._revision, "mask": None}
+        if mask is not None and len(self._cloud_idx):
+            m = np.asarray(mask, dtype=bool)[self._cloud_idx]
+            inl.update(n=len(m), count=int(m.sum()), mask=encode_mask(m))
+        out.append(("inliers", _dump(inl)))
+        cp = np.asarray(getattr(view, "contact_points", np.zeros((0, 3))), dtype=float)
+        out.append(("contacts", _dump({"type": "contacts", "points": cp.reshape(-1, 3).tolist()})))
+        model = getattr(view, "model", None)
+        out.append(
+            (
+                "model",
+                _dump(
+                    {
+                        "type": "model",
+                        "primitive": model,
+                        "params": None
+                        if model is None
+                        else _jsonable(getattr(view, "model_params", None)),
+                    }
+                ),
+            )
+        )
+        surf = getattr(view, "surface", None)
+        mesh: dict[str, Any] = {"type": "mesh", "kind": "surface", "nv": 0, "nt": 0}
+        if surf is not None:
+            v = np.asarray(surf.vertices, dtype=float)
+            t = np.asarray(surf.triangles)
+            mesh.update(nv=len(v), nt=len(t), vertices=encode_f32(v), triangles=encode_u32(t))
+        out.append(("mesh", _dump(mesh)))
+        path = getattr(view, "path", None)
+        pm: dict[str, Any] = {"type": "path", "n": 0}
+        if path is not None:
+            pos = np.asarray(path.positions, dtype=float)
+            pm.update(
+                n=len(pos),
+                positions=encode_f32(pos),
+                normals=encode_f32(np.asarray(path.normals, dtype=float)),
+                in_contact=encode_mask(np.asarray(path.in_contact, dtype=bool)),
+            )
+        out.append(("path", _dump(pm)))
+        return out
+
+    def _set_cloud(self, obj: Any) -> None:
+        pts = np.asarray(obj, dtype=float).reshape(-1, 3)
+        n = len(pts)
+        if n > self.max_points:
+            rng = np.random.default_rng(self.seed)
+            idx = np.sort(rng.choice(n, self.max_points, replace=False))
+        else:
+            idx = np.arange(n)
+        self._cloud_source = obj
+        self._cloud_idx = idx.astype(np.int64)
+        self._cloud = pts[idx]
+        self._revision += 1
+
+    # -- connections ------------------------------------------------------------------------
+    def _token_ok(self, given: str | None) -> bool:
+        return isinstance(given, str) and hmac.compare_digest(
+            given.encode("utf-8"), self._token.encode("utf-8")
+        )
+
+    def _process_request(self, conn: ServerConnection, request: Request) -> Response | None:
+        parts = urllib.parse.urlsplit(request.path)
+        query = urllib.parse.parse_qs(parts.query)
+        given = query.get("token", [None])[0]
+        if parts.path in ("/hmd", "/hmd/"):
+            if not self._token_ok(given):
+                return _http(HTTPStatus.FORBIDDEN, "text/plain", b"wrong or missing token\n")
+            page = resources.files("interfaces.hmd").joinpath("static/emulator.html").read_bytes()
+            return _http(HTTPStatus.OK, "text/html; charset=utf-8", page)
+        if parts.path in ("/hmd/emulator.js",):
+            js = resources.files("interfaces.hmd").joinpath("static/emulator.js").read_bytes()
+            return _http(HTTPStatus.OK, "text/javascript; charset=utf-8", js)
+        if parts.path != "/ws":
+            return _http(HTTPStatus.NOT_FOUND, "text/plain", b"not found\n")
+        if given is not None:
+            if not self._token_ok(given):
+                return _http(HTTPStatus.FORBIDDEN, "text/plain", b"wrong token\n")
+            with self._lock:
+                self._url_authed.add(id(conn))
+        return None
+
+    def _handle(self, conn: ServerConnection) -> None:
+        lock = threading.Lock()
+        with self._lock:
+            url_ok = id(conn) in self._url_authed
+            self._url_authed.discard(id(conn))
+        try:
+            if not self._hello(conn, lock, url_ok):
+                return
+            with self._lock:
+                self._clients[conn] = lock
+                snapshot = list(self._state.values())
+            for text in snapshot:
+                self._send(conn, lock, text)
+            for frame in conn:
+                reply = self._reply(frame)
+                self._send(conn, lock, _dump(reply))
+        except ConnectionClosed:
+            pass
+        finally:
+            with self._lock:
+                self._clients.pop(conn, None)
+
+    def _hello(self, conn: ServerConnection, lock: threading.Lock, url_ok: bool) -> bool:
+        """Check the first message; on failure send an error, close, and return False."""
+        try:
+            first = conn.recv(timeout=self.auth_timeout_s)
+        except TimeoutError:
+            return self._refuse(conn, lock, "unauthorized", "no hello within the time allowed")
+        try:
+            msg = parse_client_message(first)
+        except HmdProtocolError as err:
+            return self._refuse(
+                conn, lock, "unauthorized", f"the first message must be hello: {err}"
+            )
+        if msg.type != "hello":
+            return self._refuse(
+                conn, lock, "unauthorized", f"the first message must be hello; got {msg.type}"
+            )
+        if not (url_ok or self._token_ok(msg.fields["token"])):
+            return self._refuse(conn, lock, "unauthorized", "wrong or missing session token")
+        if msg.fields["version"] != VERSION:
+            self._send(
+                conn,
+                lock,
+                _error(
+                    "unsupported_version",
+                    f"this server speaks {PROTOCOL} version {VERSION}; got {msg.fields['version']}",
+                    msg,
+                ),
+            )
+            conn.close(CLOSE_VERSION, "unsupported version")
+            return False
+        hello = {
+            "type": "hello",
+            "protocol": PROTOCOL,
+            "version": VERSION,
+            "session": self.session,
+            "fov_deg": list(HMD_FOV_DEG),
+            "pick_radius_deg": self.pick_radius_deg,
+            "viewpoint": self.viewpoint,
+        }
+        self._send(conn, lock, _dump(hello))
+        return True
+
+    def _refuse(self, conn: ServerConnection, lock: threading.Lock, code: str, text: str) -> bool:
+        self._send(conn, lock, _error(code, text, None))
+        conn.close(CLOSE_UNAUTHORIZED, "unauthorized")
+        return False
+
+    @staticmethod
+    def _send(conn: ServerConnection, lock: threading.Lock, text: str) -> None:
+        try:
+            with lock:
+                conn.send(text)
+        except ConnectionClosed:
+            pass
+
+    # -- device -> session ------------------------------------------------------------------
+    def _reply(self, frame: str | bytes) -> dict[str, Any]:
+        msg: ClientMessage | None = None
+        try:
+            msg = parse_client_message(frame)
+            if msg.type == "hello":
+                raise HmdProtocolError("bad_message", "hello is only accepted as the first message")
+            with self._lock:
+                accepts, stage = self._accepts, self._stage
+            if msg.type not in accepts:
+                raise HmdProtocolError(
+                    "not_accepted",
+                    f"{msg.type} is not accepted in stage {stage!r} of this condition; "
+                    f"accepted now: {', '.join(accepts)}",
+                )
+            action, extra = self._action(msg)
+            self.actions.put(action)
+            result = None
+            if self.on_action is not None:
+                try:
+                    result = self.on_action(action)
+                except ValueError as err:
+                    raise HmdProtocolError("rejected", str(err)) from None
+            return {"type": "ack", "id": msg.id, "of": msg.type, **extra, "result": result}
+        except HmdProtocolError as err:
+            if msg is None:
+                return json.loads(_error(err.code, str(err), None, rid=err.id, of=err.of))
+            return json.loads(_error(err.code, str(err), msg))
+
+    def _action(self, msg: ClientMessage) -> tuple[Action, dict[str, Any]]:
+        f = msg.fields
+        if msg.type == "pick_ray":
+            radius = f["radius_deg"] or self.pick_radius_deg
+            with self._lock:
+                cloud, cidx = self._cloud, self._cloud_idx
+            pick = pick_on_ray(
+                cloud,
+                f["origin"],
+                f["direction"],
+                radius_deg=radius,
+                depth_tolerance_m=self.depth_tolerance_m,
+            )
+            if pick.index is None:
+                near = (
+                    "the cloud is empty"
+                    if not len(cloud)
+                    else f"the nearest point in front is {pick.nearest_angle_deg:.1f} deg off"
+                )
+                raise HmdProtocolError(
+                    "no_hit", f"no cloud point within {radius:g} deg of the ray ({near})"
+                )
+            p = cloud[pick.index]
+            oi = int(cidx[pick.index])
+            return PickAction(p[None].copy(), np.array([oi])), {
+                "point": p.tolist(),
+                "cloud_index": oi,
+                "angle_deg": pick.angle_deg,
+            }
+        if msg.type == "pick_points":
+            pts = f["points"]
+            return PickAction(pts, np.full(len(pts), -1, dtype=np.int64)), {"n": len(pts)}
+        if msg.type in CROP_TYPES:
+            return CropAction(self._crop_edit(msg)), {}
+        return StepAction(f["command"]), {"command": f["command"]}
+
+    @staticmethod
+    def _crop_edit(msg: ClientMessage) -> CropEdit:
+        f = msg.fields
+        try:
+            if msg.type == "crop_box":
+                box = segmentation.Box3D(f["center"], f["half_extents"], f["rotation"])
+                return CropEdit(box=box, keep_inside=f["keep_inside"])
+            cam = segmentation.PinholeCamera(f["K"], f["T_world_camera"], f["width"], f["height"])
+            u0, v0, u1, v1 = (float(v) for v in f["rect"])
+            return CropEdit(screen_rect=(u0, v0, u1, v1), camera=cam, keep_inside=f["keep_inside"])
+        except segmentation.SegmentationError as err:
+            raise HmdProtocolError("bad_message", f"{msg.type}: {err}") from None
+
+
+def _dump(obj: dict[str, Any]) -> str:
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False)
+
+
+def _error(
+    code: str,
+    text: str,
+    msg: ClientMessage | None,
+    *,
+    rid: str | int | None = None,
+    of: str | None = None,
+) -> str:
+    return _dump(
+        {
+            "type": "error",
+            "code": code,
+            "message": text,
+            "id": rid if msg is None else msg.id,
+            "of": of if msg is None else msg.type,
+        }
+    )
+
+
+def _http(status: HTTPStatus, content_type: str, body: bytes) -> Response:
+    headers = Headers(
+        [
+            ("Content-Type", content_type),
+            ("Content-Length", str(len(body))),
+            ("Cache-Control", "no-store"),
+            ("Connection", "close"),
+        ]
+    )
+    return Response(status.value, status.phrase, headers, body)
