@@ -28,15 +28,17 @@ def pick_on_ray(
     direction: ArrayLike,
     *,
     radius_deg: float,
-    depth_tolerance_m: float = 0.02,
+    occlusion_deg: float = 0.5,
+    depth_tolerance_m: float = 0.03,
 ) -> RayPick:
-    """The point of ``points`` (N, 3) the ray (``origin``, unit ``direction``) picks.
+    """The point of ``points`` (N, 3) the ray (``origin``, unit ``direction``) picks: the point
+    in front of the origin with the smallest angle off the ray, within ``radius_deg``, that is
+    not hidden.
 
-    Candidates are the points in front of the origin within ``radius_deg`` of the ray. Of
-    those, only the front surface counts (depth along the ray at most ``depth_tolerance_m``
-    beyond the nearest candidate's), so a tap picks what the wearer sees, not a point behind
-    it that happens to lie closer to the ray; among them the point with the smallest angle
-    off the ray wins (ties: the nearer one).
+    A point is hidden when another point lies within ``occlusion_deg`` of its direction from
+    the origin and more than ``depth_tolerance_m`` nearer (a surface in front of it), so a tap
+    picks what the wearer sees, not a point behind a nearer surface that happens to lie
+    closer to the ray. Ties go to the nearer point.
     """
     p = np.asarray(points, dtype=float).reshape(-1, 3)
     o = np.asarray(origin, dtype=float)
@@ -45,18 +47,23 @@ def pick_on_ray(
     rel = p - o
     depth = rel @ d
     dist = np.linalg.norm(rel, axis=1)
-    front = depth > 1e-9
-    if not front.any():
+    front = np.flatnonzero((depth > 1e-9) & (dist > 1e-9))
+    if not len(front):
         return RayPick(None, math.nan, math.nan, math.nan)
-    cosang = np.clip(depth[front] / np.maximum(dist[front], 1e-12), -1.0, 1.0)
-    ang = np.degrees(np.arccos(cosang))
-    idx = np.flatnonzero(front)
+    unit = rel[front] / dist[front, None]
+    ang = np.degrees(np.arccos(np.clip(unit @ d, -1.0, 1.0)))
     nearest = float(ang.min())
-    inside = ang <= radius_deg
-    if not inside.any():
+    cand = np.flatnonzero(ang <= radius_deg)
+    if not len(cand):
         return RayPick(None, math.nan, math.nan, nearest)
-    cand, cang, cdep = idx[inside], ang[inside], depth[idx[inside]]
-    surface = cdep <= cdep.min() + depth_tolerance_m
-    cand, cang, cdep = cand[surface], cang[surface], cdep[surface]
-    best = int(np.lexsort((cdep, cang))[0])
-    return RayPick(int(cand[best]), float(cang[best]), float(cdep[best]), nearest)
+    # possible occluders: front points within the cone widened by the occlusion angle
+    occ = np.flatnonzero(ang <= radius_deg + occlusion_deg)
+    cos_eps = math.cos(math.radians(occlusion_deg))
+    close = (unit[cand] @ unit[occ].T) >= cos_eps  # (C, O) directions within occlusion_deg
+    nearer = dist[front][occ][None, :] < dist[front][cand][:, None] - depth_tolerance_m
+    visible = ~(close & nearer).any(axis=1)
+    cand = cand[visible]
+    if not len(cand):  # pragma: no cover - the nearest candidate is never hidden
+        return RayPick(None, math.nan, math.nan, nearest)
+    best = cand[np.lexsort((dist[front][cand], ang[cand]))[0]]
+    return RayPick(int(front[best]), float(ang[best]), float(depth[front][best]), nearest)

@@ -144,7 +144,7 @@ class HmdServer:
         max_points: int = 20000,
         seed: int = 0,
         pick_radius_deg: float = 2.0,
-        depth_tolerance_m: float = 0.02,
+        depth_tolerance_m: float = 0.03,
         viewpoint: tuple[ArrayLike, ArrayLike, ArrayLike] | None = None,
         session: str = "",
         on_action: Callable[[Action], dict[str, Any] | None] | None = None,

@@ -1,0 +1,248 @@
+// HMD emulator: a head-mounted camera with the HoloLens 2 hologram field of view (43 x 29 deg)
+// speaking the surfstudy-hmd protocol (docs/HMD.md) to the session's bridge. Plain Canvas 2D:
+// no network, no libraries. Camera convention as segmentation.PinholeCamera (OpenCV: x right,
+// y down, z forward), so a crop rectangle drawn here is exactly the server's screen_rect.
+"use strict";
+(function () {
+  const FOV_H = 43.0, FOV_V = 29.0;
+  const canvas = document.getElementById("view");
+  const ctx = canvas.getContext("2d");
+  const W = canvas.width;
+  const FX = W / 2 / Math.tan((FOV_H * Math.PI) / 360);
+  const H = Math.max(2, Math.round(2 * FX * Math.tan((FOV_V * Math.PI) / 360)));
+  canvas.height = H;
+  const CX = W / 2, CY = H / 2;
+
+  const S = {
+    connected: false, hello: null, stage: null, accepts: [], condition: null,
+    cloud: new Float32Array(0), n: 0, inliers: null, contacts: [], model: null,
+    mesh: null, path: null, log: [], acks: 0, errors: 0, frames: 0,
+  };
+  const head = { eye: [0, -1, 0.8], yaw: Math.PI / 2, pitch: -0.5, placed: false };
+  window.hmd = { state: S, head: head, camera: camera, send: send, project: project };
+
+  // -- decoding ----------------------------------------------------------------------------
+  function bytes(b64) {
+    const s = atob(b64), out = new Uint8Array(s.length);
+    for (let i = 0; i < s.length; i++) out[i] = s.charCodeAt(i);
+    return out;
+  }
+  const f32 = (b64) => new Float32Array(bytes(b64).buffer);
+  const u32 = (b64) => new Uint32Array(bytes(b64).buffer);
+  function mask(b64, n) {
+    const b = bytes(b64), out = new Uint8Array(n);
+    for (let i = 0; i < n; i++) out[i] = (b[i >> 3] >> (i & 7)) & 1;
+    return out;
+  }
+
+  // -- head camera -------------------------------------------------------------------------
+  function axes() {
+    const cp = Math.cos(head.pitch);
+    const f = [cp * Math.cos(head.yaw), cp * Math.sin(head.yaw), Math.sin(head.pitch)];
+    let r = [f[1], -f[0], 0]; // f x up(z)
+    const rl = Math.hypot(r[0], r[1]) || 1;
+    r = [r[0] / rl, r[1] / rl, 0];
+    const d = [f[1] * r[2] - f[2] * r[1], f[2] * r[0] - f[0] * r[2], f[0] * r[1] - f[1] * r[0]];
+    return { r: r, d: d, f: f };
+  }
+  function camera() {
+    const a = axes(), e = head.eye;
+    return {
+      K: [[FX, 0, CX], [0, FX, CY], [0, 0, 1]],
+      T_world_camera: [
+        [a.r[0], a.d[0], a.f[0], e[0]],
+        [a.r[1], a.d[1], a.f[1], e[1]],
+        [a.r[2], a.d[2], a.f[2], e[2]],
+        [0, 0, 0, 1],
+      ],
+      width: W, height: H,
+    };
+  }
+  function project(p, a) {
+    a = a || axes();
+    const q0 = p[0] - head.eye[0], q1 = p[1] - head.eye[1], q2 = p[2] - head.eye[2];
+    const z = q0 * a.f[0] + q1 * a.f[1] + q2 * a.f[2];
+    if (z <= 1e-6) return null;
+    const x = q0 * a.r[0] + q1 * a.r[1] + q2 * a.r[2];
+    const y = q0 * a.d[0] + q1 * a.d[1] + q2 * a.d[2];
+    return [(FX * x) / z + CX, (FX * y) / z + CY, z];
+  }
+  function lookAt(eye, target) {
+    const v = [target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]];
+    head.eye = eye.slice();
+    head.yaw = Math.atan2(v[1], v[0]);
+    head.pitch = Math.atan2(v[2], Math.hypot(v[0], v[1]));
+    head.placed = true;
+  }
+  function placeHead() {
+    if (head.placed) return;
+    if (S.hello && S.hello.viewpoint) { lookAt(S.hello.viewpoint.eye, S.hello.viewpoint.target); return; }
+    if (!S.n) return;
+    const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+    for (let i = 0; i < S.n; i++) for (let k = 0; k < 3; k++) {
+      const v = S.cloud[3 * i + k]; if (v < lo[k]) lo[k] = v; if (v > hi[k]) hi[k] = v;
+    }
+    const c = [0, 1, 2].map((k) => (lo[k] + hi[k]) / 2);
+    const size = Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 0.1);
+    lookAt([c[0], c[1] - 1.6 * size, c[2] + 1.2 * size], c);
+  }
+
+  // -- drawing -----------------------------------------------------------------------------
+  function draw() {
+    S.frames++;
+    ctx.fillStyle = "#000";
+    ctx.fillRect(0, 0, W, H);
+    const a = axes();
+    if (S.mesh) {
+      ctx.fillStyle = "rgba(255, 220, 0, 0.35)";
+      const v = S.mesh.v, t = S.mesh.t;
+      for (let i = 0; i < t.length; i += 3) {
+        const p0 = project([v[3 * t[i]], v[3 * t[i] + 1], v[3 * t[i] + 2]], a);
+        const p1 = project([v[3 * t[i + 1]], v[3 * t[i + 1] + 1], v[3 * t[i + 1] + 2]], a);
+        const p2 = project([v[3 * t[i + 2]], v[3 * t[i + 2] + 1], v[3 * t[i + 2] + 2]], a);
+        if (!p0 || !p1 || !p2) continue;
+        ctx.beginPath(); ctx.moveTo(p0[0], p0[1]); ctx.lineTo(p1[0], p1[1]); ctx.lineTo(p2[0], p2[1]);
+        ctx.fill();
+      }
+    }
+    for (let pass = 0; pass < 2; pass++) {
+      ctx.fillStyle = pass ? "#2ee66b" : "#8a8a8a";
+      for (let i = 0; i < S.n; i++) {
+        const inl = S.inliers ? S.inliers[i] : 0;
+        if (inl !== pass) continue;
+        const p = project([S.cloud[3 * i], S.cloud[3 * i + 1], S.cloud[3 * i + 2]], a);
+        if (p) ctx.fillRect(Math.round(p[0]) - 1, Math.round(p[1]) - 1, 3, 3);
+      }
+    }
+    if (S.path) {
+      const pos = S.path.pos;
+      for (let i = 0; i + 1 < S.path.n; i++) {
+        const p = project([pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]], a);
+        const q = project([pos[3 * i + 3], pos[3 * i + 4], pos[3 * i + 5]], a);
+        if (!p || !q) continue;
+        ctx.strokeStyle = S.path.contact[i] && S.path.contact[i + 1] ? "#33d6ff" : "#335f6b";
+        ctx.beginPath(); ctx.moveTo(p[0], p[1]); ctx.lineTo(q[0], q[1]); ctx.stroke();
+      }
+    }
+    ctx.fillStyle = "#ff3b3b";
+    for (const c of S.contacts) {
+      const p = project(c, a);
+      if (p) { ctx.beginPath(); ctx.arc(p[0], p[1], 4, 0, 2 * Math.PI); ctx.fill(); }
+    }
+    if (drag && drag.rect) {
+      ctx.strokeStyle = "#fff"; ctx.setLineDash([5, 4]);
+      ctx.strokeRect(drag.x0, drag.y0, drag.x - drag.x0, drag.y - drag.y0);
+      ctx.setLineDash([]);
+    }
+    ctx.strokeStyle = "rgba(255,255,255,0.6)"; // gaze cursor
+    ctx.beginPath(); ctx.arc(CX, CY, 6, 0, 2 * Math.PI); ctx.stroke();
+  }
+  let pending = false;
+  function redraw() {
+    if (pending) return;
+    pending = true;
+    requestAnimationFrame(() => { pending = false; draw(); });
+  }
+
+  // -- protocol ----------------------------------------------------------------------------
+  const token = new URLSearchParams(location.search).get("token") || "";
+  const ws = new WebSocket((location.protocol === "https:" ? "wss://" : "ws://") + location.host + "/ws");
+  let nextId = 1;
+  function send(msg) {
+    msg.id = nextId++;
+    ws.send(JSON.stringify(msg));
+    return msg.id;
+  }
+  function note(text, cls) {
+    S.log.push(text);
+    const el = document.createElement("div");
+    el.textContent = text;
+    if (cls) el.className = cls;
+    const log = document.getElementById("log");
+    log.appendChild(el);
+    log.scrollTop = log.scrollHeight;
+  }
+  const $ = (id) => document.getElementById(id);
+  function status() {
+    $("conn").textContent = S.connected ? "connected" : "closed";
+    $("stage").textContent = S.stage || "-";
+    $("cond").textContent = S.condition ? "(" + S.condition + ")" : "";
+    $("accepts").textContent = S.accepts.join(", ") || "-";
+    $("ncloud").textContent = S.n;
+    $("ninl").textContent = S.inliers ? S.inliers.reduce((x, y) => x + y, 0) : "-";
+    $("ncontacts").textContent = S.contacts.length;
+    $("nmesh").textContent = S.mesh ? S.mesh.t.length / 3 + " triangles" : "-";
+    $("npath").textContent = S.path ? S.path.n + " poses" : "-";
+    $("model").textContent = S.model || "-";
+  }
+  ws.onopen = () => ws.send(JSON.stringify({ type: "hello", protocol: "surfstudy-hmd", version: 1, token: token, client: "emulator" }));
+  ws.onclose = (ev) => { S.connected = false; note("closed (" + ev.code + ")", "err"); status(); };
+  ws.onmessage = (ev) => {
+    const m = JSON.parse(ev.data);
+    switch (m.type) {
+      case "hello": S.hello = m; S.connected = true; note("hello: " + m.protocol + " v" + m.version); break;
+      case "stage": S.stage = m.stage; S.accepts = m.accepts; S.condition = m.condition; break;
+      case "cloud": S.n = m.n; S.cloud = m.n ? f32(m.points) : new Float32Array(0); S.inliers = null; placeHead(); break;
+      case "inliers": S.inliers = m.mask === null ? null : mask(m.mask, m.n); break;
+      case "contacts": S.contacts = m.points; break;
+      case "model": S.model = m.primitive; break;
+      case "mesh": S.mesh = m.nv ? { v: f32(m.vertices), t: u32(m.triangles) } : null; break;
+      case "path": S.path = m.n ? { n: m.n, pos: f32(m.positions), contact: mask(m.in_contact, m.n) } : null; break;
+      case "ack": S.acks++; note("ok: " + m.of + (m.point ? " at " + m.point.map((v) => v.toFixed(3)).join(", ") : ""), "ack"); break;
+      case "error": S.errors++; note(m.code + ": " + m.message, "err"); break;
+    }
+    status();
+    redraw();
+  };
+
+  // -- input -------------------------------------------------------------------------------
+  let drag = null;
+  function pixel(ev) {
+    const b = canvas.getBoundingClientRect();
+    return [(ev.clientX - b.left) * (W / b.width), (ev.clientY - b.top) * (H / b.height)];
+  }
+  canvas.addEventListener("mousedown", (ev) => {
+    const [x, y] = pixel(ev);
+    drag = { x0: x, y0: y, x: x, y: y, rect: ev.shiftKey, moved: 0, yaw: head.yaw, pitch: head.pitch };
+  });
+  window.addEventListener("mousemove", (ev) => {
+    if (!drag) return;
+    const [x, y] = pixel(ev);
+    drag.moved = Math.max(drag.moved, Math.hypot(x - drag.x0, y - drag.y0));
+    drag.x = x; drag.y = y;
+    if (!drag.rect) {
+      head.yaw = drag.yaw + (x - drag.x0) * 0.004;
+      head.pitch = Math.max(-1.5, Math.min(1.5, drag.pitch - (y - drag.y0) * 0.004));
+    }
+    redraw();
+  });
+  window.addEventListener("mouseup", () => {
+    if (!drag) return;
+    const d = drag;
+    drag = null;
+    if (d.rect && d.moved > 3) {
+      const clamp = (v, hi) => Math.max(0, Math.min(hi, v));
+      const u0 = clamp(Math.min(d.x0, d.x), W), u1 = clamp(Math.max(d.x0, d.x), W);
+      const v0 = clamp(Math.min(d.y0, d.y), H), v1 = clamp(Math.max(d.y0, d.y), H);
+      send({ type: "crop_rect", rect: [u0, v0, u1, v1], camera: camera(), keep_inside: false });
+    } else if (d.moved <= 3) {
+      const a = axes();
+      const du = (d.x0 - CX) / FX, dv = (d.y0 - CY) / FX;
+      const dir = [0, 1, 2].map((k) => a.f[k] + du * a.r[k] + dv * a.d[k]);
+      send({ type: "pick_ray", origin: head.eye.slice(), direction: dir });
+    }
+    redraw();
+  });
+  for (const cmd of ["next", "undo", "clear"]) {
+    $(cmd).addEventListener("click", () => send({ type: "step", command: cmd }));
+  }
+  window.addEventListener("keydown", (ev) => {
+    const a = axes(), s = 0.03, k = ev.key.toLowerCase();
+    const move = { w: a.f, s: a.f.map((v) => -v), d: a.r, a: a.r.map((v) => -v), e: [0, 0, 1], q: [0, 0, -1] }[k];
+    if (move) { head.eye = head.eye.map((v, i) => v + s * move[i]); redraw(); return; }
+    const cmd = { n: "next", u: "undo", c: "clear" }[k];
+    if (cmd) send({ type: "step", command: cmd });
+  });
+  status();
+  draw();
+})();

@@ -104,7 +104,10 @@ def make_session():
 @pytest.fixture()
 def hh_session(token, cloud):
     """The H-H condition (points tapped in the HMD, continuous feedback), at the contacts step."""
-    with HmdServer(token, max_points=1000, seed=1, session="P01/H-H") as server:
+    viewpoint = ([0.0, -0.75, 0.55], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0])
+    with HmdServer(
+        token, max_points=1000, seed=1, session="P01/H-H", viewpoint=viewpoint
+    ) as server:
         session = Session(server, get_condition("H-H"), cloud)
         server.show(session.view())
         yield session

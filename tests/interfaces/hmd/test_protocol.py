@@ -47,14 +47,14 @@ def test_a_crop_rect_needs_a_whole_camera():
 def test_the_ray_picks_the_front_surface_not_a_point_behind_it_nearer_the_ray():
     g = np.linspace(-0.1, 0.1, 21)
     X, Y = np.meshgrid(g, g)
-    near = np.column_stack([X.ravel() + 0.003, Y.ravel() + 0.003, np.full(X.size, 0.5)])
+    near = np.column_stack([X.ravel() + 0.002, Y.ravel() + 0.002, np.full(X.size, 0.5)])
     far = np.array([[0.0, 0.0, 0.0]])  # exactly on the ray, but behind the near sheet
     pts = np.vstack([far, near])
     pick = pick_on_ray(pts, [0, 0, 1.0], [0, 0, -1.0], radius_deg=2.0)
     assert pick.index != 0
-    np.testing.assert_allclose(pts[pick.index], [0.003, 0.003, 0.5])
+    np.testing.assert_allclose(pts[pick.index], [0.002, 0.002, 0.5])
     # the angle is the hand computation atan(|offset| / depth)
-    assert pick.angle_deg == pytest.approx(np.degrees(np.arctan(0.003 * np.sqrt(2) / 0.5)))
+    assert pick.angle_deg == pytest.approx(np.degrees(np.arctan(0.002 * np.sqrt(2) / 0.5)))
     alone = pick_on_ray(far, [0, 0, 1.0], [0, 0, -1.0], radius_deg=2.0)
     assert alone.index == 0 and alone.angle_deg == pytest.approx(0.0, abs=1e-6)
 
