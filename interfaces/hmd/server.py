@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import hmac
 import json
+import math
 import queue
 import threading
 import urllib.parse
@@ -510,11 +511,12 @@ class HmdServer:
                 depth_tolerance_m=self.depth_tolerance_m,
             )
             if pick.index is None:
-                near = (
-                    "the cloud is empty"
-                    if not len(cloud)
-                    else f"the nearest point in front is {pick.nearest_angle_deg:.1f} deg off"
-                )
+                if not len(cloud):
+                    near = "the cloud is empty"
+                elif math.isnan(pick.nearest_angle_deg):
+                    near = "no cloud point lies in front of the origin"
+                else:
+                    near = f"the nearest point in front is {pick.nearest_angle_deg:.1f} deg off"
                 raise HmdProtocolError(
                     "no_hit", f"no cloud point within {radius:g} deg of the ray ({near})"
                 )

@@ -70,7 +70,19 @@ def test_a_ray_that_passes_every_point_gets_no_hit_and_the_connection_stays(hh_s
     with _client(hh_session, token) as c:
         err = c.pick_ray([0.0, 0.0, 0.5], [0.0, 0.0, 1.0])  # straight up, away from the cloud
         assert err["type"] == "error" and err["code"] == "no_hit"
-        assert err["message"].startswith("no cloud point within 2 deg of the ray")
+        assert err["message"] == (
+            "no cloud point within 2 deg of the ray (no cloud point lies in front of the origin)"
+        )
+        cl = c.cloud.astype(float)
+        origin = np.array([-0.3, -0.3, 0.5])  # outside the table's corner, looking past it
+        d = np.array([-0.2, -0.2, -1.0])
+        err = c.pick_ray(origin, d)
+        assert err["code"] == "no_hit"
+        rel = cl - origin
+        cos = rel @ (d / np.linalg.norm(d)) / np.linalg.norm(rel, axis=1)
+        near = float(np.degrees(np.arccos(cos.max())))
+        assert near > 2.0
+        assert f"the nearest point in front is {near:.1f} deg off" in err["message"]
         origin, d = _ray_to(c.cloud[0].astype(float))
         assert c.pick_ray(origin, d, radius_deg=0.5)["type"] == "ack"
 
