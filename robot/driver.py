@@ -67,6 +67,9 @@ class RobotState:
     tcp_rotation: NDArray[np.float64]
     time_s: float
     mode: str
+    link_positions: NDArray[np.float64]
+    """(L, 3) world positions of the arm's joints from the base to the flange, then the TCP:
+    the polyline a front-end draws the arm as."""
 
 
 @dataclass(frozen=True)
@@ -169,6 +172,10 @@ class MujocoDriver:
         self._clock = clock
         self._lock = threading.RLock()
         self._sensor = FTSensor(cell)
+        self._links = [
+            mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+            for name in [*(f"link{i}" for i in range(8)), "tool"]
+        ]
         self._ctrl = CartesianForceController(cell)
         self._vbuf = np.zeros(6)
         self._mode: str = "hold"
@@ -200,6 +207,7 @@ class MujocoDriver:
                 tcp_rotation=d.site_xmat[c.ids.pad_site].reshape(3, 3).copy(),
                 time_s=self._time,
                 mode=self._mode,
+                link_positions=np.vstack([d.xpos[self._links], d.site_xpos[ids.pad_site]]),
             )
 
     def wrench(self) -> Wrench:

@@ -12,10 +12,12 @@ from interfaces.hmd.protocol import (
     HmdProtocolError,
     parse_client_message,
 )
+from interfaces.hmd.robot_link import RobotLink
 from interfaces.hmd.server import (
     HMD_FOV_DEG,
     Action,
     CropAction,
+    GuideAction,
     HmdServer,
     PickAction,
     StepAction,
@@ -31,11 +33,13 @@ __all__ = [
     "VERSION",
     "Action",
     "CropAction",
+    "GuideAction",
     "HmdClient",
     "HmdProtocolError",
     "HmdServer",
     "PickAction",
     "RayPick",
+    "RobotLink",
     "StepAction",
     "accepted_inputs",
     "parse_client_message",

@@ -48,11 +48,12 @@ SERVER_TYPES = (
     "model",
     "mesh",
     "path",
+    "robot",
     "ack",
     "error",
 )
 #: messages a client may send (``hello`` first, and only first)
-CLIENT_TYPES = ("hello", "pick_ray", "pick_points", "crop_box", "crop_rect", "step")
+CLIENT_TYPES = ("hello", "pick_ray", "pick_points", "crop_box", "crop_rect", "step", "guide")
 STEP_COMMANDS = ("next", "undo", "clear")
 #: error codes of ``error`` messages: what went wrong, so a client can react without parsing text
 ERROR_CODES = (
@@ -66,6 +67,7 @@ ERROR_CODES = (
     "rejected",  # the session refused the input (the message says why)
 )
 MAX_PICK_POINTS = 100
+MAX_PRESS_N = 100.0
 MAX_RADIUS_DEG = 10.0
 
 
@@ -287,6 +289,31 @@ def _step(kind: str, obj: dict[str, Any]) -> dict[str, Any]:
     return {"command": cmd}
 
 
+def _guide(kind: str, obj: dict[str, Any]) -> dict[str, Any]:
+    release = _flag(kind, obj, "release")
+    has_target, has_ray = "target" in obj, "origin" in obj or "direction" in obj
+    if release == (has_target or has_ray) or (has_target and has_ray):
+        raise HmdProtocolError(
+            "bad_message",
+            "guide needs exactly one of: target [x, y, z], a ray (origin, direction), release: true",
+        )
+    press = obj.get("press_force_n", 0.0)
+    if (
+        isinstance(press, bool)
+        or not isinstance(press, int | float)
+        or not 0 <= press <= MAX_PRESS_N
+    ):
+        raise HmdProtocolError(
+            "bad_message",
+            f"guide.press_force_n must be a force in [0, {MAX_PRESS_N:g}] N; got {press!r}",
+        )
+    out: dict[str, Any] = {"release": release, "press_force_n": float(press), "target": None}
+    out["ray"] = _pick_ray(kind, obj) if has_ray else None
+    if has_target:
+        out["target"] = _vec(kind, obj, "target", (3,))
+    return out
+
+
 _FIELDS = {
     "hello": _hello,
     "pick_ray": _pick_ray,
@@ -294,4 +321,5 @@ _FIELDS = {
     "crop_box": _crop_box,
     "crop_rect": _crop_rect,
     "step": _step,
+    "guide": _guide,
 }

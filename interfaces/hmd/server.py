@@ -54,6 +54,7 @@ __all__ = [
     "HMD_FOV_DEG",
     "Action",
     "CropAction",
+    "GuideAction",
     "HmdServer",
     "PickAction",
     "StepAction",
@@ -92,19 +93,34 @@ class StepAction:
     command: str
 
 
-Action = PickAction | CropAction | StepAction
+@dataclass(frozen=True, eq=False)
+class GuideAction:
+    """Hand-guiding input for the robot conditions: the hand's pad ``target`` (world, m; a
+    picked cloud point when the client sent a ray, ``cloud_index`` then >= 0) and the press
+    (N), or ``release`` (lift off and let go)."""
+
+    target: NDArray[np.float64] | None
+    press_force_n: float
+    release: bool
+    cloud_index: int = -1
+
+
+Action = PickAction | CropAction | StepAction | GuideAction
 
 
 def accepted_inputs(view: Any) -> tuple[str, ...]:
     """Client message types the view's condition and stage allow (``step`` always): picking
     in the contacts stage when the condition's input device is the HMD, cropping in the edit
-    stage when the condition has editing. A view without a condition allows every input of
-    its stage."""
+    stage when the condition has editing, hand-guiding (``guide``) in the contacts stage when
+    the input device is the robot. A view without a condition allows every input of its
+    stage."""
     cond = getattr(view, "condition", None)
     stage = getattr(view, "stage", None)
     out = ["step"]
     if stage == "contacts" and (cond is None or cond.input_device == "hmd"):
         out += PICK_TYPES
+    if stage == "contacts" and (cond is None or cond.input_device == "robot"):
+        out.append("guide")
     if stage == "edit" and (cond is None or cond.edit_and_validate):
         out += CROP_TYPES
     return tuple(out)
@@ -264,6 +280,25 @@ class HmdServer:
         for conn, lock in clients:
             for _, text in changed:
                 self._send(conn, lock, text)
+
+    def show_robot(self, state: Any, **extra: Any) -> None:
+        """Send the arm's state (a `robot.RobotState`; ``extra``: e.g. the real-time factor)
+        as a ``robot`` message, for the device to draw the arm."""
+        msg = {
+            "type": "robot",
+            "mode": state.mode,
+            "time_s": float(state.time_s),
+            "q": np.asarray(state.q, dtype=float).tolist(),
+            "tcp": np.asarray(state.tcp_position, dtype=float).tolist(),
+            "links": np.asarray(state.link_positions, dtype=float).tolist(),
+            **_jsonable(extra),
+        }
+        text = _dump(msg)
+        with self._lock:
+            self._state["robot"] = text
+            clients = list(self._clients.items())
+        for conn, lock in clients:
+            self._send(conn, lock, text)
 
     def _messages(self, view: Any) -> list[tuple[str, str]]:
         self._stage = str(view.stage)
@@ -499,40 +534,46 @@ class HmdServer:
 
     def _action(self, msg: ClientMessage) -> tuple[Action, dict[str, Any]]:
         f = msg.fields
+        if msg.type == "guide":
+            if f["ray"] is None:
+                return GuideAction(f["target"], f["press_force_n"], f["release"]), {}
+            p, oi, info = self._pick(f["ray"])
+            return GuideAction(p.copy(), f["press_force_n"], False, oi), info
         if msg.type == "pick_ray":
-            radius = f["radius_deg"] or self.pick_radius_deg
-            with self._lock:
-                cloud, cidx = self._cloud, self._cloud_idx
-            pick = pick_on_ray(
-                cloud,
-                f["origin"],
-                f["direction"],
-                radius_deg=radius,
-                depth_tolerance_m=self.depth_tolerance_m,
-            )
-            if pick.index is None:
-                if not len(cloud):
-                    near = "the cloud is empty"
-                elif math.isnan(pick.nearest_angle_deg):
-                    near = "no cloud point lies in front of the origin"
-                else:
-                    near = f"the nearest point in front is {pick.nearest_angle_deg:.1f} deg off"
-                raise HmdProtocolError(
-                    "no_hit", f"no cloud point within {radius:g} deg of the ray ({near})"
-                )
-            p = cloud[pick.index]
-            oi = int(cidx[pick.index])
-            return PickAction(p[None].copy(), np.array([oi])), {
-                "point": p.tolist(),
-                "cloud_index": oi,
-                "angle_deg": pick.angle_deg,
-            }
+            p, oi, info = self._pick(f)
+            return PickAction(p[None].copy(), np.array([oi])), info
         if msg.type == "pick_points":
             pts = f["points"]
             return PickAction(pts, np.full(len(pts), -1, dtype=np.int64)), {"n": len(pts)}
         if msg.type in CROP_TYPES:
             return CropAction(self._crop_edit(msg)), {}
         return StepAction(f["command"]), {"command": f["command"]}
+
+    def _pick(self, f: dict[str, Any]) -> tuple[NDArray[np.float64], int, dict[str, Any]]:
+        """The cloud point a ray picks: (point, index in the view's object_points, ack fields)."""
+        radius = f["radius_deg"] or self.pick_radius_deg
+        with self._lock:
+            cloud, cidx = self._cloud, self._cloud_idx
+        pick = pick_on_ray(
+            cloud,
+            f["origin"],
+            f["direction"],
+            radius_deg=radius,
+            depth_tolerance_m=self.depth_tolerance_m,
+        )
+        if pick.index is None:
+            if not len(cloud):
+                near = "the cloud is empty"
+            elif math.isnan(pick.nearest_angle_deg):
+                near = "no cloud point lies in front of the origin"
+            else:
+                near = f"the nearest point in front is {pick.nearest_angle_deg:.1f} deg off"
+            raise HmdProtocolError(
+                "no_hit", f"no cloud point within {radius:g} deg of the ray ({near})"
+            )
+        p = cloud[pick.index]
+        oi = int(cidx[pick.index])
+        return p, oi, {"point": p.tolist(), "cloud_index": oi, "angle_deg": pick.angle_deg}
 
     @staticmethod
     def _crop_edit(msg: ClientMessage) -> CropEdit:

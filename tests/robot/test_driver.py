@@ -36,6 +36,10 @@ def test_hold_keeps_the_pose_and_the_wrench_reads_zero_in_free_air(driver):
     s = driver.state()
     assert np.linalg.norm(s.tcp_position - p0) < 0.002
     assert s.time_s == pytest.approx(1.0, abs=driver.dt)
+    # the arm as a polyline: base (link0) ... tool frame, then the TCP
+    assert s.link_positions.shape == (10, 3)
+    np.testing.assert_allclose(s.link_positions[-1], s.tcp_position)
+    np.testing.assert_allclose(s.link_positions[-2], s.flange_position)  # tool frame = sensor
     w = driver.wrench()
     # tool-load compensation: the tool's own weight (and its moment) is removed
     assert np.linalg.norm(w.force_n) < 0.2 and np.linalg.norm(w.torque_nm) < 0.02

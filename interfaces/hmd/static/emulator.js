@@ -16,10 +16,10 @@
   const S = {
     connected: false, hello: null, stage: null, accepts: [], condition: null,
     cloud: new Float32Array(0), n: 0, inliers: null, contacts: [], model: null,
-    mesh: null, path: null, log: [], acks: 0, errors: 0, frames: 0,
+    mesh: null, path: null, robot: null, log: [], acks: 0, errors: 0, frames: 0,
   };
   const head = { eye: [0, -1, 0.8], yaw: Math.PI / 2, pitch: -0.5, placed: false };
-  window.hmd = { state: S, head: head, camera: camera, send: send, project: project };
+  window.hmd = { state: S, head: head, camera: camera, send: (m) => send(m), project: project };
 
   // -- decoding ----------------------------------------------------------------------------
   function bytes(b64) {
@@ -124,6 +124,19 @@
         ctx.beginPath(); ctx.moveTo(p[0], p[1]); ctx.lineTo(q[0], q[1]); ctx.stroke();
       }
     }
+    if (S.robot) {
+      ctx.strokeStyle = "#ff9d2e"; ctx.lineWidth = 4; ctx.beginPath();
+      let started = false;
+      for (const l of S.robot.links) {
+        const p = project(l, a);
+        if (!p) { started = false; continue; }
+        if (started) ctx.lineTo(p[0], p[1]); else ctx.moveTo(p[0], p[1]);
+        started = true;
+      }
+      ctx.stroke(); ctx.lineWidth = 1;
+      const t = project(S.robot.tcp, a);
+      if (t) { ctx.fillStyle = "#ffd9a8"; ctx.beginPath(); ctx.arc(t[0], t[1], 5, 0, 2 * Math.PI); ctx.fill(); }
+    }
     ctx.fillStyle = "#ff3b3b";
     for (const c of S.contacts) {
       const p = project(c, a);
@@ -187,11 +200,12 @@
       case "contacts": S.contacts = m.points; break;
       case "model": S.model = m.primitive; break;
       case "mesh": S.mesh = m.nv ? { v: f32(m.vertices), t: u32(m.triangles) } : null; break;
+      case "robot": S.robot = m; break;
       case "path": S.path = m.n ? { n: m.n, pos: f32(m.positions), contact: mask(m.in_contact, m.n) } : null; break;
       case "ack": S.acks++; note("ok: " + m.of + (m.point ? " at " + m.point.map((v) => v.toFixed(3)).join(", ") : ""), "ack"); break;
       case "error": S.errors++; note(m.code + ": " + m.message, "err"); break;
     }
-    status();
+    if (m.type !== "robot") status();
     redraw();
   };
 
@@ -203,13 +217,29 @@
   }
   canvas.addEventListener("mousedown", (ev) => {
     const [x, y] = pixel(ev);
-    drag = { x0: x, y0: y, x: x, y: y, rect: ev.shiftKey, moved: 0, yaw: head.yaw, pitch: head.pitch };
+    drag = { x0: x, y0: y, x: x, y: y, rect: ev.shiftKey, guide: ev.ctrlKey, moved: 0, yaw: head.yaw, pitch: head.pitch, sent: 0 };
+    if (drag.guide) guideAt(x, y);
   });
+  // Ctrl+drag: the hand-guiding handle (robot conditions): the pad follows the surface point
+  // under the cursor, pressing with the slider's force; letting go lifts it off.
+  function rayAt(x, y) {
+    const a = axes();
+    const du = (x - CX) / FX, dv = (y - CY) / FX;
+    return [0, 1, 2].map((k) => a.f[k] + du * a.r[k] + dv * a.d[k]);
+  }
+  function guideAt(x, y) {
+    const now = performance.now();
+    if (drag && now - drag.sent < 50) return; // at most 20 guide requests a second
+    if (drag) drag.sent = now;
+    const press = Number(document.getElementById("press").value);
+    send({ type: "guide", origin: head.eye.slice(), direction: rayAt(x, y), press_force_n: press });
+  }
   window.addEventListener("mousemove", (ev) => {
     if (!drag) return;
     const [x, y] = pixel(ev);
     drag.moved = Math.max(drag.moved, Math.hypot(x - drag.x0, y - drag.y0));
     drag.x = x; drag.y = y;
+    if (drag.guide) { guideAt(x, y); return; }
     if (!drag.rect) {
       head.yaw = drag.yaw + (x - drag.x0) * 0.004;
       head.pitch = Math.max(-1.5, Math.min(1.5, drag.pitch - (y - drag.y0) * 0.004));
@@ -220,16 +250,15 @@
     if (!drag) return;
     const d = drag;
     drag = null;
-    if (d.rect && d.moved > 3) {
+    if (d.guide) {
+      send({ type: "guide", release: true });
+    } else if (d.rect && d.moved > 3) {
       const clamp = (v, hi) => Math.max(0, Math.min(hi, v));
       const u0 = clamp(Math.min(d.x0, d.x), W), u1 = clamp(Math.max(d.x0, d.x), W);
       const v0 = clamp(Math.min(d.y0, d.y), H), v1 = clamp(Math.max(d.y0, d.y), H);
       send({ type: "crop_rect", rect: [u0, v0, u1, v1], camera: camera(), keep_inside: false });
     } else if (d.moved <= 3) {
-      const a = axes();
-      const du = (d.x0 - CX) / FX, dv = (d.y0 - CY) / FX;
-      const dir = [0, 1, 2].map((k) => a.f[k] + du * a.r[k] + dv * a.d[k]);
-      send({ type: "pick_ray", origin: head.eye.slice(), direction: dir });
+      send({ type: "pick_ray", origin: head.eye.slice(), direction: rayAt(d.x0, d.y0) });
     }
     redraw();
   });
