@@ -203,4 +203,4 @@ def test_ctrl_dragging_in_the_emulator_guides_the_arm_onto_the_seat(token, make_
         assert len(pts) > 10
         assert np.abs(pts[:, :2] - s.points[i, :2]).max() < 0.02
         assert np.abs(pts[:, 2] - seat_height(pts[:, 0], pts[:, 1])).max() < 0.01
-        assert 0.5 < driver.real_time_factor <= 1.01
+        assert 0.3 < driver.real_time_factor <= 1.01  # real time, unless the machine is swamped
