@@ -242,3 +242,26 @@ def test_the_emulator_page_needs_the_token(hh_session):
     assert info.value.code == 403
     with urllib.request.urlopen(s.page_url(), timeout=5) as r:
         assert r.status == 200 and r.headers["Content-Type"].startswith("text/html")
+
+
+def test_a_first_message_other_than_hello_or_none_at_all_is_refused(token):
+    import json
+
+    from websockets.sync.client import connect
+
+    with HmdServer(token, auth_timeout_s=0.3) as s:
+        with connect(s.url) as ws:
+            ws.send(json.dumps({"type": "pick_ray", "origin": [0, 0, 1], "direction": [0, 0, -1]}))
+            err = json.loads(ws.recv(timeout=2))
+            assert err["code"] == "unauthorized"
+            assert err["message"] == "the first message must be hello; got pick_ray"
+            with pytest.raises(Exception):  # noqa: B017 - closed by the server
+                ws.recv(timeout=2)
+            assert ws.close_code == 4001
+        with connect(s.url) as ws:  # says nothing
+            err = json.loads(ws.recv(timeout=2))
+            assert err["message"] == "no hello within the time allowed"
+            with pytest.raises(Exception):  # noqa: B017
+                ws.recv(timeout=2)
+            assert ws.close_code == 4001
+        assert s.n_clients == 0
