@@ -1,6 +1,14 @@
 """The HMD bridge: a versioned JSON-over-WebSocket protocol for a head-mounted client, its
 server (served next to the session), a reference Python client and an HMD emulator page."""
 
+from interfaces.hmd.actions import (
+    Action,
+    CropAction,
+    GuideAction,
+    PickAction,
+    StepAction,
+    accepted_inputs,
+)
 from interfaces.hmd.client import HmdClient
 from interfaces.hmd.picking import RayPick, pick_on_ray
 from interfaces.hmd.protocol import (
@@ -13,16 +21,7 @@ from interfaces.hmd.protocol import (
     parse_client_message,
 )
 from interfaces.hmd.robot_link import RobotLink
-from interfaces.hmd.server import (
-    HMD_FOV_DEG,
-    Action,
-    CropAction,
-    GuideAction,
-    HmdServer,
-    PickAction,
-    StepAction,
-    accepted_inputs,
-)
+from interfaces.hmd.server import HMD_FOV_DEG, HmdServer
 
 __all__ = [
     "CLIENT_TYPES",

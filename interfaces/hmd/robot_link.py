@@ -16,7 +16,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from interfaces.hmd.server import GuideAction, HmdServer
+from interfaces.hmd.actions import GuideAction
+from interfaces.hmd.server import HmdServer
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only (robot imports MuJoCo)
     from robot import DriverContact, RobotDriver

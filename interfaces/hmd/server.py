@@ -16,7 +16,6 @@ The same port serves the HMD emulator page (``/hmd?token=...``).
 
 from __future__ import annotations
 
-import dataclasses
 import hmac
 import json
 import math
@@ -24,7 +23,6 @@ import queue
 import threading
 import urllib.parse
 from collections.abc import Callable
-from dataclasses import dataclass
 from http import HTTPStatus
 from importlib import resources
 from typing import Any
@@ -37,107 +35,31 @@ from websockets.http11 import Request, Response
 from websockets.sync.server import Server, ServerConnection, serve
 
 import segmentation
+from interfaces.hmd.actions import (
+    CROP_TYPES,
+    Action,
+    CropAction,
+    GuideAction,
+    PickAction,
+    StepAction,
+)
 from interfaces.hmd.picking import pick_on_ray
 from interfaces.hmd.protocol import (
     PROTOCOL,
     VERSION,
     ClientMessage,
     HmdProtocolError,
-    encode_f32,
-    encode_mask,
-    encode_u32,
     parse_client_message,
 )
+from interfaces.hmd.scene import Scene, dump
 from interfaces.task import CropEdit
 
-__all__ = [
-    "HMD_FOV_DEG",
-    "Action",
-    "CropAction",
-    "GuideAction",
-    "HmdServer",
-    "PickAction",
-    "StepAction",
-    "accepted_inputs",
-]
+__all__ = ["HMD_FOV_DEG", "HmdServer"]
 
 #: HoloLens 2 hologram field of view, horizontal x vertical (degrees)
 HMD_FOV_DEG = (43.0, 29.0)
 CLOSE_UNAUTHORIZED = 4001
 CLOSE_VERSION = 4002
-PICK_TYPES = ("pick_ray", "pick_points")
-CROP_TYPES = ("crop_box", "crop_rect")
-
-
-@dataclass(frozen=True, eq=False)
-class PickAction:
-    """Contact points picked in the HMD: ``points`` (k, 3) world, metres; ``cloud_indices``
-    (k,) their indices in the view's object_points (-1 for points given directly)."""
-
-    points: NDArray[np.float64]
-    cloud_indices: NDArray[np.int64]
-    source: str = "hmd"
-
-
-@dataclass(frozen=True, eq=False)
-class CropAction:
-    """A surface edit (box or screen rectangle with the HMD's camera)."""
-
-    edit: CropEdit
-
-
-@dataclass(frozen=True)
-class StepAction:
-    """``next`` (end the step), ``undo`` (the last input), ``clear`` (every input of the step)."""
-
-    command: str
-
-
-@dataclass(frozen=True, eq=False)
-class GuideAction:
-    """Hand-guiding input for the robot conditions: the hand's pad ``target`` (world, m; a
-    picked cloud point when the client sent a ray, ``cloud_index`` then >= 0) and the press
-    (N), or ``release`` (lift off and let go)."""
-
-    target: NDArray[np.float64] | None
-    press_force_n: float
-    release: bool
-    cloud_index: int = -1
-
-
-Action = PickAction | CropAction | StepAction | GuideAction
-
-
-def accepted_inputs(view: Any) -> tuple[str, ...]:
-    """Client message types the view's condition and stage allow (``step`` always): picking
-    in the contacts stage when the condition's input device is the HMD, cropping in the edit
-    stage when the condition has editing, hand-guiding (``guide``) in the contacts stage when
-    the input device is the robot. A view without a condition allows every input of its
-    stage."""
-    cond = getattr(view, "condition", None)
-    stage = getattr(view, "stage", None)
-    out = ["step"]
-    if stage == "contacts" and (cond is None or cond.input_device == "hmd"):
-        out += PICK_TYPES
-    if stage == "contacts" and (cond is None or cond.input_device == "robot"):
-        out.append("guide")
-    if stage == "edit" and (cond is None or cond.edit_and_validate):
-        out += CROP_TYPES
-    return tuple(out)
-
-
-def _jsonable(x: Any) -> Any:
-    if dataclasses.is_dataclass(x) and not isinstance(x, type):
-        return {f.name: _jsonable(getattr(x, f.name)) for f in dataclasses.fields(x)}
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
-    return x
 
 
 class HmdServer:
@@ -196,12 +118,7 @@ class HmdServer:
         self._clients: dict[ServerConnection, threading.Lock] = {}
         self._url_authed: set[int] = set()
         self._state: dict[str, str] = {}  # last message text per type (stage, cloud, ...)
-        self._accepts: tuple[str, ...] = ("step",)
-        self._stage: str | None = None
-        self._cloud_source: Any = None
-        self._cloud_idx: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
-        self._cloud: NDArray[np.float64] = np.zeros((0, 3))
-        self._revision = 0
+        self._scene = Scene(max_points=max_points, seed=int(seed))
         self._server: Server | None = None
         self._thread: threading.Thread | None = None
 
@@ -260,19 +177,19 @@ class HmdServer:
     def cloud_points(self) -> NDArray[np.float64]:
         """The downsampled cloud the device has (what a ``pick_ray`` picks from)."""
         with self._lock:
-            return self._cloud.copy()
+            return self._scene.cloud.copy()
 
     @property
     def cloud_indices(self) -> NDArray[np.int64]:
         """Indices of :attr:`cloud_points` in the view's object_points."""
         with self._lock:
-            return self._cloud_idx.copy()
+            return self._scene.cloud_idx.copy()
 
     # -- session -> device ------------------------------------------------------------------
     def show(self, view: Any) -> None:
         """Send the device what ``view`` carries (see the module docstring); only changes go out."""
         with self._lock:
-            msgs = self._messages(view)
+            msgs = self._scene.messages(view)
             changed = [t for t in msgs if self._state.get(t[0]) != t[1]]
             for kind, text in changed:
                 self._state[kind] = text
@@ -284,120 +201,12 @@ class HmdServer:
     def show_robot(self, state: Any, **extra: Any) -> None:
         """Send the arm's state (a `robot.RobotState`; ``extra``: e.g. the real-time factor)
         as a ``robot`` message, for the device to draw the arm."""
-        msg = {
-            "type": "robot",
-            "mode": state.mode,
-            "time_s": float(state.time_s),
-            "q": np.asarray(state.q, dtype=float).tolist(),
-            "tcp": np.asarray(state.tcp_position, dtype=float).tolist(),
-            "links": np.asarray(state.link_positions, dtype=float).tolist(),
-            **_jsonable(extra),
-        }
-        text = _dump(msg)
+        text = Scene.robot_message(state, **extra)
         with self._lock:
             self._state["robot"] = text
             clients = list(self._clients.items())
         for conn, lock in clients:
             self._send(conn, lock, text)
-
-    def _messages(self, view: Any) -> list[tuple[str, str]]:
-        self._stage = str(view.stage)
-        self._accepts = accepted_inputs(view)
-        out = [
-            (
-                "stage",
-                _dump(
-                    {
-                        "type": "stage",
-                        "stage": self._stage,
-                        "accepts": list(self._accepts),
-                        "condition": getattr(getattr(view, "condition", None), "name", None),
-                        "message": str(getattr(view, "message", "") or ""),
-                    }
-                ),
-            )
-        ]
-        obj = getattr(view, "object_points", None)
-        if obj is None:
-            if self._cloud_source is not None:
-                self._cloud_source = None
-                self._cloud_idx = np.zeros(0, dtype=np.int64)
-                self._cloud = np.zeros((0, 3))
-                self._revision += 1
-            out.append(("cloud", _dump({"type": "cloud", "revision": self._revision, "n": 0})))
-        else:
-            if obj is not self._cloud_source:
-                self._set_cloud(obj)
-            out.append(
-                (
-                    "cloud",
-                    _dump(
-                        {
-                            "type": "cloud",
-                            "revision": self._revision,
-                            "n": len(self._cloud),
-                            "frame": "world",
-                            "units": "m",
-                            "points": encode_f32(self._cloud),
-                        }
-                    ),
-                )
-            )
-        mask = getattr(view, "inlier_mask", None)
-        inl: dict[str, Any] = {"type": "inliers", "revision": self._revision, "mask": None}
-        if mask is not None and len(self._cloud_idx):
-            m = np.asarray(mask, dtype=bool)[self._cloud_idx]
-            inl.update(n=len(m), count=int(m.sum()), mask=encode_mask(m))
-        out.append(("inliers", _dump(inl)))
-        cp = np.asarray(getattr(view, "contact_points", np.zeros((0, 3))), dtype=float)
-        out.append(("contacts", _dump({"type": "contacts", "points": cp.reshape(-1, 3).tolist()})))
-        model = getattr(view, "model", None)
-        out.append(
-            (
-                "model",
-                _dump(
-                    {
-                        "type": "model",
-                        "primitive": model,
-                        "params": None
-                        if model is None
-                        else _jsonable(getattr(view, "model_params", None)),
-                    }
-                ),
-            )
-        )
-        surf = getattr(view, "surface", None)
-        mesh: dict[str, Any] = {"type": "mesh", "kind": "surface", "nv": 0, "nt": 0}
-        if surf is not None:
-            v = np.asarray(surf.vertices, dtype=float)
-            t = np.asarray(surf.triangles)
-            mesh.update(nv=len(v), nt=len(t), vertices=encode_f32(v), triangles=encode_u32(t))
-        out.append(("mesh", _dump(mesh)))
-        path = getattr(view, "path", None)
-        pm: dict[str, Any] = {"type": "path", "n": 0}
-        if path is not None:
-            pos = np.asarray(path.positions, dtype=float)
-            pm.update(
-                n=len(pos),
-                positions=encode_f32(pos),
-                normals=encode_f32(np.asarray(path.normals, dtype=float)),
-                in_contact=encode_mask(np.asarray(path.in_contact, dtype=bool)),
-            )
-        out.append(("path", _dump(pm)))
-        return out
-
-    def _set_cloud(self, obj: Any) -> None:
-        pts = np.asarray(obj, dtype=float).reshape(-1, 3)
-        n = len(pts)
-        if n > self.max_points:
-            rng = np.random.default_rng(self.seed)
-            idx = np.sort(rng.choice(n, self.max_points, replace=False))
-        else:
-            idx = np.arange(n)
-        self._cloud_source = obj
-        self._cloud_idx = idx.astype(np.int64)
-        self._cloud = pts[idx]
-        self._revision += 1
 
     # -- connections ------------------------------------------------------------------------
     def _token_ok(self, given: str | None) -> bool:
@@ -441,7 +250,7 @@ class HmdServer:
                 self._send(conn, lock, text)
             for frame in conn:
                 reply = self._reply(frame)
-                self._send(conn, lock, _dump(reply))
+                self._send(conn, lock, dump(reply))
         except ConnectionClosed:
             pass
         finally:
@@ -487,7 +296,7 @@ class HmdServer:
             "pick_radius_deg": self.pick_radius_deg,
             "viewpoint": self.viewpoint,
         }
-        self._send(conn, lock, _dump(hello))
+        self._send(conn, lock, dump(hello))
         return True
 
     def _refuse(self, conn: ServerConnection, lock: threading.Lock, code: str, text: str) -> bool:
@@ -511,7 +320,7 @@ class HmdServer:
             if msg.type == "hello":
                 raise HmdProtocolError("bad_message", "hello is only accepted as the first message")
             with self._lock:
-                accepts, stage = self._accepts, self._stage
+                accepts, stage = self._scene.accepts, self._scene.stage
             if msg.type not in accepts:
                 raise HmdProtocolError(
                     "not_accepted",
@@ -553,7 +362,7 @@ class HmdServer:
         """The cloud point a ray picks: (point, index in the view's object_points, ack fields)."""
         radius = f["radius_deg"] or self.pick_radius_deg
         with self._lock:
-            cloud, cidx = self._cloud, self._cloud_idx
+            cloud, cidx = self._scene.cloud, self._scene.cloud_idx
         pick = pick_on_ray(
             cloud,
             f["origin"],
@@ -589,10 +398,6 @@ class HmdServer:
             raise HmdProtocolError("bad_message", f"{msg.type}: {err}") from None
 
 
-def _dump(obj: dict[str, Any]) -> str:
-    return json.dumps(obj, separators=(",", ":"), allow_nan=False)
-
-
 def _error(
     code: str,
     text: str,
@@ -601,7 +406,7 @@ def _error(
     rid: str | int | None = None,
     of: str | None = None,
 ) -> str:
-    return _dump(
+    return dump(
         {
             "type": "error",
             "code": code,
