@@ -21,9 +21,10 @@ from robot.controllers import (
     sensor_contact_force,
 )
 from robot.demonstration import Demonstration, Stroke, guide_to, record_demonstration
-from robot.driver import DriverContact, MujocoDriver, RobotDriver, RobotState, Wrench
+from robot.driver import MODES, DriverContact, RobotDriver, RobotState, Wrench
 from robot.errors import RobotError
 from robot.ik import IKResult, reach_poses, solve_pose
+from robot.mujoco_driver import MujocoDriver
 from robot.placement import BasePose, choose_base_pose
 from robot.render import render, render_array
 from robot.report import CHECKS, Collision, ValidationReport
@@ -33,6 +34,7 @@ from robot.workcell import WorkCell
 __all__ = [
     "CHECKS",
     "IIWA14",
+    "MODES",
     "TOOL",
     "ArmSpec",
     "BasePose",

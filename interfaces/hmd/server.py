@@ -4,9 +4,9 @@ The session owns the task and decides what the participant may see: it calls
 :meth:`HmdServer.show` with a view (any object with the fields of `interfaces.View`: stage,
 condition, contact_points, object_points, inlier_mask, model, model_params, surface, path) and
 the server sends the HMD what the view carries (a field that is None is cleared on the client),
-sending only what changed. Client input becomes actions (:class:`PickAction`,
-:class:`CropAction`, :class:`StepAction`) handed to the session's ``on_action`` callback and put
-on :attr:`HmdServer.actions`; what the view's condition and stage do not allow is refused with
+sending only what changed. Client input becomes actions (`interfaces.hmd.actions`: picks,
+crops, steps, hand-guiding) handed to the session's ``on_action`` callback and put on
+:attr:`HmdServer.actions`; what the view's condition and stage do not allow is refused with
 an ``error`` message, and the connection stays open.
 
 Security: bound to 127.0.0.1 unless told otherwise; a client must present the session's token
