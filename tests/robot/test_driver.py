@@ -68,8 +68,15 @@ def test_guiding_down_onto_the_seat_records_contacts_above_3_n_on_the_seat_none_
     # settled: the sensor force equals the hand spring's pull, 400 N/m x the depth it is held at
     depth = _seat(0.1, 0.0)[2] - 0.02 - driver.state().tcp_position[2]
     assert forces[-1] == pytest.approx(-400.0 * depth, rel=0.1)
+    # the compensated wrench is the contact's: MuJoCo's own contact force on the pad, and its
+    # moment about the sensor point (r x F from the pressure centre)
     w = driver.wrench()
-    assert w.force_world_n[2] == pytest.approx(forces[-1], rel=0.05)
+    solver = robot.scan_contacts(chair_cell)
+    np.testing.assert_allclose(w.force_world_n, solver.pad_force_world, atol=0.05)
+    r = solver.pad_center - driver.state().flange_position
+    np.testing.assert_allclose(w.torque_world_nm, np.cross(r, solver.pad_force_world), atol=0.01)
+    R = driver.state().flange_rotation
+    np.testing.assert_allclose(w.force_n, R.T @ w.force_world_n, atol=1e-9)  # tool frame
     pts = driver.contact_points()
     # on the seat: near (0.1, 0) and within a few mm of the seat surface there
     assert np.abs(pts[:, :2] - [0.1, 0.0]).max() < 0.01
