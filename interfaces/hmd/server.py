@@ -142,7 +142,12 @@ class HmdServer:
         return self
 
     def stop(self) -> None:
+        """Stop serving and close every device's connection (code 1001, going away)."""
         if self._server is not None:
+            with self._lock:
+                clients = list(self._clients)
+            for conn in clients:
+                conn.close(1001, "the session ended")
             self._server.shutdown()
             if self._thread is not None:
                 self._thread.join(timeout=5)
@@ -241,13 +246,18 @@ class HmdServer:
             url_ok = id(conn) in self._url_authed
             self._url_authed.discard(id(conn))
         try:
-            if not self._hello(conn, lock, url_ok):
+            hello = self._hello(conn, lock, url_ok)
+            if hello is None:
                 return
-            with self._lock:
-                self._clients[conn] = lock
-                snapshot = list(self._state.values())
-            for text in snapshot:
-                self._send(conn, lock, text)
+            # Registered and greeted under the connection's send lock: a concurrent show()
+            # waits, so the device gets hello, then the scene, then newer changes.
+            with lock:
+                with self._lock:
+                    self._clients[conn] = lock
+                    snapshot = list(self._state.values())
+                conn.send(hello)
+                for text in snapshot:
+                    conn.send(text)
             for frame in conn:
                 reply = self._reply(frame)
                 self._send(conn, lock, dump(reply))
@@ -257,24 +267,20 @@ class HmdServer:
             with self._lock:
                 self._clients.pop(conn, None)
 
-    def _hello(self, conn: ServerConnection, lock: threading.Lock, url_ok: bool) -> bool:
-        """Check the first message; on failure send an error, close, and return False."""
+    def _hello(self, conn: ServerConnection, lock: threading.Lock, url_ok: bool) -> str | None:
+        """Check the first message: the server's hello to send, or None after an error and close."""
         try:
             first = conn.recv(timeout=self.auth_timeout_s)
         except TimeoutError:
-            return self._refuse(conn, lock, "unauthorized", "no hello within the time allowed")
+            return self._refuse(conn, lock, "no hello within the time allowed")
         try:
             msg = parse_client_message(first)
         except HmdProtocolError as err:
-            return self._refuse(
-                conn, lock, "unauthorized", f"the first message must be hello: {err}"
-            )
+            return self._refuse(conn, lock, f"the first message must be hello: {err}")
         if msg.type != "hello":
-            return self._refuse(
-                conn, lock, "unauthorized", f"the first message must be hello; got {msg.type}"
-            )
+            return self._refuse(conn, lock, f"the first message must be hello; got {msg.type}")
         if not (url_ok or self._token_ok(msg.fields["token"])):
-            return self._refuse(conn, lock, "unauthorized", "wrong or missing session token")
+            return self._refuse(conn, lock, "wrong or missing session token")
         if msg.fields["version"] != VERSION:
             self._send(
                 conn,
@@ -286,7 +292,7 @@ class HmdServer:
                 ),
             )
             conn.close(CLOSE_VERSION, "unsupported version")
-            return False
+            return None
         hello = {
             "type": "hello",
             "protocol": PROTOCOL,
@@ -296,13 +302,13 @@ class HmdServer:
             "pick_radius_deg": self.pick_radius_deg,
             "viewpoint": self.viewpoint,
         }
-        self._send(conn, lock, dump(hello))
-        return True
+        return dump(hello)
 
-    def _refuse(self, conn: ServerConnection, lock: threading.Lock, code: str, text: str) -> bool:
-        self._send(conn, lock, _error(code, text, None))
+    def _refuse(self, conn: ServerConnection, lock: threading.Lock, text: str) -> str | None:
+        """Send an ``unauthorized`` error and close (4001); None: there is no hello to send."""
+        self._send(conn, lock, _error("unauthorized", text, None))
         conn.close(CLOSE_UNAUTHORIZED, "unauthorized")
-        return False
+        return None
 
     @staticmethod
     def _send(conn: ServerConnection, lock: threading.Lock, text: str) -> None:

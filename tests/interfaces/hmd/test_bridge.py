@@ -265,3 +265,13 @@ def test_a_first_message_other_than_hello_or_none_at_all_is_refused(token):
                 ws.recv(timeout=2)
             assert ws.close_code == 4001
         assert s.n_clients == 0
+
+
+def test_stopping_the_server_closes_the_devices_connections(token):
+    s = HmdServer(token).start()
+    c = HmdClient(s.url, token)
+    assert c.hello is not None
+    s.stop()
+    with pytest.raises(Exception):  # noqa: B017 - closed by the server
+        c.recv(timeout_s=2.0)
+    assert c.close_code == 1001
