@@ -114,7 +114,8 @@ class HmdServer:
         self.on_action = on_action
         self.auth_timeout_s = float(auth_timeout_s)
         self.actions: queue.Queue[Action] = queue.Queue()
-        self._lock = threading.RLock()
+        self._lock = threading.RLock()  # the scene, the state and the client list
+        self._broadcast = threading.RLock()  # one show() at a time, in order
         self._clients: dict[ServerConnection, threading.Lock] = {}
         self._url_authed: set[int] = set()
         self._state: dict[str, str] = {}  # last message text per type (stage, cloud, ...)
@@ -192,26 +193,31 @@ class HmdServer:
 
     # -- session -> device ------------------------------------------------------------------
     def show(self, view: Any) -> None:
-        """Send the device what ``view`` carries (see the module docstring); only changes go out."""
-        with self._lock:
-            msgs = self._scene.messages(view)
-            changed = [t for t in msgs if self._state.get(t[0]) != t[1]]
-            for kind, text in changed:
-                self._state[kind] = text
-            clients = list(self._clients.items())
-        for conn, lock in clients:
-            for _, text in changed:
-                self._send(conn, lock, text)
+        """Send the device what ``view`` carries (see the module docstring); only changes go out.
+
+        Calls from several threads (the session, a device's action handler) are serialised,
+        so every device gets the views in the order they were shown."""
+        with self._broadcast:
+            with self._lock:
+                msgs = self._scene.messages(view)
+                changed = [t for t in msgs if self._state.get(t[0]) != t[1]]
+                for kind, text in changed:
+                    self._state[kind] = text
+                clients = list(self._clients.items())
+            for conn, lock in clients:
+                for _, text in changed:
+                    self._send(conn, lock, text)
 
     def show_robot(self, state: Any, **extra: Any) -> None:
         """Send the arm's state (a `robot.RobotState`; ``extra``: e.g. the real-time factor)
         as a ``robot`` message, for the device to draw the arm."""
         text = Scene.robot_message(state, **extra)
-        with self._lock:
-            self._state["robot"] = text
-            clients = list(self._clients.items())
-        for conn, lock in clients:
-            self._send(conn, lock, text)
+        with self._broadcast:
+            with self._lock:
+                self._state["robot"] = text
+                clients = list(self._clients.items())
+            for conn, lock in clients:
+                self._send(conn, lock, text)
 
     # -- connections ------------------------------------------------------------------------
     def _token_ok(self, given: str | None) -> bool:
