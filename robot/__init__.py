@@ -1,4 +1,4 @@
-"""The MuJoCo work cell: 7-DOF torque-controlled arm, sanding tool (a `workpieces.Tool`), F/T sensor, controllers, demonstration recording, path validation, rendering."""
+"""The MuJoCo work cell: 7-DOF torque-controlled arm, sanding tool (a `workpieces.Tool`), F/T sensor, controllers, demonstration recording, path validation, rendering, the live robot driver."""
 
 import os
 
@@ -21,8 +21,10 @@ from robot.controllers import (
     sensor_contact_force,
 )
 from robot.demonstration import Demonstration, Stroke, guide_to, record_demonstration
+from robot.driver import MODES, DriverContact, RobotDriver, RobotState, Wrench
 from robot.errors import RobotError
 from robot.ik import IKResult, reach_poses, solve_pose
+from robot.mujoco_driver import MujocoDriver
 from robot.placement import BasePose, choose_base_pose
 from robot.render import render, render_array
 from robot.report import CHECKS, Collision, ValidationReport
@@ -32,6 +34,7 @@ from robot.workcell import WorkCell
 __all__ = [
     "CHECKS",
     "IIWA14",
+    "MODES",
     "TOOL",
     "ArmSpec",
     "BasePose",
@@ -41,16 +44,21 @@ __all__ = [
     "ContactRecorder",
     "ContactScan",
     "Demonstration",
+    "DriverContact",
     "FTSensor",
     "ForceGains",
     "HandGains",
     "IKResult",
     "ImpedanceGains",
+    "MujocoDriver",
+    "RobotDriver",
     "RobotError",
+    "RobotState",
     "Stroke",
     "ToolSpec",
     "ValidationReport",
     "WorkCell",
+    "Wrench",
     "build_cell",
     "choose_base_pose",
     "gravity_compensation",
