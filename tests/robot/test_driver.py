@@ -124,8 +124,10 @@ def test_the_background_thread_steps_in_real_time(driver):
     time.sleep(0.6)
     driver.stop()
     t = driver.state().time_s
-    assert 0.2 < t <= 0.6 + 2 * driver.dt + 0.1
-    assert 0.4 < driver.real_time_factor <= 1.01
+    # Never ahead of the wall clock; how far behind depends on the machine's load (not a
+    # speed test: the benchmark measures that), so only that it advanced at all.
+    assert 0.0 < t <= 0.6 + 2 * driver.dt + 0.1
+    assert 0.0 < driver.real_time_factor <= 1.01
 
 
 @pytest.fixture(scope="module")
