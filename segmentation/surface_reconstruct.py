@@ -7,6 +7,14 @@ from that cut so the rim sits about one point spacing past the data (with (1) a 
 closing: small gaps stay bridged), (3) vertices of low Poisson density (extrapolated) removed,
 (4) duplicate, degenerate and non-manifold leftovers and small detached pieces dropped and
 the pinholes that leaves filled.
+
+Speed: the octree of depth d resolves cells of scale × extent / 2**d; points closer together
+than that add time (normal estimation, orientation, Poisson's splatting), not detail. So by
+default a dense cloud (voxels of `VOXEL_CELL_FACTOR` × that cell holding two or more points on
+average) is thinned to one point per voxel (the centroid, with the mean of its normals) before
+normals and Poisson; the trimming distances (1, 2) are measured against every input point, so
+the rim follows the full data. docs/perf/poisson.md measures the speed-up and the deviation from
+the unthinned surface (``downsample=False``).
 """
 
 from __future__ import annotations
@@ -23,14 +31,26 @@ from segmentation.surface_clip import clip_by_field, rim_distance
 from segmentation.surface_normals import oriented_cloud
 
 if TYPE_CHECKING:
-    pass
+    from scipy.spatial import cKDTree
 
-__all__ = ["MIN_SURFACE_POINTS", "default_trim_distance", "reconstruct_surface"]
+__all__ = [
+    "MIN_SURFACE_POINTS",
+    "VOXEL_CELL_FACTOR",
+    "default_trim_distance",
+    "reconstruct_surface",
+]
 
 MIN_SURFACE_POINTS = 30
 """Fewest points `reconstruct_surface` accepts (normal estimation uses up to 20 neighbours)."""
 
 _TRIM_SPACING_FACTOR = 5.0
+_SPACING_QUERIES = 20_000
+_THIN_MAX_KEPT = 0.5
+
+VOXEL_CELL_FACTOR = 1.0
+"""Thinning voxel edge as a fraction of the finest Poisson cell: one centroid per cell, the
+finest detail the octree can hold (docs/perf/poisson.md: 0.2 mm mean deviation from the
+unthinned surface on the box top, 2.8x less CPU time with estimated normals)."""
 
 
 def _validate_cloud(points: npt.ArrayLike) -> np.ndarray:
@@ -84,19 +104,74 @@ def default_trim_distance(points: npt.ArrayLike, *, depth: int = 8, scale: float
     return max(_TRIM_SPACING_FACTOR * _median_spacing(pts), _poisson_cell_m(pts, depth, scale))
 
 
-def _median_spacing(points: np.ndarray) -> float:
-    """Median distance from a point to its nearest other point (open3d kd-tree)."""
+def _median_spacing(points: np.ndarray, tree: cKDTree | None = None) -> float:
+    """Median distance from a point to its nearest other point (scipy kd-tree).
+
+    Queried for at most `_SPACING_QUERIES` evenly strided points against all of them: the
+    median of that sample is within about 1 % of the full median, at a fraction of the cost.
+    """
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(points) if tree is None else tree
+    stride = max(1, -(-len(points) // _SPACING_QUERIES))
+    distance, _ = tree.query(points[::stride], k=2)
+    return float(np.median(distance[:, 1]))
+
+
+def _thin(
+    points: np.ndarray, normals: np.ndarray | None, voxel_m: float
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """One point per occupied voxel of edge `voxel_m`: the centroid and the unit mean normal
+    (open3d's voxel grid). Voxels whose normals cancel (a fold thinner than a voxel) are dropped."""
     import open3d as o3d
 
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    return float(np.median(np.asarray(cloud.compute_nearest_neighbor_distance())))
+    if normals is not None:
+        cloud.normals = o3d.utility.Vector3dVector(normals)
+    thinned = cloud.voxel_down_sample(float(voxel_m))
+    pts = np.asarray(thinned.points)
+    if normals is None:
+        return pts, None
+    nrm = np.asarray(thinned.normals)
+    length = np.linalg.norm(nrm, axis=1)
+    keep = length > 1e-6
+    return pts[keep], nrm[keep] / length[keep, None]
+
+
+def _edge_triangle_pairs(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(edge key per half-edge (3T,), owning triangle (3T,)), undirected edge keys."""
+    n = int(triangles.max()) + 1
+    half = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    key = half.min(axis=1) * n + half.max(axis=1)
+    return key, np.tile(np.arange(len(triangles)), 3)
+
+
+def _small_pieces(triangles: np.ndarray, areas: np.ndarray, fraction: float) -> np.ndarray:
+    """(T,) bool: triangles of edge-connected pieces holding less than `fraction` of the area.
+
+    Triangles sharing an edge are connected (as in open3d's `cluster_connected_triangles`),
+    found with scipy's connected components over the triangle adjacency.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    key, owner = _edge_triangle_pairs(triangles)
+    order = np.argsort(key, kind="stable")
+    key, owner = key[order], owner[order]
+    same = np.flatnonzero(key[1:] == key[:-1])  # consecutive owners of one edge
+    t = len(triangles)
+    graph = coo_matrix((np.ones(len(same)), (owner[same], owner[same + 1])), shape=(t, t))
+    _, piece = connected_components(graph, directed=False)
+    piece_area = np.bincount(piece, weights=areas)
+    return np.asarray((piece_area < fraction * piece_area.sum())[piece], dtype=bool)
 
 
 def _clean(
     vertices: np.ndarray, triangles: np.ndarray, min_component_fraction: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """Merge coincident vertices, drop degenerate/duplicate triangles, non-manifold edges and
-    pieces with less than `min_component_fraction` of the area (open3d's mesh filters)."""
+    pieces with less than `min_component_fraction` of the area (open3d's mesh filters; its
+    non-manifold filter only when an edge has more than two triangles, the pieces by scipy)."""
     import open3d as o3d
 
     mesh = o3d.geometry.TriangleMesh(
@@ -105,13 +180,17 @@ def _clean(
     mesh.remove_duplicated_vertices()
     mesh.remove_degenerate_triangles()
     mesh.remove_duplicated_triangles()
-    mesh.remove_non_manifold_edges()
+    if len(mesh.triangles):
+        key, _ = _edge_triangle_pairs(np.asarray(mesh.triangles, dtype=np.int64))
+        if np.unique(key, return_counts=True)[1].max() > 2:
+            mesh.remove_non_manifold_edges()
     if len(mesh.triangles) > 0 and min_component_fraction > 0.0:
-        cluster, _, areas = mesh.cluster_connected_triangles()
-        cluster_area = np.asarray(areas)
-        small: Any = (cluster_area < min_component_fraction * cluster_area.sum())[
-            np.asarray(cluster)
-        ]
+        tri = np.asarray(mesh.triangles, dtype=np.int64)
+        v = np.asarray(mesh.vertices)
+        areas = 0.5 * np.linalg.norm(
+            np.cross(v[tri[:, 1]] - v[tri[:, 0]], v[tri[:, 2]] - v[tri[:, 0]]), axis=1
+        )
+        small: Any = _small_pieces(tri, areas, min_component_fraction)
         mesh.remove_triangles_by_mask(small)
     mesh.remove_unreferenced_vertices()
     return np.asarray(mesh.vertices), np.asarray(mesh.triangles, dtype=np.int64)
@@ -153,6 +232,7 @@ def reconstruct_surface(
     max_distance_m: float | None = None,
     rim_offset_m: float | None = None,
     min_component_fraction: float = 0.02,
+    downsample: bool = True,
 ) -> SurfaceMesh:
     """Screened Poisson surface of object points, trimmed to where the data is.
 
@@ -175,8 +255,13 @@ def reconstruct_surface(
         the data). None means the median nearest-neighbour spacing of the points.
     min_component_fraction: connected pieces with less than this fraction of the total
         area are removed.
+    downsample: thin a dense cloud to one point per voxel of `VOXEL_CELL_FACTOR` × the finest
+        Poisson cell before estimating normals and solving (faster on dense scans; only when
+        that keeps at most half the points; see the module docstring). False runs normals and
+        Poisson on every point (the implementation before thinning).
     """
     import open3d as o3d
+    from scipy.spatial import cKDTree
 
     pts = _validate_cloud(points)
     nrm = None if normals is None else _validate_normals(normals, len(pts))
@@ -199,9 +284,11 @@ def reconstruct_surface(
             )
     if np.ptp(pts, axis=0).max() <= 0.0:
         raise PointCloudError(f"all {len(pts)} points coincide; a surface needs spread points")
-    spacing = _median_spacing(pts)
+    tree = cKDTree(pts)
+    spacing = _median_spacing(pts, tree)
+    cell = _poisson_cell_m(pts, depth, scale)
     if max_distance_m is None:
-        max_distance_m = max(_TRIM_SPACING_FACTOR * spacing, _poisson_cell_m(pts, depth, scale))
+        max_distance_m = max(_TRIM_SPACING_FACTOR * spacing, cell)
     elif not max_distance_m > 0.0:
         raise SegmentationError(f"max_distance_m must be > 0 metres; got {max_distance_m}")
     if rim_offset_m is None:
@@ -212,7 +299,14 @@ def reconstruct_surface(
             f"got {rim_offset_m}"
         )
 
-    cloud = oriented_cloud(pts, nrm, camera)
+    fit_pts, fit_nrm = pts, nrm
+    if downsample and spacing < VOXEL_CELL_FACTOR * cell:
+        thinned, thinned_nrm = _thin(pts, nrm, VOXEL_CELL_FACTOR * cell)
+        # Worth it only where voxels hold two or more points on average; thinning a sparse
+        # cloud saves little and moves its rim samples inwards.
+        if MIN_SURFACE_POINTS <= len(thinned) <= _THIN_MAX_KEPT * len(pts):
+            fit_pts, fit_nrm = thinned, thinned_nrm
+    cloud = oriented_cloud(fit_pts, fit_nrm, camera)
     mesh, densities = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(
         cloud, depth=int(depth), scale=float(scale), linear_fit=False, n_threads=1
     )
@@ -223,16 +317,17 @@ def reconstruct_surface(
     vertices = np.asarray(mesh.vertices)
     triangles = np.asarray(mesh.triangles, dtype=np.int64)
     values = density[:, None]  # carried through the clips to judge density last
-    # 1. The balloon past the data: cut where the distance to the nearest point exceeds R.
-    vertex_cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(vertices))
-    nearest = np.asarray(vertex_cloud.compute_point_cloud_distance(cloud))  # kd-tree
+    # 1. The balloon past the data: cut where the distance to the nearest input point (all
+    #    of them, not the thinned ones) exceeds R.
+    #    Capped at 3 R (far beyond any edge crossing R) so the balloon's queries stay cheap.
+    nearest, _ = tree.query(vertices, distance_upper_bound=3.0 * max_distance_m)
+    nearest = np.minimum(nearest, 3.0 * max_distance_m)
     vertices, triangles, values = clip_by_field(
         vertices, triangles, values, nearest, max_distance_m
     )
     # 2. Erode the band back so the rim sits rim_offset_m past the data (closing).
     erosion = max_distance_m - rim_offset_m
     if len(triangles) and erosion > 0.0:
-        cell = _poisson_cell_m(pts, depth, scale)
         rim = rim_distance(vertices, triangles, min(erosion, cell) / 4.0, 2.0 * (erosion + cell))
         vertices, triangles, values = clip_by_field(vertices, triangles, values, -rim, -erosion)
     # 3. Low density: extrapolated, sample-poor parts (after the erosion, which would
@@ -245,7 +340,6 @@ def reconstruct_surface(
     if len(triangles):
         # A real gap in the data survives the closing only as a hole containing a disc of
         # radius `erosion`, so holes shorter than half that circle are pinholes: fill them.
-        cell = _poisson_cell_m(pts, depth, scale)
         vertices, triangles = _fill_small_holes(
             vertices, triangles, max(np.pi * erosion, 3.0 * cell)
         )

@@ -291,3 +291,111 @@ def test_a_small_detached_blob_is_dropped() -> None:
     assert len(boundary_loops(mesh)) == 1
     kept = reconstruct_surface(points, depth=DEPTH, min_component_fraction=0.0)
     assert kept.vertices[:, 2].max() > 0.07
+
+
+# --------------------------------------------------------------------------- thinning
+def _distance_to_mesh(mesh, points: np.ndarray) -> np.ndarray:
+    """Exact point-to-triangle distances (open3d's raycasting scene, the reference)."""
+    import open3d as o3d
+
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(
+        o3d.core.Tensor(mesh.vertices.astype(np.float32)),
+        o3d.core.Tensor(mesh.triangles.astype(np.uint32)),
+    )
+    return scene.compute_distance(o3d.core.Tensor(points.astype(np.float32))).numpy()
+
+
+def _fit_sizes(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """Record how many points reach normal estimation and Poisson."""
+    import segmentation.surface_reconstruct as sr
+
+    sizes: list[int] = []
+    real = sr.oriented_cloud
+
+    def spy(points, normals, camera):
+        sizes.append(len(points))
+        return real(points, normals, camera)
+
+    monkeypatch.setattr(sr, "oriented_cloud", spy)
+    return sizes
+
+
+DENSE = 30_000  # ~1 mm spacing on the 0.4 x 0.3 m patch; cells of 3.4 mm at depth 7
+
+
+@pytest.fixture(scope="module")
+def dense_plane() -> tuple[np.ndarray, object, object, list[int]]:
+    points = _plane_patch(DENSE, seed=13)
+    with pytest.MonkeyPatch.context() as mp:
+        sizes = _fit_sizes(mp)
+        thinned = reconstruct_surface(points, depth=DEPTH)
+        full = reconstruct_surface(points, depth=DEPTH, downsample=False)
+    return points, thinned, full, sizes
+
+
+def test_a_dense_cloud_is_thinned_to_about_one_point_per_cell(dense_plane, monkeypatch) -> None:
+    *_, sizes = dense_plane
+    cell = 1.1 * 0.4 / 2**DEPTH
+    # Occupied voxels of one cell: with about three points per voxel, all but exp(-3) = 5 % of
+    # the patch's area / cell² voxels, at most every voxel of its bounding rectangle.
+    voxels = 0.12 / cell**2
+    occupied = voxels * (1 - np.exp(-DENSE / voxels))
+    assert 0.97 * occupied <= sizes[0] <= (0.4 / cell + 1) * (0.3 / cell + 1)
+    assert sizes[1] == DENSE
+    # A sparse cloud (spacing about one cell) is left as it is.
+    sparse = _fit_sizes(monkeypatch)
+    reconstruct_surface(_plane_patch(3000, seed=4), depth=6)
+    assert sparse == [3000]
+
+
+def test_the_thinned_plane_stays_on_the_plane_and_near_the_unthinned_surface(dense_plane) -> None:
+    points, thinned, full, _ = dense_plane
+    cell = 1.1 * 0.4 / 2**DEPTH
+    # Against the analytic plane z = 0 (noise 0.2 mm). Measured: mean 0.03 mm, max 0.36 mm.
+    assert np.mean(np.abs(thinned.vertices[:, 2])) < 1e-4
+    assert np.max(np.abs(thinned.vertices[:, 2])) < 0.2 * cell
+    assert thinned.area_m2 == pytest.approx(0.12, rel=0.02)
+    assert thinned.area_m2 == pytest.approx(full.area_m2, rel=0.01)
+    # Against the unthinned surface, both ways. Measured: mean 0.035 mm (cell / 100), max
+    # 0.76 mm (cell / 4.5, at the rim). Asserted: mean < cell / 20, max < cell / 3.
+    both = np.r_[
+        _distance_to_mesh(full, thinned.vertices), _distance_to_mesh(thinned, full.vertices)
+    ]
+    assert np.mean(both) < cell / 20
+    assert np.max(both) < cell / 3
+    # The rim is still cut against every input point.
+    limit = default_trim_distance(points, depth=DEPTH)
+    assert _max_distance_to(points, thinned.vertices) <= limit * 1.001
+    assert len(boundary_contours(thinned)) == 1
+
+
+def test_the_thinned_sphere_cap_stays_on_the_sphere_and_near_the_unthinned_surface() -> None:
+    radius, height, depth = 0.2, 0.05, 6
+    points = _sphere_cap(radius, height, DENSE, seed=14)
+    thinned = reconstruct_surface(points, depth=depth)
+    full = reconstruct_surface(points, depth=depth, downsample=False)
+    extent = 2 * np.sqrt(radius**2 - (radius - height) ** 2)
+    cell = 1.1 * extent / 2**depth
+    # Measured: mean radial error 0.04 mm; deviation from the unthinned surface mean 0.04 mm,
+    # max 0.65 mm (cell / 7).
+    radial = np.linalg.norm(thinned.vertices, axis=1) - radius
+    assert np.mean(np.abs(radial)) < 2e-4
+    assert thinned.area_m2 == pytest.approx(2 * np.pi * radius * height, rel=0.02)
+    outward = thinned.vertices / np.linalg.norm(thinned.vertices, axis=1, keepdims=True)
+    assert np.all(np.sum(thinned.vertex_normals * outward, axis=1) > 0.8)
+    both = np.r_[
+        _distance_to_mesh(full, thinned.vertices), _distance_to_mesh(thinned, full.vertices)
+    ]
+    assert np.mean(both) < cell / 20
+    assert np.max(both) < cell / 3
+
+
+def test_given_normals_are_averaged_per_voxel() -> None:
+    points = _plane_patch(DENSE, seed=15)
+    rng = np.random.default_rng(15)
+    # Noisy but consistently downward normals of any length: the voxel means point down.
+    tilt = np.c_[rng.normal(0, 0.2, (DENSE, 2)), -np.ones(DENSE)]
+    mesh = reconstruct_surface(points, normals=tilt * rng.uniform(0.5, 3, (DENSE, 1)), depth=6)
+    assert np.mean(mesh.vertex_normals[:, 2] < -0.99) > 0.95
+    assert mesh.area_m2 == pytest.approx(0.12, rel=0.03)
