@@ -43,7 +43,8 @@ class _Best:
 class ContactPointSegmenter:
     """Interactive segmentation of ``object_points`` guided by contact points (Algorithm 1).
 
-    ``object_points`` (N, 3) metres, world frame (OP); ``tau`` the inlier threshold τ in metres;
+    ``object_points`` (N, 3) metres, world frame (OP; copied when the caller's array would be
+    shared, so editing it or the contact arrays passed in later changes nothing); ``tau`` the inlier threshold τ in metres;
     ``primitives`` names from `PRIMITIVES` (or `Primitive` instances) forming the set 𝓜;
     ``seed`` (int or `numpy.random.Generator`, whose current state is copied) seeds the one random
     source (same seed and same calls, same results; `reset` rewinds it).
@@ -90,6 +91,9 @@ class ContactPointSegmenter:
         refit_rounds: int = 1,
     ) -> None:
         op = validate_points(object_points, what="object_points", min_count=3)
+        if isinstance(object_points, np.ndarray) and np.may_share_memory(op, object_points):
+            op = op.copy()  # ours: editing the caller's array afterwards changes nothing
+        op.flags.writeable = False
         if not (isinstance(tau, int | float) and np.isfinite(tau) and tau > 0):
             raise SegmentationError(f"tau must be a positive distance in metres; got {tau!r}")
         self.tau = float(tau)
@@ -121,10 +125,8 @@ class ContactPointSegmenter:
     # ----------------------------------------------------------------- contact points
     @property
     def object_points(self) -> np.ndarray:
-        """OP (N, 3), world frame (read-only view)."""
-        view = self._op.view()
-        view.flags.writeable = False
-        return view
+        """OP (N, 3), world frame: a read-only view of the segmenter's own copy."""
+        return self._op.view()
 
     @property
     def contact_points(self) -> np.ndarray:
@@ -139,7 +141,7 @@ class ContactPointSegmenter:
         new = validate_points(pts, what="contact points", min_count=1)
         self._warn_if_far(new)
         self._push()
-        self._cp = np.vstack([self._cp, new])
+        self._cp = np.vstack([self._cp, new])  # a new array: the caller's is not kept
 
     def remove_contact_points(self, indices: int | Sequence[int] | npt.ArrayLike) -> None:
         """Remove the contact points at ``indices`` (positions in `contact_points`)."""

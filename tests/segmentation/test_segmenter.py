@@ -405,3 +405,38 @@ def test_a_generator_seed_is_copied_not_advanced():
     a.reset()
     a.add_contact_points(cp)
     np.testing.assert_array_equal(a.step(4).object_inliers, ra.object_inliers)
+
+
+def test_the_segmenter_owns_its_input():
+    """Editing the caller's object and contact arrays afterwards changes nothing."""
+    op, _ = two_planes(seed=3)
+    rng = np.random.default_rng(3)
+    cp = op[rng.choice(len(op), 8, replace=False)] + rng.normal(0, 0.001, (8, 3))
+    pristine_op, pristine_cp = op.copy(), cp.copy()
+
+    def run(seg: ContactPointSegmenter, first: np.ndarray, second: np.ndarray):
+        seg.add_contact_points(first)
+        seg.step(4)
+        seg.add_contact_points(second)
+        return seg.step(4)
+
+    reference = run(ContactPointSegmenter(pristine_op, seed=7), pristine_cp[:5], pristine_cp[5:])
+
+    seg = ContactPointSegmenter(op, seed=7)
+    first, second = cp[:5], cp[5:]  # views into the caller's cp
+    seg.add_contact_points(first)
+    seg.step(4)
+    op[:] = 99.0  # the caller reuses its buffers
+    first[:] = -5.0
+    seg.add_contact_points(second)
+    second[:] = 7.0
+    result = seg.step(4)
+    assert result.model == reference.model and result.score == reference.score
+    np.testing.assert_array_equal(result.object_inliers, reference.object_inliers)
+    np.testing.assert_array_equal(seg.object_points, pristine_op)
+    np.testing.assert_array_equal(seg.contact_points, pristine_cp)
+    with pytest.raises(ValueError, match="read-only"):
+        seg.object_points[0, 0] = 1.0
+    returned = seg.contact_points
+    returned[:] = 0.0  # a copy
+    np.testing.assert_array_equal(seg.contact_points, pristine_cp)
