@@ -3,6 +3,7 @@
 from segmentation.errors import (
     ContactPointsFarWarning,
     PointCloudError,
+    PointCloudFileError,
     SegmentationError,
     UnknownPrimitiveError,
 )
@@ -49,6 +50,7 @@ __all__ = [
     "PlaneModel",
     "PlanePrimitive",
     "PointCloudError",
+    "PointCloudFileError",
     "Poly2Primitive",
     "Poly3Primitive",
     "PolyModel",

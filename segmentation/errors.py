@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from workpieces.cloud_error import CloudFileError
+
 
 class SegmentationError(ValueError):
     """Base of every error raised by `segmentation`; catch it or ValueError."""
@@ -9,6 +11,11 @@ class SegmentationError(ValueError):
 
 class PointCloudError(SegmentationError):
     """A point cloud (file or array) is unusable: the message names the source and the reason."""
+
+
+class PointCloudFileError(PointCloudError, CloudFileError):
+    """An unreadable point-cloud file: the reader's `CloudFileError` (same message, ``path`` and
+    ``reason``), catchable as this package's `PointCloudError` too."""
 
 
 class UnknownPrimitiveError(SegmentationError):

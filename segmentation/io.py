@@ -1,7 +1,7 @@
 """Point clouds in: file loading, array validation, voxel downsampling, outlier removal.
 
 Every loader returns ``(N, 3)`` float64 metres; every failure is a `PointCloudError` that names
-the source (file or argument) and the reason.
+the source (file or argument) and the reason (for an unreadable file, the reader's own error).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from segmentation.errors import PointCloudError
+from segmentation.errors import PointCloudError, PointCloudFileError
 from workpieces.cloud_error import CloudFileError
 from workpieces.io import CLOUD_FORMATS, read_cloud
 
@@ -53,31 +53,15 @@ def load_point_cloud(path: str | os.PathLike[str]) -> np.ndarray:
 
     CSV files may have a header (columns named x, y, z are used; otherwise the first three) and
     may be comma- or whitespace-separated; .xyz files use the first three whitespace columns.
-    The file is parsed by `workpieces.io.read_cloud` (normals, if any, are dropped); its errors
-    come back as `PointCloudError`.
+    The file is parsed by `workpieces.io.read_cloud` (normals, if any, are dropped); a file it
+    cannot read raises `PointCloudFileError` with the reader's message (a `CloudFileError` and
+    a `PointCloudError`), rows that are not finite a `PointCloudError` naming the file.
     """
     try:
         points, _ = read_cloud(path)
     except CloudFileError as exc:
-        raise PointCloudError(_message(exc)) from exc
+        raise PointCloudFileError(exc.path, exc.reason) from None
     return validate_points(points, what=f"point cloud {Path(path)}", min_count=1)
-
-
-def _message(exc: CloudFileError) -> str:
-    """The reader's error in this package's wording, which differs for three kinds of failure."""
-    p = exc.path
-    if exc.kind == "format":
-        return (
-            f"cannot read point cloud {p}: unknown file type {p.suffix or '(none)'!r}; "
-            f"accepted: {', '.join(FORMATS)}"
-        )
-    if exc.kind == "header":
-        return (
-            f"cannot read point cloud {p}: not a valid {p.suffix[1:].upper()} file ({exc.detail})"
-        )
-    if exc.kind == "shape":
-        return f"point cloud {p} must have shape (N, 3); got {exc.detail}"
-    return f"cannot read point cloud {p}: {exc.reason}"
 
 
 def downsample(points: npt.ArrayLike, voxel_m: float) -> np.ndarray:

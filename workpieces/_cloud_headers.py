@@ -36,7 +36,7 @@ def point_counts(path: Path, suffix: str) -> tuple[int, int | None]:
 
 def _not_a(path: Path, suffix: str, why: str) -> CloudFileError:
     kind = suffix[1:].upper()
-    return CloudFileError(path, f"not a {kind} file ({why})", kind="header", detail=why)
+    return CloudFileError(path, f"not a {kind} file ({why})")
 
 
 def _rows_present(path: Path, data: bytes, suffix: str) -> int | None:

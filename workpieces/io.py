@@ -38,7 +38,6 @@ def read_cloud(path: str | os.PathLike[str]) -> tuple[FloatArray, FloatArray | N
         raise CloudFileError(
             p,
             f"unsupported format {p.suffix!r}; accepted: {', '.join(CLOUD_FORMATS)}",
-            kind="format",
         )
     if not p.exists():
         raise CloudFileError(p, "file not found")
@@ -121,8 +120,6 @@ def _load_npy(p: Path) -> tuple[FloatArray, FloatArray | None]:
             p,
             "expected a numeric table of shape (N, 3) or (N, 6) (x y z [nx ny nz]); "
             f"got {table.shape} of {table.dtype}",
-            kind="shape" if numeric else "file",
-            detail=f"{table.shape}",
         )
     table = table.astype(float)
     normals = np.ascontiguousarray(table[:, 3:]) if table.shape[1] == 6 else None

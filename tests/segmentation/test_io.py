@@ -8,14 +8,10 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from segmentation import (
-    PointCloudError,
-    SegmentationError,
-    downsample,
-    load_point_cloud,
-    remove_outliers,
-    validate_points,
-)
+from segmentation.errors import PointCloudError, PointCloudFileError, SegmentationError
+from segmentation.io import downsample, load_point_cloud, remove_outliers, validate_points
+from workpieces.cloud_error import CloudFileError
+from workpieces.io import read_cloud
 
 
 @pytest.fixture
@@ -68,9 +64,7 @@ def test_csv_header_selects_named_columns(tmp_path, cloud):
 
 
 def test_missing_file_is_named(tmp_path):
-    with pytest.raises(
-        PointCloudError, match=r"cannot read point cloud .*nope\.ply: file not found"
-    ):
+    with pytest.raises(PointCloudError, match=r"^point cloud .*nope\.ply: file not found$"):
         load_point_cloud(tmp_path / "nope.ply")
 
 
@@ -78,9 +72,31 @@ def test_unknown_suffix_lists_accepted(tmp_path):
     (tmp_path / "c.obj").write_text("v 0 0 0\n")
     with pytest.raises(
         PointCloudError,
-        match=r"unknown file type '\.obj'; accepted: \.ply, \.pcd, \.xyz, \.csv, \.npy",
+        match=r"unsupported format '\.obj'; accepted: \.ply, \.pcd, \.xyz, \.csv, \.npy$",
     ):
         load_point_cloud(tmp_path / "c.obj")
+
+
+@pytest.mark.parametrize(
+    ("name", "content"),
+    [("nope.ply", None), ("c.obj", b"v 0 0 0\n"), ("e.csv", b""), ("g.ply", b"not a ply\n"),
+     ("w.npy", "wrong shape"), ("t.csv", b"x,y,z\n1,2,3\n4,5\n")],
+)  # fmt: skip
+def test_a_file_error_has_one_wording_and_both_types(tmp_path, name, content):
+    """load_point_cloud raises the reader's error unchanged: same message, path and reason,
+    catchable as workpieces' CloudFileError and as segmentation's PointCloudError."""
+    path = tmp_path / name
+    if content == "wrong shape":
+        np.save(path, np.zeros((120, 2)))
+    elif content is not None:
+        path.write_bytes(content)
+    with pytest.raises(CloudFileError) as reader:
+        read_cloud(path)
+    with pytest.raises(PointCloudFileError) as loader:
+        load_point_cloud(path)
+    assert str(loader.value) == str(reader.value)
+    assert (loader.value.path, loader.value.reason) == (reader.value.path, reader.value.reason)
+    assert isinstance(loader.value, PointCloudError) and isinstance(loader.value, CloudFileError)
 
 
 @pytest.mark.parametrize("suffix", [".ply", ".pcd", ".xyz", ".csv", ".npy"])
@@ -124,7 +140,7 @@ def test_non_numeric_text_names_the_line(tmp_path):
 
 def test_garbage_ply_is_not_a_valid_file(tmp_path):
     (tmp_path / "g.ply").write_text("this is not a ply file\n")
-    with pytest.raises(PointCloudError, match=r"g\.ply: not a valid PLY file"):
+    with pytest.raises(PointCloudError, match=r"g\.ply: not a PLY file \("):
         load_point_cloud(tmp_path / "g.ply")
 
 
@@ -139,7 +155,10 @@ def test_file_with_nan_rows_names_file_and_rows(tmp_path):
 
 def test_npy_of_wrong_shape(tmp_path):
     np.save(tmp_path / "w.npy", np.zeros((120, 2)))
-    with pytest.raises(PointCloudError, match=r"w\.npy must have shape \(N, 3\); got \(120, 2\)"):
+    with pytest.raises(
+        PointCloudError,
+        match=r"w\.npy: expected a numeric table of shape \(N, 3\) or \(N, 6\) .*got \(120, 2\)",
+    ):
         load_point_cloud(tmp_path / "w.npy")
 
 
