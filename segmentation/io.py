@@ -19,6 +19,11 @@ from workpieces.io import CLOUD_FORMATS, read_cloud
 #: file suffixes `load_point_cloud` accepts
 FORMATS: tuple[str, ...] = CLOUD_FORMATS
 
+#: open3d's voxel grid indexes voxels by int32 along each axis
+_MAX_VOXELS_PER_SIDE = 2**31 - 1
+#: statistical outlier removal uses tens of neighbours; the bound keeps its memory linear in N
+_MAX_NEIGHBOURS = 1000
+
 
 def validate_points(
     points: npt.ArrayLike, *, what: str = "points", min_count: int = 1
@@ -71,6 +76,13 @@ def downsample(points: npt.ArrayLike, voxel_m: float) -> np.ndarray:
     pts = validate_points(points, what="points")
     if not (np.isfinite(voxel_m) and voxel_m > 0):
         raise PointCloudError(f"voxel_m must be a positive length in metres; got {voxel_m}")
+    extent = float(np.ptp(pts, axis=0).max())
+    if extent / voxel_m >= _MAX_VOXELS_PER_SIDE:
+        raise PointCloudError(
+            f"voxel_m = {voxel_m!r} m is too small for a cloud of extent {extent:.4g} m "
+            f"(more than {_MAX_VOXELS_PER_SIDE} voxels along its longest side); "
+            "voxel_m is a length in metres: check the units of voxel_m and of the cloud"
+        )
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
     return np.asarray(cloud.voxel_down_sample(float(voxel_m)).points, dtype=float)
 
@@ -88,6 +100,11 @@ def remove_outliers(
     pts = validate_points(points, what="points")
     if int(nb_neighbors) != nb_neighbors or nb_neighbors < 1:
         raise PointCloudError(f"nb_neighbors must be a positive integer; got {nb_neighbors}")
+    if nb_neighbors > _MAX_NEIGHBOURS:  # the query holds N x nb_neighbors distances
+        raise PointCloudError(
+            f"nb_neighbors must be at most {_MAX_NEIGHBOURS} (the neighbour query holds "
+            f"points x nb_neighbors distances); got {nb_neighbors}"
+        )
     if not (np.isfinite(std_ratio) and std_ratio > 0):
         raise PointCloudError(f"std_ratio must be a positive number; got {std_ratio}")
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))

@@ -107,6 +107,14 @@ class ContactPointSegmenter:
         if isinstance(refit_rounds, bool) or not isinstance(refit_rounds, int) or refit_rounds < 1:
             raise SegmentationError(f"refit_rounds must be an integer >= 1; got {refit_rounds!r}")
         self.refit_rounds = refit_rounds
+        extent = float(np.ptp(op, axis=0).max())
+        if tau >= extent:
+            raise SegmentationError(
+                f"tau = {tau!r} m is not smaller than the extent of the object points "
+                f"({extent:.4g} m, the longest side of their bounding box), so every point "
+                "would be an inlier of any model; tau is an inlier distance in metres "
+                "(default 0.005): check the units of tau and of the cloud"
+            )
         # one random source of our own: a Generator passed in is copied (its state at this
         # moment), so the caller's stream is not advanced and `reset` can rewind ours
         rng = np.random.default_rng(seed)

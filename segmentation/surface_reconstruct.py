@@ -328,7 +328,10 @@ def reconstruct_surface(
     # 2. Erode the band back so the rim sits rim_offset_m past the data (closing).
     erosion = max_distance_m - rim_offset_m
     if len(triangles) and erosion > 0.0:
-        rim = rim_distance(vertices, triangles, min(erosion, cell) / 4.0, 2.0 * (erosion + cell))
+        # Sampling step of the rim: a quarter of the erosion, but not below 1/64 cell, which
+        # bounds the samples by ~100 per rim edge however small the erosion is asked to be.
+        step = max(min(erosion, cell) / 4.0, cell / 64.0)
+        rim = rim_distance(vertices, triangles, step, 2.0 * (erosion + cell))
         vertices, triangles, values = clip_by_field(vertices, triangles, values, -rim, -erosion)
     # 3. Low density: extrapolated, sample-poor parts (after the erosion, which would
     #    otherwise widen every hole this opens).

@@ -216,6 +216,20 @@ def test_downsample_and_outlier_parameter_errors():
         remove_outliers(pts, std_ratio=-1)
 
 
+def test_neighbour_queries_stay_linear_in_the_cloud_size():
+    """A cloud in millimetres or a neighbour count near N must not allocate N² or fail in
+    open3d: each is refused with the figure that is wrong."""
+    pts = np.random.default_rng(1).uniform(0, 1600.0, (2000, 3))  # a 1.6 m box, in mm
+    with pytest.raises(
+        PointCloudError,
+        match=r"voxel_m = 1e-07 m is too small for a cloud of extent 1600 m .*units",
+    ):
+        downsample(pts, 1e-7)
+    assert len(downsample(pts, 100.0)) <= 17**3  # a sane voxel still works
+    with pytest.raises(PointCloudError, match=r"nb_neighbors must be at most 1000 .*got 2000"):
+        remove_outliers(pts, nb_neighbors=2000)
+
+
 def test_binary_garbage_in_a_text_format_is_reported(tmp_path):
     (tmp_path / "b.xyz").write_bytes(bytes(range(256)) * 4)
     with pytest.raises(PointCloudError, match=r"b\.xyz: not a text file"):

@@ -273,6 +273,18 @@ def test_tau_must_be_positive(tau):
         ContactPointSegmenter(np.zeros((10, 3)), tau=tau)
 
 
+def test_tau_must_be_smaller_than_the_cloud():
+    op, _ = two_planes()  # 1.1 m across
+    with pytest.raises(
+        SegmentationError,
+        match=r"tau = 5\.0 m is not smaller than the extent of the object points \(1\.1 m, .*units",
+    ):
+        ContactPointSegmenter(op, tau=5.0)
+    with pytest.raises(SegmentationError, match=r"extent of the object points \(0 m"):
+        ContactPointSegmenter(np.zeros((10, 3)), tau=0.005)
+    ContactPointSegmenter(op, tau=1.0)  # large but below the extent: accepted
+
+
 def test_unknown_primitive_is_listed():
     with pytest.raises(
         UnknownPrimitiveError,

@@ -399,3 +399,12 @@ def test_given_normals_are_averaged_per_voxel() -> None:
     mesh = reconstruct_surface(points, normals=tilt * rng.uniform(0.5, 3, (DENSE, 1)), depth=6)
     assert np.mean(mesh.vertex_normals[:, 2] < -0.99) > 0.95
     assert mesh.area_m2 == pytest.approx(0.12, rel=0.03)
+
+
+def test_a_vanishing_erosion_does_not_blow_up_the_rim_sampling() -> None:
+    """rim_offset_m a hair below max_distance_m: the rim sampling step stays bounded (1/64
+    cell) instead of a quarter of the 1e-12 m erosion (trillions of samples)."""
+    points = _plane_patch(3000, seed=16)
+    mesh = reconstruct_surface(points, depth=6, max_distance_m=0.02, rim_offset_m=0.02 - 1e-12)
+    uneroded = reconstruct_surface(points, depth=6, max_distance_m=0.02, rim_offset_m=0.02)
+    assert mesh.area_m2 == pytest.approx(uneroded.area_m2, rel=0.005)
