@@ -6,7 +6,8 @@ Run on demand: ``.venv/bin/python benchmarks/bench_poisson.py [--repeats R]``.
 Inputs: the box top (analytic: the plane z = 0.43 m, 0.68 m²) from stacked ``rgbd`` scans
 (seeds 0, 1, 2), cut to 100k and 200k points; normals either given (+z, as the pipeline passes
 the model's normals) or estimated and oriented; and one ``hmd`` scan of the box top (10 mm
-noise). Per case: wall and CPU (process) time, median over the repeats, old and new
+noise) and a synthetic 0.4 x 0.4 m plane z = 0.43 m of 100k points with 1 mm noise (a dense
+scan whose noise is comparable to the octree cell). Per case: wall and CPU (process) time, median over the repeats, old and new
 interleaved; the deviation between the two surfaces (symmetric point-to-mesh distances of
 area-uniform samples: mean, 99th percentile, Hausdorff), the area ratio, and each surface's
 distance to the analytic plane.
@@ -78,7 +79,13 @@ def timed(points: np.ndarray, normals: np.ndarray | None, downsample: bool):
     return mesh, time.perf_counter() - wall, time.process_time() - cpu
 
 
-def case(name: str, points: np.ndarray, normals: np.ndarray | None, repeats: int) -> None:
+def case(
+    name: str,
+    points: np.ndarray,
+    normals: np.ndarray | None,
+    repeats: int,
+    area: float = TOP_AREA,
+) -> None:
     times: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
     meshes: dict[bool, SurfaceMesh] = {}
     for _ in range(repeats):
@@ -97,7 +104,7 @@ def case(name: str, points: np.ndarray, normals: np.ndarray | None, repeats: int
         f"{med[True][0]:.2f} / {med[True][1]:.2f} | {med[False][1] / med[True][1]:.1f} | "
         f"{dev['mean_mm']:.2f} | {dev['p99_mm']:.2f} | {dev['hausdorff_mm']:.1f} | "
         f"{dev['area_ratio']:.4f} | {plane[False]:.2f} / {plane[True]:.2f} | "
-        f"{meshes[False].area_m2 / TOP_AREA:.3f} / {meshes[True].area_m2 / TOP_AREA:.3f} |",
+        f"{meshes[False].area_m2 / area:.3f} / {meshes[True].area_m2 / area:.3f} |",
         flush=True,
     )
 
@@ -110,7 +117,7 @@ def main() -> None:
     print(
         "| case | points | old s wall / cpu | new s wall / cpu | cpu ratio | mean mm | "
         "p99 mm | Hausdorff mm | area new/old | mean abs(z - top) mm old / new | "
-        "area / 0.68 old / new |"
+        "area / analytic old / new |"
     )
     print("|---" * 11 + "|")
     rgbd = box_top("rgbd", (0, 1, 2))
@@ -121,6 +128,16 @@ def main() -> None:
         case("box top rgbd x3, normals given", pts, up, args.repeats)
         case("box top rgbd x3, normals estimated", pts, None, args.repeats)
     case("box top hmd, normals estimated", hmd, None, args.repeats)
+    rng = np.random.default_rng(0)
+    n = 100_000
+    plane = np.c_[rng.uniform(0, 0.4, (n, 2)), TOP_Z + rng.normal(0, 0.001, n)]
+    case(
+        "synthetic plane 0.4 m, 1 mm noise, normals given",
+        plane,
+        np.tile([0.0, 0, 1], (n, 1)),
+        args.repeats,
+        area=0.16,
+    )
 
 
 if __name__ == "__main__":
