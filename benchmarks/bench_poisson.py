@@ -7,7 +7,9 @@ Inputs: the box top (analytic: the plane z = 0.43 m, 0.68 m²) from stacked ``rg
 (seeds 0, 1, 2), cut to 100k and 200k points; normals either given (+z, as the pipeline passes
 the model's normals) or estimated and oriented; and one ``hmd`` scan of the box top (10 mm
 noise) and a synthetic 0.4 x 0.4 m plane z = 0.43 m of 100k points with 1 mm noise (a dense
-scan whose noise is comparable to the octree cell). Per case: wall and CPU (process) time, median over the repeats, old and new
+scan whose noise is comparable to the octree cell); and the pipeline's case: the chair
+`seat_area` inliers of one segmentation (rgbd scan, 10 contacts, seed 0) with the model's
+normals, as `interfaces.TaskModel.surface` passes them. Per case: wall and CPU (process) time, median over the repeats, old and new
 interleaved; the deviation between the two surfaces (symmetric point-to-mesh distances of
 area-uniform samples: mean, 99th percentile, Hausdorff), the area ratio, and each surface's
 distance to the analytic plane.
@@ -79,13 +81,19 @@ def timed(points: np.ndarray, normals: np.ndarray | None, downsample: bool):
     return mesh, time.perf_counter() - wall, time.process_time() - cpu
 
 
+ONLY = ""
+
+
 def case(
     name: str,
     points: np.ndarray,
     normals: np.ndarray | None,
     repeats: int,
-    area: float = TOP_AREA,
+    area: float | None = TOP_AREA,
+    plane_z: float | None = TOP_Z,
 ) -> None:
+    if ONLY not in name:
+        return
     times: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
     meshes: dict[bool, SurfaceMesh] = {}
     for _ in range(repeats):
@@ -95,16 +103,24 @@ def case(
             times[ds].append((wall, cpu))
     med = {ds: np.median(np.array(t), axis=0) for ds, t in times.items()}
     dev = deviation(meshes[False], meshes[True])
-    plane = {
-        ds: 1e3 * float(np.mean(np.abs(samples(m, 50_000)[:, 2] - TOP_Z)))
-        for ds, m in meshes.items()
-    }
+    if plane_z is None:
+        to_plane = "n/a"
+    else:
+        off = [
+            float(np.mean(np.abs(samples(meshes[ds], 50_000)[:, 2] - plane_z)))
+            for ds in (False, True)
+        ]
+        to_plane = f"{1e3 * off[0]:.2f} / {1e3 * off[1]:.2f}"
+    to_area = (
+        "n/a"
+        if area is None
+        else f"{meshes[False].area_m2 / area:.3f} / {meshes[True].area_m2 / area:.3f}"
+    )
     print(
         f"| {name} | {len(points)} | {med[False][0]:.2f} / {med[False][1]:.2f} | "
         f"{med[True][0]:.2f} / {med[True][1]:.2f} | {med[False][1] / med[True][1]:.1f} | "
         f"{dev['mean_mm']:.2f} | {dev['p99_mm']:.2f} | {dev['hausdorff_mm']:.1f} | "
-        f"{dev['area_ratio']:.4f} | {plane[False]:.2f} / {plane[True]:.2f} | "
-        f"{meshes[False].area_m2 / area:.3f} / {meshes[True].area_m2 / area:.3f} |",
+        f"{dev['area_ratio']:.4f} | {to_plane} | {to_area} |",
         flush=True,
     )
 
@@ -112,7 +128,10 @@ def case(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--case", default="", help="run only the cases whose name contains this")
     args = parser.parse_args()
+    global ONLY
+    ONLY = args.case
     print(f"# bench_poisson (open3d {o3d.__version__}, depth 8, median of {args.repeats})\n")
     print(
         "| case | points | old s wall / cpu | new s wall / cpu | cpu ratio | mean mm | "
@@ -138,6 +157,30 @@ def main() -> None:
         args.repeats,
         area=0.16,
     )
+    if ONLY in "chair seat_area inliers, model normals":
+        inliers, normals = chair_inliers()
+        case(
+            "chair seat_area inliers, model normals",
+            inliers,
+            normals,
+            args.repeats,
+            area=None,
+            plane_z=None,
+        )
+
+
+def chair_inliers() -> tuple[np.ndarray, np.ndarray]:
+    """The object inliers of one chair segmentation and the model's normals at them."""
+    from segmentation import ContactPointSegmenter
+
+    wp = workpieces.get("chair")
+    scan = wp.scan("rgbd", seed=0)
+    seg = ContactPointSegmenter(scan.points, seed=0)
+    seg.add_contact_points(wp.sample_contacts(wp.default_target, 10, seed=0))
+    result = seg.step(100)
+    inliers = scan.points[result.object_inliers]
+    _, normals = result.params.project(inliers)
+    return inliers, normals
 
 
 if __name__ == "__main__":
