@@ -408,3 +408,14 @@ def test_a_vanishing_erosion_does_not_blow_up_the_rim_sampling() -> None:
     mesh = reconstruct_surface(points, depth=6, max_distance_m=0.02, rim_offset_m=0.02 - 1e-12)
     uneroded = reconstruct_surface(points, depth=6, max_distance_m=0.02, rim_offset_m=0.02)
     assert mesh.area_m2 == pytest.approx(uneroded.area_m2, rel=0.005)
+
+
+def test_a_cloud_in_millimetres_gives_the_same_surface_scaled() -> None:
+    """Every length inside is relative to the cloud (cells, spacing, trimming), so a cloud in
+    millimetres costs the same and gives the metre surface scaled by 1000 (no absolute radius
+    that could make a neighbour query grow with N²)."""
+    points = _plane_patch(3000, seed=17)
+    metres = reconstruct_surface(points, depth=6)
+    millimetres = reconstruct_surface(points * 1000.0, depth=6)
+    assert millimetres.area_m2 == pytest.approx(metres.area_m2 * 1e6, rel=1e-3)
+    assert len(millimetres.triangles) == pytest.approx(len(metres.triangles), rel=0.01)
