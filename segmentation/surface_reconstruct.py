@@ -9,12 +9,14 @@ closing: small gaps stay bridged), (3) vertices of low Poisson density (extrapol
 the pinholes that leaves filled.
 
 Speed: the octree of depth d resolves cells of scale × extent / 2**d; points closer together
-than that add time (normal estimation, orientation, Poisson's splatting), not detail. So by
-default a dense cloud (voxels of `VOXEL_CELL_FACTOR` × that cell holding two or more points on
-average) is thinned to one point per voxel (the centroid, with the mean of its normals) before
-normals and Poisson; the trimming distances (1, 2) are measured against every input point, so
-the rim follows the full data. docs/perf/poisson.md measures the speed-up and the deviation from
-the unthinned surface (``downsample=False``).
+than that add time to normal estimation and orientation, not detail. So by default, when normals
+are estimated, a dense cloud (voxels of `VOXEL_CELL_FACTOR` × that cell holding two or more
+points on average) is thinned to one point per voxel (the centroid) before normals and Poisson;
+the trimming distances (1, 2) are measured against every input point, so the rim follows the
+full data. With given normals (the pipeline passes the model's) nothing is thinned: Poisson's own
+solve, whose cost is set by the number of cells the surface crosses, not by the number of
+points, is then most of the time, and thinning saved at most 1.2x. docs/perf/poisson.md
+measures the speed-up and the deviation from the unthinned surface (``downsample=False``).
 """
 
 from __future__ import annotations
@@ -49,8 +51,8 @@ _THIN_MAX_KEPT = 0.5
 
 VOXEL_CELL_FACTOR = 1.0
 """Thinning voxel edge as a fraction of the finest Poisson cell: one centroid per cell, the
-finest detail the octree can hold (docs/perf/poisson.md: 0.2 mm mean deviation from the
-unthinned surface on the box top, 2.8x less CPU time with estimated normals)."""
+finest detail the octree can hold (docs/perf/poisson.md: 0.24 mm mean deviation from the
+unthinned surface on the box top, 2.8x less CPU time at 100k points with estimated normals)."""
 
 
 def _validate_cloud(points: npt.ArrayLike) -> np.ndarray:
@@ -118,24 +120,12 @@ def _median_spacing(points: np.ndarray, tree: cKDTree | None = None) -> float:
     return float(np.median(distance[:, 1]))
 
 
-def _thin(
-    points: np.ndarray, normals: np.ndarray | None, voxel_m: float
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """One point per occupied voxel of edge `voxel_m`: the centroid and the unit mean normal
-    (open3d's voxel grid). Voxels whose normals cancel (a fold thinner than a voxel) are dropped."""
+def _thin(points: np.ndarray, voxel_m: float) -> np.ndarray:
+    """One point per occupied voxel of edge `voxel_m`: the centroid (open3d's voxel grid)."""
     import open3d as o3d
 
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    if normals is not None:
-        cloud.normals = o3d.utility.Vector3dVector(normals)
-    thinned = cloud.voxel_down_sample(float(voxel_m))
-    pts = np.asarray(thinned.points)
-    if normals is None:
-        return pts, None
-    nrm = np.asarray(thinned.normals)
-    length = np.linalg.norm(nrm, axis=1)
-    keep = length > 1e-6
-    return pts[keep], nrm[keep] / length[keep, None]
+    return np.asarray(cloud.voxel_down_sample(float(voxel_m)).points)
 
 
 def _edge_triangle_pairs(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -255,10 +245,10 @@ def reconstruct_surface(
         the data). None means the median nearest-neighbour spacing of the points.
     min_component_fraction: connected pieces with less than this fraction of the total
         area are removed.
-    downsample: thin a dense cloud to one point per voxel of `VOXEL_CELL_FACTOR` × the finest
-        Poisson cell before estimating normals and solving (faster on dense scans; only when
-        that keeps at most half the points; see the module docstring). False runs normals and
-        Poisson on every point (the implementation before thinning).
+    downsample: when normals are to be estimated, thin a dense cloud to one point per voxel of
+        `VOXEL_CELL_FACTOR` × the finest Poisson cell first (only when that keeps at most half
+        the points; see the module docstring). False estimates normals and solves on every
+        point (the implementation before thinning). Given normals are always used as they are.
     """
     import open3d as o3d
     from scipy.spatial import cKDTree
@@ -299,14 +289,14 @@ def reconstruct_surface(
             f"got {rim_offset_m}"
         )
 
-    fit_pts, fit_nrm = pts, nrm
-    if downsample and spacing < VOXEL_CELL_FACTOR * cell:
-        thinned, thinned_nrm = _thin(pts, nrm, VOXEL_CELL_FACTOR * cell)
+    fit_pts = pts
+    if downsample and nrm is None and spacing < VOXEL_CELL_FACTOR * cell:
+        thinned = _thin(pts, VOXEL_CELL_FACTOR * cell)
         # Worth it only where voxels hold two or more points on average; thinning a sparse
         # cloud saves little and moves its rim samples inwards.
         if MIN_SURFACE_POINTS <= len(thinned) <= _THIN_MAX_KEPT * len(pts):
-            fit_pts, fit_nrm = thinned, thinned_nrm
-    cloud = oriented_cloud(fit_pts, fit_nrm, camera)
+            fit_pts = thinned
+    cloud = oriented_cloud(fit_pts, nrm, camera)
     mesh, densities = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(
         cloud, depth=int(depth), scale=float(scale), linear_fit=False, n_threads=1
     )

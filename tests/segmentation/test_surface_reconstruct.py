@@ -391,14 +391,13 @@ def test_the_thinned_sphere_cap_stays_on_the_sphere_and_near_the_unthinned_surfa
     assert np.max(both) < cell / 3
 
 
-def test_given_normals_are_averaged_per_voxel() -> None:
+def test_given_normals_are_used_on_every_point(monkeypatch) -> None:
+    """Thinning is for normal estimation: given normals (the pipeline's) keep every point."""
+    sizes = _fit_sizes(monkeypatch)
     points = _plane_patch(DENSE, seed=15)
-    rng = np.random.default_rng(15)
-    # Noisy but consistently downward normals of any length: the voxel means point down.
-    tilt = np.c_[rng.normal(0, 0.2, (DENSE, 2)), -np.ones(DENSE)]
-    mesh = reconstruct_surface(points, normals=tilt * rng.uniform(0.5, 3, (DENSE, 1)), depth=6)
-    assert np.mean(mesh.vertex_normals[:, 2] < -0.99) > 0.95
-    assert mesh.area_m2 == pytest.approx(0.12, rel=0.03)
+    mesh = reconstruct_surface(points, normals=np.tile([0.0, 0.0, -2.0], (DENSE, 1)), depth=6)
+    assert sizes == [DENSE]
+    assert np.all(mesh.vertex_normals[:, 2] < -0.99)
 
 
 def test_a_vanishing_erosion_does_not_blow_up_the_rim_sampling() -> None:
