@@ -1,5 +1,7 @@
 """Speed and deviation of `reconstruct_surface` with voxel thinning (the default) against the
 unthinned path (``downsample=False``, the implementation before thinning), in the same run.
+Thinning applies only where normals are estimated; the "normals given" cases show that both
+paths are then the same (and what Poisson's solve alone costs).
 
 Run on demand: ``.venv/bin/python benchmarks/bench_poisson.py [--repeats R]``.
 
