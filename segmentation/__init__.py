@@ -3,6 +3,7 @@
 from segmentation.errors import (
     ContactPointsFarWarning,
     PointCloudError,
+    PointCloudFileError,
     SegmentationError,
     UnknownPrimitiveError,
 )
@@ -60,6 +61,7 @@ __all__ = [
     "PlaneModel",
     "PlanePrimitive",
     "PointCloudError",
+    "PointCloudFileError",
     "Poly2Primitive",
     "Poly3Primitive",
     "PolyModel",

@@ -1,7 +1,7 @@
 """Point clouds in: file loading, array validation, voxel downsampling, outlier removal.
 
 Every loader returns ``(N, 3)`` float64 metres; every failure is a `PointCloudError` that names
-the source (file or argument) and the reason.
+the source (file or argument) and the reason (for an unreadable file, the reader's own error).
 """
 
 from __future__ import annotations
@@ -12,12 +12,17 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from segmentation.errors import PointCloudError
+from segmentation.errors import PointCloudError, PointCloudFileError
 from workpieces.cloud_error import CloudFileError
 from workpieces.io import CLOUD_FORMATS, read_cloud
 
 #: file suffixes `load_point_cloud` accepts
 FORMATS: tuple[str, ...] = CLOUD_FORMATS
+
+#: open3d's voxel grid indexes voxels by int32 along each axis
+_MAX_VOXELS_PER_SIDE = 2**31 - 1
+#: statistical outlier removal uses tens of neighbours; the bound keeps its memory linear in N
+_MAX_NEIGHBOURS = 1000
 
 
 def validate_points(
@@ -53,31 +58,15 @@ def load_point_cloud(path: str | os.PathLike[str]) -> np.ndarray:
 
     CSV files may have a header (columns named x, y, z are used; otherwise the first three) and
     may be comma- or whitespace-separated; .xyz files use the first three whitespace columns.
-    The file is parsed by `workpieces.io.read_cloud` (normals, if any, are dropped); its errors
-    come back as `PointCloudError`.
+    The file is parsed by `workpieces.io.read_cloud` (normals, if any, are dropped); a file it
+    cannot read raises `PointCloudFileError` with the reader's message (a `CloudFileError` and
+    a `PointCloudError`), rows that are not finite a `PointCloudError` naming the file.
     """
     try:
         points, _ = read_cloud(path)
     except CloudFileError as exc:
-        raise PointCloudError(_message(exc)) from exc
+        raise PointCloudFileError(exc.path, exc.reason) from None
     return validate_points(points, what=f"point cloud {Path(path)}", min_count=1)
-
-
-def _message(exc: CloudFileError) -> str:
-    """The reader's error in this package's wording, which differs for three kinds of failure."""
-    p = exc.path
-    if exc.kind == "format":
-        return (
-            f"cannot read point cloud {p}: unknown file type {p.suffix or '(none)'!r}; "
-            f"accepted: {', '.join(FORMATS)}"
-        )
-    if exc.kind == "header":
-        return (
-            f"cannot read point cloud {p}: not a valid {p.suffix[1:].upper()} file ({exc.detail})"
-        )
-    if exc.kind == "shape":
-        return f"point cloud {p} must have shape (N, 3); got {exc.detail}"
-    return f"cannot read point cloud {p}: {exc.reason}"
 
 
 def downsample(points: npt.ArrayLike, voxel_m: float) -> np.ndarray:
@@ -87,6 +76,13 @@ def downsample(points: npt.ArrayLike, voxel_m: float) -> np.ndarray:
     pts = validate_points(points, what="points")
     if not (np.isfinite(voxel_m) and voxel_m > 0):
         raise PointCloudError(f"voxel_m must be a positive length in metres; got {voxel_m}")
+    extent = float(np.ptp(pts, axis=0).max())
+    if extent / voxel_m >= _MAX_VOXELS_PER_SIDE:
+        raise PointCloudError(
+            f"voxel_m = {voxel_m!r} m is too small for a cloud of extent {extent:.4g} m "
+            f"(more than {_MAX_VOXELS_PER_SIDE} voxels along its longest side); "
+            "voxel_m is a length in metres: check the units of voxel_m and of the cloud"
+        )
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
     return np.asarray(cloud.voxel_down_sample(float(voxel_m)).points, dtype=float)
 
@@ -104,6 +100,11 @@ def remove_outliers(
     pts = validate_points(points, what="points")
     if int(nb_neighbors) != nb_neighbors or nb_neighbors < 1:
         raise PointCloudError(f"nb_neighbors must be a positive integer; got {nb_neighbors}")
+    if nb_neighbors > _MAX_NEIGHBOURS:  # the query holds N x nb_neighbors distances
+        raise PointCloudError(
+            f"nb_neighbors must be at most {_MAX_NEIGHBOURS} (the neighbour query holds "
+            f"points x nb_neighbors distances); got {nb_neighbors}"
+        )
     if not (np.isfinite(std_ratio) and std_ratio > 0):
         raise PointCloudError(f"std_ratio must be a positive number; got {std_ratio}")
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))

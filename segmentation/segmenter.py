@@ -43,7 +43,8 @@ class _Best:
 class ContactPointSegmenter:
     """Interactive segmentation of ``object_points`` guided by contact points (Algorithm 1).
 
-    ``object_points`` (N, 3) metres, world frame (OP); ``tau`` the inlier threshold τ in metres;
+    ``object_points`` (N, 3) metres, world frame (OP; copied when the caller's array would be
+    shared, so editing it or the contact arrays passed in later changes nothing); ``tau`` the inlier threshold τ in metres;
     ``primitives`` names from `PRIMITIVES` (or `Primitive` instances) forming the set 𝓜;
     ``seed`` (int or `numpy.random.Generator`, whose current state is copied) seeds the one random
     source (same seed and same calls, same results; `reset` rewinds it).
@@ -90,6 +91,9 @@ class ContactPointSegmenter:
         refit_rounds: int = 1,
     ) -> None:
         op = validate_points(object_points, what="object_points", min_count=3)
+        if isinstance(object_points, np.ndarray) and np.may_share_memory(op, object_points):
+            op = op.copy()  # ours: editing the caller's array afterwards changes nothing
+        op.flags.writeable = False
         if not (isinstance(tau, int | float) and np.isfinite(tau) and tau > 0):
             raise SegmentationError(f"tau must be a positive distance in metres; got {tau!r}")
         self.tau = float(tau)
@@ -103,6 +107,14 @@ class ContactPointSegmenter:
         if isinstance(refit_rounds, bool) or not isinstance(refit_rounds, int) or refit_rounds < 1:
             raise SegmentationError(f"refit_rounds must be an integer >= 1; got {refit_rounds!r}")
         self.refit_rounds = refit_rounds
+        extent = float(np.ptp(op, axis=0).max())
+        if tau >= extent:
+            raise SegmentationError(
+                f"tau = {tau!r} m is not smaller than the extent of the object points "
+                f"({extent:.4g} m, the longest side of their bounding box), so every point "
+                "would be an inlier of any model; tau is an inlier distance in metres "
+                "(default 0.005): check the units of tau and of the cloud"
+            )
         # one random source of our own: a Generator passed in is copied (its state at this
         # moment), so the caller's stream is not advanced and `reset` can rewind ours
         rng = np.random.default_rng(seed)
@@ -121,10 +133,8 @@ class ContactPointSegmenter:
     # ----------------------------------------------------------------- contact points
     @property
     def object_points(self) -> np.ndarray:
-        """OP (N, 3), world frame (read-only view)."""
-        view = self._op.view()
-        view.flags.writeable = False
-        return view
+        """OP (N, 3), world frame: a read-only view of the segmenter's own copy."""
+        return self._op.view()
 
     @property
     def contact_points(self) -> np.ndarray:
@@ -139,7 +149,7 @@ class ContactPointSegmenter:
         new = validate_points(pts, what="contact points", min_count=1)
         self._warn_if_far(new)
         self._push()
-        self._cp = np.vstack([self._cp, new])
+        self._cp = np.vstack([self._cp, new])  # a new array: the caller's is not kept
 
     def remove_contact_points(self, indices: int | Sequence[int] | npt.ArrayLike) -> None:
         """Remove the contact points at ``indices`` (positions in `contact_points`)."""
