@@ -1,4 +1,4 @@
-"""The study conditions and the task model shared by every front-end (simulated, tablet, projector, HMD)."""
+"""The study conditions, the task model and the participant interface shared by every front-end (simulated, tablet, projector, HMD)."""
 
 from typing import Any
 
@@ -10,20 +10,40 @@ from interfaces.conditions import (
     get_condition,
     register_condition,
 )
+from interfaces.participant import (
+    HMD_FOV_DEG,
+    STEPS,
+    ContactInput,
+    Done,
+    Participant,
+    View,
+    build_view,
+    display_camera,
+    look_at_camera,
+)
 from interfaces.task import STAGES, CropEdit, TaskConfig, TaskError, TaskModel
 
 __all__ = [
     "CONDITIONS",
+    "HMD_FOV_DEG",
     "STAGES",
+    "STEPS",
     "Condition",
     "ConditionError",
+    "ContactInput",
     "CropEdit",
+    "Done",
+    "Participant",
     "PipelineResult",
     "TaskConfig",
     "TaskError",
     "TaskModel",
+    "View",
+    "build_view",
     "condition_names",
+    "display_camera",
     "get_condition",
+    "look_at_camera",
     "register_condition",
     "run_pipeline",
 ]

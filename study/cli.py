@@ -19,6 +19,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "pipeline": ("interfaces.cli", "segment, reconstruct, crop, plan and validate on the robot"),
     "analyze": ("analysis.cli", "score questionnaires, run the statistics, write the report"),
     "demo": ("study.demo", "run the built-in default job end to end"),
+    "simulate": ("study.cli_simulate", "run a study end to end with simulated participants"),
+    "resume": ("study.cli_resume", "continue a simulated study at its first unfinished session"),
 }
 
 

@@ -15,9 +15,8 @@ from __future__ import annotations
 
 import json
 import math
-import time
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import get_context
@@ -321,16 +320,14 @@ class _Session:
         return ok
 
     def _log_validation(self, kind: str, rep: Any) -> None:
+        """Every scalar of the report (so why a validation failed is in the store)."""
         d = rep.to_dict()
-        self.log(
-            kind,
-            ok=bool(d.get("ok")),
-            reachable=bool(d.get("reachable")),
-            collision=bool(d.get("collision")),
-            excluded_contact=bool(d.get("excluded_contact")),
-            coverage=round(float(d.get("coverage", 0.0)), 5),
-            off_target_area_m2=round(float(d.get("off_target_area_m2", 0.0)), 6),
-        )
+        scalars = {
+            k: (round(v, 6) if isinstance(v, float) else v)
+            for k, v in d.items()
+            if isinstance(v, bool | int | float | str)
+        }
+        self.log(kind, **scalars)
 
     def deploy(self) -> dict[str, float]:
         rep = self.task.validation  # the deployed run is the simulated execution
@@ -405,8 +402,6 @@ def run_session(
                 deployed = s.deploy()
         except Exception as exc:  # the task core failed: record it, do not hide it
             s.fail(step, exc)
-    if "deploy" in steps and deployed is None and not s.failed:
-        pass
     final = s.view("deploy", deployed=deployed)
     participant.observe(final)
     s.tick()
@@ -559,7 +554,9 @@ def run_participant(
             participant = make_participant(
                 participant_id, conditions[name], position, session_seed, protocol
             )
-            run_session(store, participant_id, conditions[name], participant, seed=session_seed, env=env)
+            run_session(
+                store, participant_id, conditions[name], participant, seed=session_seed, env=env
+            )
         return len(todo)
     finally:
         close = getattr(store, "close", None)
@@ -598,7 +595,6 @@ def run_study(
     total = sum(len(v) for v in todo.values())
     bar = _progress(total, progress)
     ran: dict[str, int] = {}
-    t0 = time.perf_counter()
     try:
         if workers == 1 or len(todo) <= 1:
             for pid in todo:
@@ -616,7 +612,6 @@ def run_study(
                     bar.update(ran[futures[fut]])
     finally:
         bar.close()
-    _ = time.perf_counter() - t0
     return {pid: ran[pid] for pid in todo if pid in ran}
 
 
@@ -636,5 +631,34 @@ def _progress(total: int, enabled: bool) -> Any:
     return tqdm(total=total, unit="session", desc="sessions")
 
 
-def conditions_in(protocol: Any) -> Iterable[str]:
-    return tuple(_conditions(protocol))
+def summarize(study_dir: str | Path) -> str:
+    """A few lines on a study directory: sessions by state, task-core errors, outcome means."""
+    from study.store import Store
+
+    store = Store.open(study_dir, read_only=True)
+    try:
+        sessions = store.sessions()
+        events = store.events()
+        outcomes = store.outcomes_table()
+        people = store.participants()
+    finally:
+        store.close()
+    states = sessions["state"].value_counts().to_dict() if not sessions.empty else {}
+    lines = [
+        f"{study_dir}: {len(people)} participants, sessions "
+        + ", ".join(f"{k} {v}" for k, v in sorted(states.items()))
+    ]
+    errors = events[events["type"] == "error"] if not events.empty else events
+    if len(errors):
+        lines.append(
+            f"task-core errors in {errors['session_id'].nunique()} sessions (events 'error')"
+        )
+    if not outcomes.empty:
+        means = outcomes.pivot_table(index="condition", columns="measure", values="value")
+        cols = [c for c in OUTCOMES if c in means.columns]
+        lines.append(means[cols].round(3).to_string())
+    if len(people) and people["simulated"].astype(bool).all():
+        lines.append(
+            "SIMULATED participants: these data are for piloting and power planning, not evidence."
+        )
+    return "\n".join(lines)

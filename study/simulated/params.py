@@ -62,7 +62,7 @@ class BehaviourParams:
     retry_margin_px: float = 15.0
     """Extra margin after a failed validation (crop more conservatively)."""
     max_edits: int = 8
-    max_retries: int = 2
+    max_retries: int = 1
     min_off_target_fraction: float = 0.02
     """Stop editing when less than this fraction of the surface looks off the intent."""
 
@@ -196,9 +196,7 @@ def _check_group(cls: type, data: Any, where: str) -> Any:
             continue
         if isinstance(default, int) and not isinstance(default, bool):
             if isinstance(raw, bool) or not isinstance(raw, int) or raw < 0:
-                raise SimulationParamsError(
-                    f"{path} must be a non-negative integer; got {raw!r}"
-                )
+                raise SimulationParamsError(f"{path} must be a non-negative integer; got {raw!r}")
             values[key] = raw
         else:
             values[key] = _number(raw, path, allow_negative=False)
@@ -266,8 +264,7 @@ class SimulationParams:
         unknown = sorted(set(data) - set(groups))
         if unknown:
             raise SimulationParamsError(
-                f"simulation.{unknown[0]} is not a parameter group; accepted: "
-                f"{', '.join(groups)}"
+                f"simulation.{unknown[0]} is not a parameter group; accepted: {', '.join(groups)}"
             )
         return cls(
             **{

@@ -67,9 +67,7 @@ class Traits:
         construct = {c: float(rng.normal(0.0, r.trait_sd)) for c in CONSTRUCTS}
         speed = float(np.exp(rng.normal(0.0, t.speed_sd)))
         force = float(np.clip(rng.normal(b.press_force_n, b.press_force_sd_n), 4.0, 40.0))
-        vel = float(
-            np.clip(rng.normal(b.stroke_speed_m_s, b.stroke_speed_sd), 0.02, 0.12)
-        )
+        vel = float(np.clip(rng.normal(b.stroke_speed_m_s, b.stroke_speed_sd), 0.02, 0.12))
         return cls(general, construct, speed, force, vel)
 
 
