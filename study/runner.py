@@ -325,7 +325,7 @@ class _Session:
         scalars = {
             k: (round(v, 6) if isinstance(v, float) else v)
             for k, v in d.items()
-            if isinstance(v, bool | int | float | str)
+            if isinstance(v, bool | int | float | str) and "wall_time" not in k
         }
         self.log(kind, **scalars)
 

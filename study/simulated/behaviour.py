@@ -24,7 +24,15 @@ from interfaces.participant import ContactInput, Done, View
 from interfaces.pipeline import CROP_TOLERANCE_M, iou
 from study.simulated.params import SimulationParams
 from study.simulated.responses import Experience, answer_questionnaire
-from study.simulated.screen import aim_hmd, crop_rectangles, in_view, pick, px_per_deg
+from study.simulated.screen import (
+    aim_hmd,
+    crop_rectangles,
+    fragment_rectangle,
+    fragments,
+    in_view,
+    pick,
+    px_per_deg,
+)
 from study.simulated.traits import Traits
 
 __all__ = ["SimulatedParticipant"]
@@ -265,12 +273,15 @@ class SimulatedParticipant:
         vertices = view.surface.vertices
         self._spend(t.look_s)
         off = ~self.wp.region_mask(vertices, self.target, tol_m=CROP_TOLERANCE_M)
+        piece = fragments(view.surface.triangles, len(vertices))
         rim_round = self._retry > self._rim_done
-        if off.mean() < b.min_off_target_fraction and not rim_round:
+        outside = off.mean() >= b.min_off_target_fraction or rim_round
+        if not outside and not piece.any():
             return Done()
         camera = view.camera
         if self.condition.feedback_display == "hmd":  # look where the unwanted surface is
-            target = vertices[off].mean(axis=0) if off.any() else vertices.mean(axis=0)
+            look = off | piece
+            target = vertices[look].mean(axis=0) if look.any() else vertices.mean(axis=0)
             camera = aim_hmd(self._eye, target)
             self.exp.head_turns += 1
             self._spend(t.head_turn_s)
@@ -283,10 +294,14 @@ class SimulatedParticipant:
                 lo = np.nanquantile(onp, 0.01, axis=0) + inset
                 hi = np.nanquantile(onp, 0.99, axis=0) - inset
                 off = off | (~off & ~np.all((uvv >= lo) & (uvv <= hi), axis=1))
-        margin = b.edit_margin_px
-        rects = crop_rectangles(
-            camera, vertices, off, margin_px=margin, sd_px=b.edit_sd_px, rng=self.rng
-        )
+        rects = []
+        if outside:
+            rects = crop_rectangles(
+                camera, vertices, off, margin_px=b.edit_margin_px, sd_px=b.edit_sd_px, rng=self.rng
+            )
+        if not rects and piece.any():  # what is left apart from the main surface goes too
+            rect = fragment_rectangle(camera, vertices, piece, sd_px=b.edit_sd_px, rng=self.rng)
+            rects = [] if rect is None else [rect]
         if not rects:
             return Done()
         self._edits_this_round += 1
@@ -302,9 +317,11 @@ class SimulatedParticipant:
         ok = True if rep is None else bool(getattr(rep, "ok", False))
         if not ok:
             self.exp.validation_failures += 1
-            if self._retry < self.params.behaviour.max_retries:
-                self._retry += 1
-                self._edits_this_round = 0
+            if self._retry >= self.params.behaviour.max_retries:
+                self.exp.approved = False
+                return True  # gives up and deploys what there is
+            self._retry += 1
+            self._edits_this_round = 0
         self.exp.approved = ok
         return ok
 

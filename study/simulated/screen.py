@@ -141,3 +141,44 @@ def crop_rectangles(
         if clipped is not None:
             out.append(clipped)
     return out
+
+
+def fragments(triangles: NDArray[np.int64], n_vertices: int) -> NDArray[np.bool_]:
+    """(V,) True for vertices of every connected piece of the mesh but the largest.
+
+    A crop can leave small pieces apart from the main surface; a person removes them too.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    t = np.asarray(triangles, dtype=np.int64)
+    rows = np.concatenate([t[:, 0], t[:, 1], t[:, 2]])
+    cols = np.concatenate([t[:, 1], t[:, 2], t[:, 0]])
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n_vertices, n_vertices))
+    _, label = connected_components(graph, directed=False)
+    used = np.zeros(n_vertices, bool)
+    used[t.ravel()] = True
+    counts = np.bincount(label[used], minlength=label.max() + 1)
+    return used & (label != int(np.argmax(counts)))
+
+
+def fragment_rectangle(
+    camera: segmentation.PinholeCamera,
+    vertices: NDArray[np.float64],
+    piece: NDArray[np.bool_],
+    *,
+    sd_px: float,
+    rng: np.random.Generator,
+) -> tuple[float, float, float, float] | None:
+    """A rectangle around the largest fragment that covers little of the main surface."""
+    uv, depth = camera.project(vertices)
+    ok = (depth > 0) & np.isfinite(uv).all(axis=1)
+    pts = uv[ok & piece]
+    if len(pts) == 0:
+        return None
+    lo, hi = pts.min(axis=0) - 3, pts.max(axis=0) + 3
+    main = uv[ok & ~piece]
+    inside = np.all((main >= lo) & (main <= hi), axis=1)
+    if len(main) and inside.mean() > 0.05:
+        return None
+    return _clip_rect(np.r_[lo, hi] + rng.normal(0.0, sd_px / 4, 4), camera)
