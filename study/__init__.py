@@ -1,5 +1,7 @@
 """Protocols, counterbalancing, the session runner, the data store, simulated participants and the command-line interface."""
 
+from typing import Any
+
 from study.counterbalance import (
     PARTICIPANT_ID_PATTERN,
     CounterbalanceError,
@@ -31,5 +33,16 @@ __all__ = [
     "latin_square",
     "load_protocol",
     "participant_ids",
+    "run_session",
+    "run_study",
     "williams",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    # The runner needs the task core and MuJoCo: imported only when asked for.
+    if name in ("run_session", "run_study"):
+        from study import runner
+
+        return getattr(runner, name)
+    raise AttributeError(f"module 'study' has no attribute {name!r}")

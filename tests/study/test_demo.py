@@ -1,25 +1,78 @@
-"""`surfstudy demo` (the README's main job) runs end to end and writes what it says."""
+"""`surfstudy demo` (the README's main job): a simulated study, its exports and the report.
+
+The demo's own protocol is the chair study with 20 participants (`study.demo.PROTOCOL`); here
+it is swapped for a two-condition study on the HMD's sparse scan so that the test takes
+seconds, not minutes. benchmarks/bench_demo.py measures the real one.
+"""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
+import study.demo as demo
+from study import Store
 from study.cli import main
+
+SMALL = """\
+kind: study
+title: Small demo (tests)
+workpiece: chair
+target: seat_area
+sensor: hmd
+task:
+  tau: 0.02
+  iterations_per_update: 10
+  poisson_depth: 6
+conditions: [R-X, T-T]
+counterbalancing:
+  design: williams
+  seed: 0
+steps: [intro, contacts, edit, plan_validate, deploy]
+questionnaires:
+  after_each: [understanding, tlx]
+hypotheses:
+  - id: H2
+    text: T-T increases model understanding compared to R-X
+    measure: understanding_overall
+    condition: T-T
+    claim: higher_than
+    vs: [R-X]
+participants: 4
+"""
+
+
+def test_the_demo_protocol_is_the_chair_study() -> None:
+    from study import load_protocol
+
+    p = load_protocol(demo.PROTOCOL)
+    assert p.workpiece == "chair" and p.participants == 20
+    assert set(p.condition_names) == {"R-X", "R-H", "H-H", "R-T", "T-T"}
 
 
 @pytest.mark.slow
-def test_demo_writes_the_task_result_and_the_report(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+def test_demo_simulates_exports_and_reports(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    assert main(["demo", "--out", str(tmp_path)]) == 0
-    result = json.loads((tmp_path / "pipeline" / "result.json").read_text())
-    assert result["workpiece"] == "chair" and result["reachable"]
-    assert (tmp_path / "pipeline" / "cell.png").stat().st_size > 1000
-    html = (tmp_path / "report" / "report.html").read_text()
-    assert "data:image/png;base64," in html
-    assert (tmp_path / "report" / "anova.csv").exists()
-    out = capsys.readouterr().out
-    assert "after the crop" in out and "report.html" in out
+    proto = tmp_path / "small.yaml"
+    proto.write_text(SMALL)
+    monkeypatch.setattr(demo, "PROTOCOL", proto)
+    out = tmp_path / "demo"
+    argv = ["demo", "--out", str(out), "--participants", "4", "--workers", "1", "--quiet"]
+    assert main(argv) == 0
+    with Store.open(out / "study", read_only=True) as store:
+        assert (store.sessions()["state"] == "done").sum() == 8
+        assert bool(store.participants()["simulated"].all())
+        expected = store.responses_table()
+    responses = pd.read_csv(out / "export" / "responses.csv", dtype={"item": str})
+    assert len(responses) == len(expected) == 8 * (5 + 6)
+    outcomes = pd.read_csv(out / "export" / "outcomes.csv")
+    assert set(outcomes["measure"]) >= {"time_on_task_s", "iou", "coverage", "validation_ok"}
+    html = (out / "report" / "report.html").read_text()
+    md = (out / "report" / "report.md").read_text()
+    assert "SIMULATED" in html and md.startswith("> **SIMULATED DATA")
+    printed = capsys.readouterr().out
+    assert "SIMULATED" in printed and "report.html" in printed
+    assert "tests/data" not in printed  # the demo reads no shipped example data any more
