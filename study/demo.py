@@ -75,12 +75,16 @@ def run(args: argparse.Namespace) -> int:
     from study.cli_simulate import prepare
     from study.runner import run_study, summarize
 
+    from study import load_protocol
+
     out = Path(args.out)
     study_dir = out / "study"
     t0 = time.perf_counter()
+    protocol = load_protocol(PROTOCOL)
     print(
-        f"[1/3] chair study: {args.participants} simulated participants x 5 interfaces "
-        f"({args.workers} worker processes) -> {study_dir}"
+        f"[1/3] {protocol.title}: {args.participants} simulated participants x "
+        f"{len(protocol.condition_names)} interfaces ({args.workers} worker processes) "
+        f"-> {study_dir}"
     )
     prepare(None, str(PROTOCOL), str(study_dir), args.participants, args.seed)
     run_study(study_dir, workers=args.workers, progress=not args.quiet, seed=args.seed)
@@ -103,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
         "--hypotheses",
         str(hypotheses),
         "--conditions",
-        "R-X,R-H,H-H,R-T,T-T",
+        ",".join(protocol.condition_names),
     ]
     code = int(analysis_cli.run(parser.parse_args(argv)) or 0)
     mark_simulated(out / "report")
