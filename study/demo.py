@@ -72,10 +72,9 @@ def mark_simulated(report_dir: Path) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the demo; returns the exit status."""
     from analysis import cli as analysis_cli
+    from study import load_protocol
     from study.cli_simulate import prepare
     from study.runner import run_study, summarize
-
-    from study import load_protocol
 
     out = Path(args.out)
     study_dir = out / "study"

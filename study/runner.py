@@ -165,7 +165,7 @@ class _Session:
         self.updates = 0
         self.failed: str | None = None
         self.message = ""
-        self.stale: list[str] = []
+        self._views: dict[tuple[str, bool], View] = {}
         cell_ready = env.cell  # build before the clock-critical part
 
         def validator(path: Any) -> Any:
@@ -174,8 +174,15 @@ class _Session:
             return robot.validate(cell_ready, path, force_n=config.force_n, target=env.target)
 
         self.task = TaskModel(env.points, config, validator=validator)
-        self.task.on_change(self.stale.append)
+        self.task.on_change(self._changed)
         self.camera = env.camera(condition)
+
+    def _changed(self, stage: str) -> None:
+        """`TaskModel.on_change`: the shown views are stale; a new segmentation is one more
+        feedback update where the condition shows every update."""
+        self._views.clear()
+        if stage == "segmentation" and self.condition.feedback_timing == "continuous":
+            self.updates += 1
 
     # ------------------------------------------------------------------ bookkeeping
     def log(self, kind: str, **payload: Any) -> None:
@@ -185,26 +192,37 @@ class _Session:
         """Add the participant's own time since the last call to the session clock."""
         self.t += float(self.participant.think_time_s())
 
-    def view(self, stage: str, **kwargs: Any) -> View:
-        return build_view(
-            self.task,
-            self.condition,
-            stage,
-            camera=self.camera,
-            updates=self.updates,
-            message=self.message,
-            **kwargs,
-        )
+    def view(
+        self, stage: str, *, show_result: bool = True, deployed: dict[str, float] | None = None
+    ) -> View:
+        """The condition's view of the task now (rebuilt only after the task changed)."""
+        key = (stage, show_result)
+        if deployed is not None or key not in self._views:
+            self._views[key] = build_view(
+                self.task,
+                self.condition,
+                stage,
+                camera=self.camera,
+                show_result=show_result,
+                deployed=deployed,
+                updates=self.updates,
+                message=self.message,
+            )
+        return self._views[key]
 
     def fail(self, step: str, exc: BaseException) -> None:
         self.failed = step
         self.message = f"{type(exc).__name__}: {exc}"
+        self._views.clear()
         frames = traceback.extract_tb(exc.__traceback__)
         where = f"{frames[-1].filename.rsplit('/', 1)[-1]}:{frames[-1].lineno}" if frames else ""
         self.log("error", step=step, error=type(exc).__name__, message=str(exc), where=where)
 
     # ------------------------------------------------------------------ steps
     def intro(self) -> None:
+        """The introduction (the chair study's one-minute video): the participant watches."""
+        self.participant.observe(self.view("intro"))
+        self.tick()
         self.log("intro")
 
     def contacts(self) -> None:
@@ -233,8 +251,6 @@ class _Session:
             self._apply_input(act, inputs)
             if timing == "discrete":
                 revealed = False
-            elif timing == "continuous" and self.task.stage_ready("segmentation"):
-                self.updates += 1
         if len(self.task.contact_points) == 0:
             raise RuntimeError("the participant gave no contact point")
 
@@ -267,6 +283,7 @@ class _Session:
             assert act.points is not None
             points = act.points
             self.log("taps", source=act.source, points=np.round(points, 4), **act.meta)
+        self._views.clear()  # the contact points shown changed
         if len(points) == 0:
             return
         result = self.task.add_contact_points(points)
@@ -378,7 +395,6 @@ def run_session(
         s.log("step", step=step)
         try:
             if step == "intro":
-                s.t += float(protocol_intro_s(participant))
                 s.intro()
             elif step == "contacts":
                 s.contacts()
@@ -419,14 +435,6 @@ def run_session(
     s.log("session_end", **outcomes)
     store.finish_session(sid)
     return outcomes
-
-
-def protocol_intro_s(participant: Any) -> float:
-    """Seconds of the introduction (the simulated participant's time model; 0 otherwise)."""
-    params = getattr(participant, "params", None)
-    if params is None:
-        return 0.0
-    return float(params.timing.intro_s)
 
 
 def _outcomes(s: _Session, t_task: float) -> dict[str, float]:

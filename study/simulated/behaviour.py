@@ -326,6 +326,9 @@ class SimulatedParticipant:
         return ok
 
     def observe(self, view: View) -> None:
+        if view.stage == "intro":
+            self._spend(self.params.timing.intro_s)
+            return
         if view.deployed is not None:
             self.exp.coverage = float(view.deployed.get("coverage", 0.0))
             self.exp.off_target_m2 = float(view.deployed.get("off_target_area_m2", 0.0))
