@@ -50,8 +50,7 @@ CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE participants (
     participant TEXT PRIMARY KEY,
     simulated INTEGER NOT NULL CHECK (simulated IN (0, 1)),
-    age REAL, gender TEXT, robotics_experience TEXT, sanding_experience TEXT,
-    rank INTEGER NOT NULL
+    age REAL, gender TEXT, robotics_experience TEXT, sanding_experience TEXT
 );
 CREATE TABLE plan (
     participant TEXT NOT NULL, position INTEGER NOT NULL, condition TEXT NOT NULL,
@@ -142,8 +141,8 @@ class Store:
             )
         if d.exists() and (not d.is_dir() or any(d.iterdir())):
             raise StoreError(
-                f"{d} exists and is not an empty directory; a new study needs a new directory "
-                "(open an existing one with Store.open)"
+                f"{d} exists and is not an empty directory; a new study needs a new (or empty) "
+                "directory (`surfstudy status DIR` shows an existing study)"
             )
         try:
             d.mkdir(parents=True, exist_ok=True)
@@ -294,14 +293,8 @@ class Store:
         with self._write(f"add participant {participant!r}") as conn:
             if overwrite and has_data:
                 self._delete_data(conn, participant)
-            rank = conn.execute("SELECT COALESCE(MAX(rank), 0) + 1 FROM participants").fetchone()[0]
-            if old is not None:
-                rank = conn.execute(
-                    "SELECT rank FROM participants WHERE participant = ?", (participant,)
-                ).fetchone()[0]
             conn.execute(
-                "INSERT OR REPLACE INTO participants VALUES (?, ?, ?, ?, ?, ?, ?)",
-                (participant, *new, rank),
+                "INSERT OR REPLACE INTO participants VALUES (?, ?, ?, ?, ?, ?)", (participant, *new)
             )
 
     @staticmethod
@@ -371,10 +364,12 @@ class Store:
 
     def participants(self) -> pd.DataFrame:
         """participant, simulated (bool), age, gender, robotics_experience, sanding_experience;
-        in the order they were added."""
+        in plan order, then those not in the plan by id (never in the order they were added,
+        which parallel workers change)."""
         df = pd.read_sql_query(
             "SELECT participant, simulated, age, gender, robotics_experience, sanding_experience "
-            "FROM participants ORDER BY rank",
+            "FROM participants LEFT JOIN (SELECT participant, MIN(rank) AS r FROM plan GROUP BY "
+            "participant) USING (participant) ORDER BY r IS NULL, r, participant",
             self._conn,
         )
         df["simulated"] = df["simulated"].astype(bool)
@@ -631,14 +626,15 @@ class Store:
     def responses_table(self) -> pd.DataFrame:
         """participant, condition, questionnaire, item, value, order_position of done sessions
         (the tidy responses `surfstudy analyze` reads), in plan order."""
-        df = pd.read_sql_query(
+        return pd.read_sql_query(
             "SELECT s.participant, s.condition, r.questionnaire, r.item, r.value, "
             "s.position AS order_position FROM responses r JOIN sessions s USING (session_id) "
             "JOIN plan p ON p.participant = s.participant AND p.condition = s.condition "
-            "WHERE s.state = 'done' ORDER BY p.rank, s.position, r.questionnaire",
+            "WHERE s.state = 'done' ORDER BY p.rank, s.position, r.questionnaire, "
+            # items that are numbers by value ('2' before '10'), then the named ones
+            "r.item GLOB '*[^0-9]*', CAST(r.item AS INTEGER), r.item",
             self._conn,
         )
-        return _natural_items(df)
 
     def outcomes_table(self) -> pd.DataFrame:
         """participant, condition, measure, value of done sessions, in plan order."""
@@ -648,21 +644,3 @@ class Store:
             "p.condition = s.condition WHERE s.state = 'done' ORDER BY p.rank, s.position, o.measure",
             self._conn,
         )
-
-
-def _natural_items(df: pd.DataFrame) -> pd.DataFrame:
-    """Rows in a fixed order with items as numbers where they are ('2' before '10')."""
-    if df.empty:
-        return df
-    key = df["item"].map(lambda s: (0, int(s), "") if s.isdigit() else (1, 0, s))
-    df = df.assign(_k=key)
-    df["_i"] = range(len(df))
-    # the SQL order, then items naturally within one participant x condition x questionnaire
-    groups = (
-        (df["participant"] != df["participant"].shift())
-        | (df["condition"] != df["condition"].shift())
-        | (df["questionnaire"] != df["questionnaire"].shift())
-    )
-    df["_g"] = groups.cumsum()
-    df = df.sort_values(["_g", "_k"], kind="stable")
-    return df.drop(columns=["_k", "_i", "_g"]).reset_index(drop=True)
