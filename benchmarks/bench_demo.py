@@ -78,27 +78,13 @@ def simulate(n: int, workers: int, seed: int, quiet: bool = True) -> tuple[float
 
 
 def analyse(study_dir: Path) -> float:
-    import argparse as ap
-
-    from analysis import cli as analysis_cli
-    from study.demo import export_tables
+    """Export and analyse the study as `surfstudy analyze DIR` does; returns its wall time."""
+    from study.commands import analyze
 
     t0 = time.perf_counter()
-    responses, outcomes, hypotheses = export_tables(study_dir, study_dir.parent / "export")
-    parser = ap.ArgumentParser()
-    analysis_cli.add_arguments(parser)
-    args = parser.parse_args(
-        [
-            str(responses),
-            "--out",
-            str(study_dir.parent / "report"),
-            "--outcomes",
-            str(outcomes),
-            "--hypotheses",
-            str(hypotheses),
-        ]
-    )
-    analysis_cli.run(args)
+    parser = argparse.ArgumentParser()
+    analyze.add_arguments(parser)
+    analyze.run(parser.parse_args([str(study_dir), "--out", str(study_dir.parent / "report")]))
     return time.perf_counter() - t0
 
 

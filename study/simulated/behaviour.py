@@ -38,6 +38,8 @@ from study.simulated.traits import Traits
 __all__ = ["SimulatedParticipant"]
 
 _SAMPLES: dict[tuple[str, str], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+#: the intent mask of the displayed cloud, kept with the cloud (so its id stays unique)
+_INTENT: dict[tuple[str, str, int, int], tuple[NDArray[np.float64], NDArray[np.bool_]]] = {}
 
 
 def target_samples(workpiece: Any, target: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -105,7 +107,6 @@ class SimulatedParticipant:
         self._inset = np.all(
             (self._frame.uv >= self._frame.lo) & (self._frame.uv <= self._frame.hi), axis=1
         )
-        self._intent_cache: tuple[int, NDArray[np.bool_]] | None = None
         self._looked_rounds = 0
         self._given = 0
         self._retry = 0
@@ -126,9 +127,12 @@ class SimulatedParticipant:
 
     # ------------------------------------------------------------------ perception
     def _intent(self, cloud: NDArray[np.float64]) -> NDArray[np.bool_]:
-        if self._intent_cache is None or self._intent_cache[0] != id(cloud):
-            self._intent_cache = (id(cloud), self.wp.region_mask(cloud, self.target))
-        return self._intent_cache[1]
+        """Which displayed points lie on the intended region (the person sees the real piece)."""
+        key = (self.wp.name, self.target, id(cloud), len(cloud))
+        if key not in _INTENT:
+            _INTENT.clear()  # one cloud per study and process
+            _INTENT[key] = (cloud, self.wp.region_mask(cloud, self.target))
+        return _INTENT[key][1]
 
     def _perceived_match(self, view: View) -> float | None:
         """How well the highlighted inliers match the intent, as this person judges it."""

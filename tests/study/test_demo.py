@@ -66,13 +66,15 @@ def test_demo_simulates_exports_and_reports(
         assert (store.sessions()["state"] == "done").sum() == 8
         assert bool(store.participants()["simulated"].all())
         expected = store.responses_table()
-    responses = pd.read_csv(out / "export" / "responses.csv", dtype={"item": str})
+    exports = out / "study" / "exports"
+    responses = pd.read_csv(exports / "responses.csv", dtype={"item": str})
     assert len(responses) == len(expected) == 8 * (5 + 6)
-    outcomes = pd.read_csv(out / "export" / "outcomes.csv")
+    assert responses["simulated"].all()
+    outcomes = pd.read_csv(exports / "outcomes.csv")
     assert set(outcomes["measure"]) >= {"time_on_task_s", "iou", "coverage", "validation_ok"}
+    assert (exports / "psychds" / "dataset_description.json").is_file()
     html = (out / "report" / "report.html").read_text()
-    md = (out / "report" / "report.md").read_text()
-    assert "SIMULATED" in html and md.startswith("> **SIMULATED DATA")
+    assert "simulated" in html.lower() and "H2" in html
     printed = capsys.readouterr().out
     assert "SIMULATED" in printed and "report.html" in printed
     assert "tests/data" not in printed  # the demo reads no shipped example data any more

@@ -16,13 +16,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 
 import interfaces
 from interfaces import CONDITIONS, TaskConfig, TaskModel, build_view, get_condition
 from interfaces.participant import ContactInput, Done, look_at_camera
-from study import Store
+from study import Store, export_study
 from study.cli_simulate import prepare
 from study.runner import OUTCOMES, RunnerError, run_study
 
@@ -72,14 +71,11 @@ def make_study(tmp: Path, name: str, **kwargs) -> Path:
     return prepare(None, str(proto), str(tmp / name), kwargs.get("n", 1), 7)
 
 
-def tables(study_dir: Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
-    """Responses, outcomes, and the events of done sessions without store-internal ids."""
+def exports(study_dir: Path, out: Path) -> dict[str, bytes]:
+    """Every file `surfstudy export` writes, by relative path."""
     with Store.open(study_dir, read_only=True) as store:
-        ev = store.events()
-        ev = ev[ev["state"] == "done"].drop(columns=["session_id", "state"])
-        ev = ev.sort_values(["participant", "condition", "seq"]).reset_index(drop=True)
-        ev["payload"] = ev["payload"].map(repr)
-        return store.responses_table(), store.outcomes_table(), ev
+        export_study(store, out)
+    return {str(p.relative_to(out)): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
 
 
 # ----------------------------------------------------------------------------- every condition
@@ -214,16 +210,20 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return study_dir
 
 
-def _assert_same(a: Path, b: Path) -> None:
-    for x, y in zip(tables(a), tables(b), strict=True):
-        pd.testing.assert_frame_equal(x.reset_index(drop=True), y.reset_index(drop=True))
+def _assert_same(a: Path, b: Path, tmp: Path) -> None:
+    """Byte-identical exports (tidy CSVs, wide, events, Psych-DS) of two study directories."""
+    ea, eb = exports(a, tmp / "export_a"), exports(b, tmp / "export_b")
+    assert sorted(ea) == sorted(eb)
+    assert len(ea) >= 6 and "events.jsonl" in ea and len(ea["events.jsonl"]) > 1000
+    for name in ea:
+        assert ea[name] == eb[name], f"{name} differs"
 
 
 @pytest.mark.slow
 def test_two_workers_give_the_same_study(reference: Path, tmp_path: Path) -> None:
     study_dir = make_study(tmp_path, "ref", conditions=["T-T", "H-H"], n=2)
     run_study(study_dir, progress=False, workers=2)
-    _assert_same(reference, study_dir)
+    _assert_same(reference, study_dir, tmp_path)
 
 
 def _wait_for_running_session(db: Path, proc: subprocess.Popen, timeout: float = 120) -> None:
@@ -276,7 +276,7 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(reference: Path, tmp_pat
     aborted = after[after["state"] == "aborted"]
     assert len(aborted) == 1  # the interrupted session, its partial events kept
     assert (events["session_id"] == aborted["session_id"].iloc[0]).sum() >= 4
-    _assert_same(reference, study_dir)
+    _assert_same(reference, study_dir, tmp_path)
 
 
 def test_resume_refuses_a_study_that_was_not_simulated(tmp_path: Path) -> None:
