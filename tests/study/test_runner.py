@@ -285,3 +285,46 @@ def test_resume_refuses_a_study_that_was_not_simulated(tmp_path: Path) -> None:
     proto = write_protocol(tmp_path / "p.yaml", conditions=["T-T", "H-H"])
     Store.create(tmp_path / "s", proto).close()
     assert main(["resume", str(tmp_path / "s")]) == 2
+
+
+# ----------------------------------------------------------------------------- the commands
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        ([], "give either a study directory DIR or --protocol FILE --out DIR"),
+        (["--protocol", "{proto}"], "--protocol FILE needs --out DIR"),
+        (["{study}", "--out", "x"], "--out is for a new study"),
+        (["{study}", "--protocol", "{proto}"], "give either a study directory DIR or"),
+        (["--protocol", "{proto}", "--out", "{new}", "--participants", "0"], "must be >= 1"),
+        (["{study}", "--participants", "3"], "has a plan for 2 participants"),
+        (["{study}", "--seed", "8"], "was simulated with seed 7"),
+        (["{study}", "--workers", "0"], "workers must be an integer >= 1; got 0"),
+    ],
+)
+def test_simulate_refuses_bad_arguments(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    from study.cli import main
+
+    proto = write_protocol(tmp_path / "p.yaml", conditions=["T-T", "H-H"], n=2)
+    study_dir = prepare(None, str(proto), str(tmp_path / "s"), 2, 7)
+    subs = {"{proto}": str(proto), "{study}": str(study_dir), "{new}": str(tmp_path / "new")}
+    args = [subs.get(a, a) for a in argv]
+    if "--seed" not in args and args[:1] == [str(study_dir)]:
+        args += ["--seed", "7"]
+    assert main(["simulate", *args, "--quiet"]) == 2
+    assert message in capsys.readouterr().err
+    with Store.open(study_dir, read_only=True) as store:
+        assert store.sessions()["state"].eq("planned").all()  # nothing ran
+
+
+def test_simulate_completes_a_study_made_by_init(tmp_path: Path) -> None:
+    from study.cli import main
+
+    proto = write_protocol(tmp_path / "p.yaml", conditions=["T-T", "H-H"], n=1)
+    assert main(["init", str(tmp_path / "s"), "--protocol", str(proto)]) == 0
+    assert main(["simulate", str(tmp_path / "s"), "--quiet"]) == 0
+    with Store.open(tmp_path / "s", read_only=True) as store:
+        assert store.sessions()["state"].eq("done").sum() == 2
+        assert bool(store.participants()["simulated"].all())
+    assert main(["resume", str(tmp_path / "s"), "--quiet"]) == 0  # nothing left: a no-op
