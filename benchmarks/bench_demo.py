@@ -67,7 +67,7 @@ def timed_calls() -> Iterator[dict[str, float]]:
 
 
 def simulate(n: int, workers: int, seed: int, quiet: bool = True) -> tuple[float, Path]:
-    from study.cli_simulate import prepare
+    from study.commands.simulate import prepare
     from study.runner import run_study
 
     tmp = Path(tempfile.mkdtemp(prefix=f"bench_demo_{n}_"))

@@ -29,8 +29,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "export a study's data (tidy CSVs, wide, events, Psych-DS)",
     ),
     "demo": ("study.demo", "run the built-in default job end to end"),
-    "simulate": ("study.cli_simulate", "run a study end to end with simulated participants"),
-    "resume": ("study.cli_resume", "continue a simulated study at its first unfinished session"),
+    "simulate": ("study.commands.simulate", "run a study end to end with simulated participants"),
+    "resume": (
+        "study.commands.resume",
+        "continue a simulated study at its first unfinished session",
+    ),
 }
 
 

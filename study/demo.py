@@ -39,8 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the demo; returns the exit status."""
     from study import load_protocol
-    from study.cli_simulate import prepare
     from study.commands import analyze
+    from study.commands.simulate import prepare
     from study.runner import run_study, summarize
 
     out = Path(args.out)

@@ -22,7 +22,7 @@ import interfaces
 from interfaces import CONDITIONS, TaskConfig, TaskModel, build_view, get_condition
 from interfaces.participant import ContactInput, Done, look_at_camera
 from study import Store, export_study
-from study.cli_simulate import prepare
+from study.commands.simulate import prepare
 from study.runner import OUTCOMES, RunnerError, run_study
 
 ROOT = Path(__file__).resolve().parents[2]

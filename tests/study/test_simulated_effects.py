@@ -13,7 +13,7 @@ import pytest
 import workpieces
 from study import Store
 from study import runner as study_runner
-from study.cli_simulate import prepare
+from study.commands.simulate import prepare
 from study.runner import run_study
 
 PROTOCOL = """\
