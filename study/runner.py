@@ -41,6 +41,7 @@ from study.simulated import (
     derive_seed,
     sample_demographics,
 )
+from study.store import StoreError
 
 __all__ = [
     "OUTCOMES",
@@ -416,6 +417,8 @@ def run_session(
                     s.edit()
             elif step == "deploy":
                 deployed = s.deploy()
+        except StoreError:
+            raise  # the store cannot write: nothing to record it in, stop here
         except Exception as exc:  # the task core failed: record it, do not hide it
             s.fail(step, exc)
     final = s.view("deploy", deployed=deployed)

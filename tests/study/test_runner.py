@@ -328,3 +328,73 @@ def test_simulate_completes_a_study_made_by_init(tmp_path: Path) -> None:
         assert store.sessions()["state"].eq("done").sum() == 2
         assert bool(store.participants()["simulated"].all())
     assert main(["resume", str(tmp_path / "s"), "--quiet"]) == 0  # nothing left: a no-op
+
+
+class _Stubborn:
+    """A participant who taps the same point twice: no shape primitive can be fitted."""
+
+    def __init__(self) -> None:
+        self.taps = 0
+
+    def contacts(self, view: interfaces.View) -> ContactInput | Done:
+        self.taps += 1
+        if self.taps > 2:
+            return Done()
+        return ContactInput("tablet", points=np.array([[0.1, 0.0, 0.21]]))
+
+    def edit(self, view: interfaces.View) -> Done:
+        return Done()
+
+    def approve(self, view: interfaces.View) -> bool:
+        return True
+
+    def answer(self, questionnaire: str, items: list[str]) -> dict[str, float]:
+        return dict.fromkeys(items, 3.0 if questionnaire != "tlx" else 50.0)
+
+    def observe(self, view: interfaces.View) -> None:
+        self.seen = view
+
+    def think_time_s(self) -> float:
+        return 1.0
+
+
+def test_a_failing_task_core_is_recorded_and_the_study_goes_on(tmp_path: Path) -> None:
+    study_dir = make_study(tmp_path, "s", conditions=["T-T", "H-H"], n=1)
+
+    def factory(pid: str, condition: object, position: int, seed: int, protocol: object):
+        return _Stubborn()
+
+    ran = run_study(study_dir, make_participant=factory, progress=False)
+    assert ran == {"P01": 2}
+    with Store.open(study_dir, read_only=True) as store:
+        sessions = store.sessions()
+        events = store.events()
+        outcomes = store.outcomes_table()
+    assert sessions["state"].eq("done").all() and len(sessions) == 2
+    errors = events[events["type"] == "error"]
+    assert len(errors) == 2
+    assert all("no shape primitive fits" in p["message"] for p in errors["payload"])
+    assert set(p["step"] for p in errors["payload"]) == {"edit"}
+    skipped = events[events["type"] == "step_skipped"]
+    assert {p["step"] for p in skipped["payload"]} == {"plan_validate", "deploy"}
+    ok = outcomes[outcomes["measure"] == "validation_ok"]["value"]
+    assert (ok == 0).all()
+    # the participant's own clock: 1 s per call
+    t = outcomes[outcomes["measure"] == "time_on_task_s"]["value"]
+    assert (t > 3).all() and (t < 20).all()
+
+
+def test_the_simulated_participant_implements_the_interface() -> None:
+    import workpieces
+    from study.simulated import SimulatedParticipant, SimulationParams, Traits
+
+    p = SimulatedParticipant(
+        workpiece=workpieces.get("chair"),
+        target="seat_area",
+        condition=get_condition("T-T"),
+        params=SimulationParams(),
+        traits=Traits.sample(SimulationParams(), 0),
+        seed=0,
+    )
+    assert isinstance(p, interfaces.Participant)
+    assert not isinstance(object(), interfaces.Participant)
