@@ -14,6 +14,7 @@ so.
 from __future__ import annotations
 
 import argparse
+import shutil
 import time
 from pathlib import Path
 
@@ -36,6 +37,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _clear_earlier_demo(study_dir: Path) -> None:
+    """Remove an earlier demo's study directory (only one that holds simulated participants
+    alone), so that running the demo again works; anything else is refused."""
+    from study import Store, StoreError
+    from study.runner import SIMULATION_FILE
+
+    if not study_dir.exists():
+        return
+    if not (study_dir / SIMULATION_FILE).is_file():
+        raise StoreError(
+            f"{study_dir} exists and is not a simulated study; give the demo another --out"
+        )
+    with Store.open(study_dir, read_only=True) as store:
+        people = store.participants()
+    if len(people) and not people["simulated"].astype(bool).all():
+        raise StoreError(f"{study_dir} holds participants who are not simulated; not replaced")
+    shutil.rmtree(study_dir)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the demo; returns the exit status."""
     from study import load_protocol
@@ -52,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
         f"{len(protocol.condition_names)} interfaces ({args.workers} worker processes) "
         f"-> {study_dir}"
     )
+    _clear_earlier_demo(study_dir)
     prepare(None, str(PROTOCOL), str(study_dir), args.participants, args.seed)
     run_study(study_dir, workers=args.workers, progress=not args.quiet, seed=args.seed)
     t1 = time.perf_counter()

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 import study.demo as demo
-from study import Store
+from study import Store, StoreError
 from study.cli import main
 
 SMALL = """\
@@ -78,3 +78,20 @@ def test_demo_simulates_exports_and_reports(
     printed = capsys.readouterr().out
     assert "SIMULATED" in printed and "report.html" in printed
     assert "tests/data" not in printed  # the demo reads no shipped example data any more
+
+
+def test_the_demo_replaces_only_its_own_simulated_study(tmp_path: Path) -> None:
+    study_dir = tmp_path / "study"
+    study_dir.mkdir()
+    (study_dir / "notes.txt").write_text("somebody's data")
+    with pytest.raises(StoreError, match="is not a simulated study"):
+        demo._clear_earlier_demo(study_dir)
+    assert (study_dir / "notes.txt").exists()
+    demo._clear_earlier_demo(tmp_path / "absent")  # nothing there: nothing to do
+    from study.commands.simulate import prepare
+
+    proto = tmp_path / "small.yaml"
+    proto.write_text(SMALL)
+    earlier = prepare(None, str(proto), str(tmp_path / "earlier"), 2, 0)
+    demo._clear_earlier_demo(earlier)  # an earlier demo's simulated study goes
+    assert not earlier.exists()
