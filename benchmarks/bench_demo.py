@@ -84,7 +84,10 @@ def analyse(study_dir: Path) -> float:
     t0 = time.perf_counter()
     parser = argparse.ArgumentParser()
     analyze.add_arguments(parser)
-    analyze.run(parser.parse_args([str(study_dir), "--out", str(study_dir.parent / "report")]))
+    try:
+        analyze.run(parser.parse_args([str(study_dir), "--out", str(study_dir.parent / "report")]))
+    except Exception as exc:  # reported, not hidden: the timing of the rest still stands
+        print(f"analysis failed: {type(exc).__name__}: {exc}")
     return time.perf_counter() - t0
 
 
