@@ -84,6 +84,7 @@ class Environment:
     points: np.ndarray
     truth: np.ndarray
     scan_seed: int
+    tool: str | None = None
     cells: dict[str, Any] = field(default_factory=dict)
     cameras: dict[str, Any] = field(default_factory=dict)
 
@@ -93,7 +94,9 @@ class Environment:
         if "cell" not in self.cells:
             import robot
 
-            self.cells["cell"] = robot.build_cell(self.workpiece, seed=0)
+            self.cells["cell"] = robot.build_cell(
+                self.workpiece, tool=self.tool, target=self.target, seed=0
+            )
         return self.cells["cell"]
 
     def camera(self, condition: Condition) -> Any:
@@ -102,12 +105,15 @@ class Environment:
         return self.cameras[condition.name]
 
 
-_ENVIRONMENTS: dict[tuple[str, str, str, int], Environment] = {}
+_ENVIRONMENTS: dict[tuple[str, str, str, int, str | None], Environment] = {}
 
 
-def environment(workpiece: str, target: str, sensor: str, scan_seed: int) -> Environment:
-    """The shared environment, built once per process (scan and cell are the slow parts)."""
-    key = (workpiece, target, sensor, int(scan_seed))
+def environment(
+    workpiece: str, target: str, sensor: str, scan_seed: int, tool: str | None = None
+) -> Environment:
+    """The shared environment, built once per process (scan and cell are the slow parts);
+    ``tool``: the finishing tool on the cell's flange (None: the workpiece's default)."""
+    key = (workpiece, target, sensor, int(scan_seed), tool)
     if key not in _ENVIRONMENTS:
         import workpieces
 
@@ -119,7 +125,7 @@ def environment(workpiece: str, target: str, sensor: str, scan_seed: int) -> Env
             )
         scan = wp.scan(sensor, seed=scan_seed)
         _ENVIRONMENTS[key] = Environment(
-            wp, target, sensor, scan.points, scan.mask(target), int(scan_seed)
+            wp, target, sensor, scan.points, scan.mask(target), int(scan_seed), tool
         )
     return _ENVIRONMENTS[key]
 
@@ -127,10 +133,17 @@ def environment(workpiece: str, target: str, sensor: str, scan_seed: int) -> Env
 def _protocol_environment(protocol: Any, master_seed: int) -> Environment:
     return environment(
         protocol.workpiece,
-        protocol.target,
+        protocol.target or _default_target(protocol.workpiece),
         protocol.sensor,
         derive_seed(master_seed, "scan"),
+        protocol.task.get("tool"),
     )
+
+
+def _default_target(workpiece: str) -> str:
+    import workpieces
+
+    return str(workpieces.get(workpiece).default_target)
 
 
 def _jsonable(value: Any) -> Any:

@@ -38,7 +38,7 @@ from study.simulated.traits import Traits
 __all__ = ["SimulatedParticipant"]
 
 _SAMPLES: dict[tuple[str, str], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-#: the intent mask of the displayed cloud, kept with the cloud (so its id stays unique)
+#: the intent mask of the displayed cloud (one cloud per study and process)
 _INTENT: dict[tuple[str, str, int, int], tuple[NDArray[np.float64], NDArray[np.bool_]]] = {}
 
 
@@ -128,7 +128,13 @@ class SimulatedParticipant:
     # ------------------------------------------------------------------ perception
     def _intent(self, cloud: NDArray[np.float64]) -> NDArray[np.bool_]:
         """Which displayed points lie on the intended region (the person sees the real piece)."""
-        key = (self.wp.name, self.target, id(cloud), len(cloud))
+        # a fingerprint of the cloud: each session's TaskModel holds its own copy of it
+        key = (
+            self.wp.name,
+            self.target,
+            len(cloud),
+            hash(cloud[:: max(1, len(cloud) // 64)].tobytes()),
+        )
         if key not in _INTENT:
             _INTENT.clear()  # one cloud per study and process
             _INTENT[key] = (cloud, self.wp.region_mask(cloud, self.target))
