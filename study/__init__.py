@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     )
     from study.export import export_study
     from study.protocol import OUTCOME_MEASURES, STEPS, Protocol, ProtocolError, load_protocol
+    from study.runner import run_session, run_study
     from study.store import DEMOGRAPHICS, EXPERIENCE_LEVELS, SCHEMA_VERSION, Store, StoreError
 
 #: public name -> the module that holds it
@@ -45,6 +46,8 @@ _LAZY: dict[str, str] = {
     "SCHEMA_VERSION": "study.store",
     "Store": "study.store",
     "StoreError": "study.store",
+    "run_session": "study.runner",
+    "run_study": "study.runner",
 }
 
 __all__ = [
@@ -66,6 +69,8 @@ __all__ = [
     "latin_square",
     "load_protocol",
     "participant_ids",
+    "run_session",
+    "run_study",
     "williams",
 ]
 

@@ -24,6 +24,11 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "export": ("study.commands.export", "export a study's data: tidy CSVs, events, Psych-DS"),
     "tools": ("workpieces.cli", "list the finishing tools (pad, maximum force, default for)"),
     "demo": ("study.demo", "run the built-in default job end to end"),
+    "simulate": ("study.commands.simulate", "run a study end to end with simulated participants"),
+    "resume": (
+        "study.commands.resume",
+        "continue a simulated study at its first unfinished session",
+    ),
 }
 
 
