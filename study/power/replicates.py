@@ -146,19 +146,28 @@ class ReplicateSampler:
             raise ValueError(f"unknown measures {unknown}; this protocol gives: {', '.join(known)}")
         self.measures = wanted
 
-    def draw(self, seed: int) -> dict[str, np.ndarray]:
-        """Measure -> (N, k) values of one replicate (columns in the protocol's condition order)."""
+    def draw_raw(self, seed: int) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """One replicate's raw answers, questionnaire -> (N, k, items) in item order, and the
+        (N,) profile drawn for each slot."""
         rng = np.random.default_rng(seed)
         n, k = self.n, len(self.table.conditions)
         pick = np.array([c[rng.integers(c.size)] for c in self.candidates])
         general = rng.normal(0.0, self.r.participant_sd, n)
         traits = rng.normal(0.0, self.r.trait_sd, (n, len(CONSTRUCTS)))
         latent = self.latent[pick]
-        out: dict[str, np.ndarray] = {}
+        raw: dict[str, np.ndarray] = {}
         for model in self.models:
             form = rng.normal(0.0, self.r.session_sd, (n, k))
             noise = rng.normal(0.0, self.r.item_sd, (n, k, len(model.q.items)))
-            out.update(model.score(model.answers(latent, traits, general, form, noise)))
+            raw[model.q.name] = model.answers(latent, traits, general, form, noise)
+        return raw, pick
+
+    def draw(self, seed: int) -> dict[str, np.ndarray]:
+        """Measure -> (N, k) values of one replicate (columns in the protocol's condition order)."""
+        raw, pick = self.draw_raw(seed)
+        out: dict[str, np.ndarray] = {}
+        for model in self.models:
+            out.update(model.score(raw[model.q.name]))
         for m, name in enumerate(self.table.outcome_names):
             out[name] = self.table.outcomes[pick, :, m]
         return {m: out[m] for m in self.measures}

@@ -3,7 +3,7 @@
 The power sweep reads each profile from DIR/profiles/<id>.json when it exists and only then
 skips the task core. These helpers write such files with made-up experiences (seeded, varying
 by condition so that the response model gives condition effects) so the sweep tests run in
-seconds; the real profile stage (`simulate_profile` on the task core) is tested on its own.
+seconds; the real profile stage (`simulate_profile` on the task core) is tested on its own (tests/study/test_power_profiles.py).
 """
 
 from __future__ import annotations
