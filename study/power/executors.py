@@ -54,6 +54,8 @@ class LocalExecutor:
         self.workers = workers
         self.attempts = attempts
         self.pool: ProcessPoolExecutor | None = None
+        self.restarts = 0
+        """How often a broken pool was rebuilt (a worker process died)."""
 
     def run(self, tasks: Sequence[Task]) -> Iterator[tuple[str, Any]]:
         if self.workers == 1:
@@ -90,6 +92,7 @@ class LocalExecutor:
                 self.pool.shutdown(wait=not broken, cancel_futures=True)
                 self.pool = None
             if broken:
+                self.restarts += 1
                 lost = [k for k in todo if tries[k] >= self.attempts]
                 if lost:
                     raise ExecutorError(
@@ -128,6 +131,8 @@ class DaskExecutor:
         except ImportError:
             raise ExecutorError(DASK_MISSING) from None
         self.attempts = attempts
+        self.resubmitted = 0
+        """Tasks resubmitted here after Dask gave up on them (``KilledWorker``)."""
         self.cluster: Any = None
         if scheduler:
             try:
@@ -165,6 +170,7 @@ class DaskExecutor:
                 if type(exc).__name__ != "KilledWorker" or tries[key] >= self.attempts:
                     raise ExecutorError(f"task {key} failed: {type(exc).__name__}: {exc}") from exc
                 tries[key] += 1
+                self.resubmitted += 1
                 fn, arg = spec[key]
                 again = self.client.submit(fn, arg, key=f"surfstudy-{key}-{tries[key]}", pure=False)
                 futures[again] = key
