@@ -13,7 +13,7 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
-from multiprocessing import get_context
+from multiprocessing import get_all_start_methods, get_context
 from typing import Any
 
 __all__ = [
@@ -40,17 +40,29 @@ class ExecutorError(RuntimeError):
 
 
 class LocalExecutor:
-    """``workers`` processes of this machine (``concurrent.futures``, spawned); 1 = this process.
+    """``workers`` processes of this machine (``concurrent.futures``); 1 = this process.
 
+    Workers are forked where the platform allows (they inherit the imported modules; spawning
+    one costs a full import of the project, seconds), else spawned; ``start_method`` overrides.
     A worker process that dies breaks the whole pool (`BrokenProcessPool`): the pool is then
     rebuilt and every unfinished task resubmitted.
     """
 
     name = "local"
 
-    def __init__(self, workers: int = 1, *, attempts: int = 3) -> None:
+    def __init__(
+        self, workers: int = 1, *, attempts: int = 3, start_method: str | None = None
+    ) -> None:
         if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
             raise ValueError(f"workers must be an integer >= 1; got {workers!r}")
+        methods = get_all_start_methods()
+        if start_method is None:
+            start_method = "fork" if "fork" in methods else "spawn"
+        if start_method not in methods:
+            raise ValueError(
+                f"start_method {start_method!r} is not available here; accepted: {methods}"
+            )
+        self.start_method = start_method
         self.workers = workers
         self.attempts = attempts
         self.pool: ProcessPoolExecutor | None = None
@@ -66,7 +78,7 @@ class LocalExecutor:
         tries = dict.fromkeys(todo, 0)
         while todo:
             self.pool = ProcessPoolExecutor(
-                max_workers=min(self.workers, len(todo)), mp_context=get_context("spawn")
+                max_workers=min(self.workers, len(todo)), mp_context=get_context(self.start_method)
             )
             broken = False
             try:
@@ -185,9 +197,11 @@ class DaskExecutor:
 
 
 def make_executor(
-    kind: str, *, workers: int = 1, scheduler: str | None = None
+    kind: str | LocalExecutor | DaskExecutor, *, workers: int = 1, scheduler: str | None = None
 ) -> LocalExecutor | DaskExecutor:
-    """The executor ``kind`` (one of `EXECUTORS`)."""
+    """The executor ``kind`` (one of `EXECUTORS`), or ``kind`` itself when it is one."""
+    if isinstance(kind, LocalExecutor | DaskExecutor):
+        return kind
     if kind == "local":
         if scheduler:
             raise ValueError("--scheduler is for --executor dask; the local executor has none")

@@ -32,7 +32,7 @@ import pandas as pd
 
 from analysis import Hypothesis
 from analysis.batch_hypotheses import batch_analysis, batch_verdicts, power_table
-from study.power.executors import Task, make_executor
+from study.power.executors import DaskExecutor, LocalExecutor, Task, make_executor
 from study.power.fastpath import (
     ProfileTable,
     load_profiles,
@@ -247,12 +247,16 @@ def _profile_task(arg: tuple[str, str, str, list[str], int]) -> str:
 def run_power(
     settings: PowerSettings,
     *,
-    executor: str = "local",
+    executor: str | LocalExecutor | DaskExecutor = "local",
     workers: int = 1,
     scheduler: str | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> PowerResult:
-    """Run (or resume) the sweep of ``settings``; returns the power table."""
+    """Run (or resume) the sweep of ``settings``; returns the power table.
+
+    ``executor``: "local" (``workers`` processes), "dask" (the ``scheduler`` or a LocalCluster
+    of ``workers``), or an executor object, which is used and left open (to share a cluster).
+    """
     settings.check()
     say = progress or (lambda _msg: None)
     out = Path(settings.out)
@@ -263,6 +267,7 @@ def run_power(
     ids = [h.id or f"{h.measure}/{h.condition}" for h in hypotheses]
     orders = profile_orders(protocol, settings.n_profiles)
     runner = make_executor(executor, workers=workers, scheduler=scheduler)
+    owned = runner is not executor
     counts: dict[str, int] = {}
     timings: dict[str, float] = {}
     try:
@@ -339,7 +344,8 @@ def run_power(
                 say(f"chunks {done}/{len(tasks)}")
         timings["replicates_s"] = time.perf_counter() - t1
     finally:
-        runner.close()
+        if owned:
+            runner.close()
     rows = []
     for n in settings.participants:
         for scale in settings.effect_scales:

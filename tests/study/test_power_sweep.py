@@ -35,6 +35,15 @@ def proto(tmp_path):
     return tiny_protocol(tmp_path)
 
 
+@pytest.fixture(scope="module")
+def cluster():
+    """One Dask LocalCluster of two worker processes for the module (starting one is slow)."""
+    pytest.importorskip("dask.distributed")
+    ex = DaskExecutor(workers=2)
+    yield ex
+    ex.close()
+
+
 def _sweep(proto: Path, out: Path, **kw) -> PowerSettings:
     write_fake_profiles(out, proto, N_PROFILES)
     base = {
@@ -55,14 +64,13 @@ def _csv(settings: PowerSettings, result) -> bytes:
     return write_outputs(result, "test")["power"].read_bytes()
 
 
-def test_local_pool_and_dask_cluster_give_identical_power_csv(proto, tmp_path):
-    pytest.importorskip("dask.distributed")
+def test_local_pool_and_dask_cluster_give_identical_power_csv(proto, tmp_path, cluster):
     inline = _sweep(proto, tmp_path / "inline")
     pool = _sweep(proto, tmp_path / "pool")
     dask = _sweep(proto, tmp_path / "dask")
     a = _csv(inline, run_power(inline))
     b = _csv(pool, run_power(pool, executor="local", workers=2))
-    c = _csv(dask, run_power(dask, executor="dask", workers=2))
+    c = _csv(dask, run_power(dask, executor=cluster))
     assert a == b == c
     table = pd.read_csv(tmp_path / "inline" / "power.csv")
     assert len(table) == 3 * 2 * 2 and (table["replicates"] == 40).all()
@@ -95,30 +103,31 @@ def test_rerun_resumes_and_extends_without_recomputing(proto, tmp_path):
 
 
 def test_resume_after_a_killed_run_gives_the_uninterrupted_result(proto, tmp_path):
-    args = ["--participants", "3,6", "--replicates", "300", "--seed", "5", "--chunk", "2",
+    args = ["--participants", "3,6", "--replicates", "160", "--seed", "5", "--chunk", "2",
             "--profiles", str(N_PROFILES), "--quiet"]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(ROOT / "tests")])}
-    killed, whole = tmp_path / "killed", tmp_path / "whole"
-    for d in (killed, whole):
-        write_fake_profiles(d, proto, N_PROFILES)
+    killed = tmp_path / "killed"
+    write_fake_profiles(killed, proto, N_PROFILES)
     cmd = [sys.executable, "-m", "study.cli", "power", str(proto), *args]
     proc = subprocess.Popen([*cmd, "--out", str(killed)], env=env, cwd=tmp_path,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     chunks = killed / CHUNK_DIR
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
-        if chunks.exists() and len(list(chunks.glob("*.npz"))) >= 20:
+        if chunks.exists() and len(list(chunks.glob("*.npz"))) >= 15:
             break
         time.sleep(0.01)
     assert proc.poll() is None, "the sweep ended before it could be killed"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     written = len(list(chunks.glob("*.npz")))
-    assert 20 <= written < 300 and not (killed / "power.csv").exists()
-    for d in (killed, whole):
-        subprocess.run([*cmd, "--out", str(d)], env=env, cwd=tmp_path, check=True,
-                       capture_output=True)  # fmt: skip
-    assert (killed / "power.csv").read_bytes() == (whole / "power.csv").read_bytes()
+    assert 15 <= written < 160 and not (killed / "power.csv").exists()
+    subprocess.run([*cmd, "--out", str(killed)], env=env, cwd=tmp_path, check=True,
+                   capture_output=True)  # fmt: skip
+    whole = _sweep(proto, tmp_path / "whole", participants=(3, 6), replicates=160, seed=5,
+                   chunk=2, effect_scales=(1.0,))  # fmt: skip
+    uninterrupted = _csv(whole, run_power(whole))
+    assert (killed / "power.csv").read_bytes() == uninterrupted
 
 
 def _tasks(proto: Path, out: Path, count: int) -> list:
@@ -155,25 +164,19 @@ def test_a_local_worker_killed_mid_sweep_loses_nothing(proto, tmp_path):
         np.testing.assert_array_equal(got[key], expected[key])
 
 
-def test_a_dask_worker_killed_mid_sweep_loses_nothing(proto, tmp_path):
-    pytest.importorskip("dask.distributed")
+def test_a_dask_worker_killed_mid_sweep_loses_nothing(proto, tmp_path, cluster):
     tasks = _tasks(proto, tmp_path, 16)
     expected = {key: fn(arg) for key, fn, arg in tasks}
-    ex = DaskExecutor(workers=2)
-    try:
-        pids = list(ex.client.run(os.getpid).values())
-        got = {}
-        for key, result in ex.run(tasks):
-            if not got:
-                os.kill(pids[0], signal.SIGKILL)
-            got[key] = result
-        assert set(got) == set(expected)
-        for key in expected:
-            np.testing.assert_array_equal(got[key], expected[key])
-        # the cluster replaced the dead worker
-        assert os.getpid() not in ex.client.run(os.getpid).values()
-    finally:
-        ex.close()
+    pids = list(cluster.client.run(os.getpid).values())
+    assert len(pids) == 2
+    got = {}
+    for key, result in cluster.run(tasks):
+        if not got:  # the first result: kill a worker process while tasks are pending
+            os.kill(pids[0], signal.SIGKILL)
+        got[key] = result
+    assert set(got) == set(expected)
+    for key in expected:
+        np.testing.assert_array_equal(got[key], expected[key])
 
 
 def test_cli_prints_the_power_table(proto, tmp_path, capsys):
