@@ -24,12 +24,22 @@ from interfaces.participant import ContactInput, Done, View
 from interfaces.pipeline import CROP_TOLERANCE_M, iou
 from study.simulated.params import SimulationParams
 from study.simulated.responses import Experience, answer_questionnaire
-from study.simulated.screen import aim_hmd, crop_rectangles, in_view, pick, px_per_deg
+from study.simulated.screen import (
+    aim_hmd,
+    crop_rectangles,
+    fragment_rectangle,
+    fragments,
+    in_view,
+    pick,
+    px_per_deg,
+)
 from study.simulated.traits import Traits
 
 __all__ = ["SimulatedParticipant"]
 
 _SAMPLES: dict[tuple[str, str], tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+#: the intent mask of the displayed cloud, kept with the cloud (so its id stays unique)
+_INTENT: dict[tuple[str, str, int, int], tuple[NDArray[np.float64], NDArray[np.bool_]]] = {}
 
 
 def target_samples(workpiece: Any, target: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -97,7 +107,6 @@ class SimulatedParticipant:
         self._inset = np.all(
             (self._frame.uv >= self._frame.lo) & (self._frame.uv <= self._frame.hi), axis=1
         )
-        self._intent_cache: tuple[int, NDArray[np.bool_]] | None = None
         self._looked_rounds = 0
         self._given = 0
         self._retry = 0
@@ -118,9 +127,12 @@ class SimulatedParticipant:
 
     # ------------------------------------------------------------------ perception
     def _intent(self, cloud: NDArray[np.float64]) -> NDArray[np.bool_]:
-        if self._intent_cache is None or self._intent_cache[0] != id(cloud):
-            self._intent_cache = (id(cloud), self.wp.region_mask(cloud, self.target))
-        return self._intent_cache[1]
+        """Which displayed points lie on the intended region (the person sees the real piece)."""
+        key = (self.wp.name, self.target, id(cloud), len(cloud))
+        if key not in _INTENT:
+            _INTENT.clear()  # one cloud per study and process
+            _INTENT[key] = (cloud, self.wp.region_mask(cloud, self.target))
+        return _INTENT[key][1]
 
     def _perceived_match(self, view: View) -> float | None:
         """How well the highlighted inliers match the intent, as this person judges it."""
@@ -265,12 +277,15 @@ class SimulatedParticipant:
         vertices = view.surface.vertices
         self._spend(t.look_s)
         off = ~self.wp.region_mask(vertices, self.target, tol_m=CROP_TOLERANCE_M)
+        piece = fragments(view.surface.triangles, len(vertices))
         rim_round = self._retry > self._rim_done
-        if off.mean() < b.min_off_target_fraction and not rim_round:
+        outside = off.mean() >= b.min_off_target_fraction or rim_round
+        if not outside and not piece.any():
             return Done()
         camera = view.camera
         if self.condition.feedback_display == "hmd":  # look where the unwanted surface is
-            target = vertices[off].mean(axis=0) if off.any() else vertices.mean(axis=0)
+            look = off | piece
+            target = vertices[look].mean(axis=0) if look.any() else vertices.mean(axis=0)
             camera = aim_hmd(self._eye, target)
             self.exp.head_turns += 1
             self._spend(t.head_turn_s)
@@ -283,10 +298,14 @@ class SimulatedParticipant:
                 lo = np.nanquantile(onp, 0.01, axis=0) + inset
                 hi = np.nanquantile(onp, 0.99, axis=0) - inset
                 off = off | (~off & ~np.all((uvv >= lo) & (uvv <= hi), axis=1))
-        margin = b.edit_margin_px
-        rects = crop_rectangles(
-            camera, vertices, off, margin_px=margin, sd_px=b.edit_sd_px, rng=self.rng
-        )
+        rects = []
+        if outside:
+            rects = crop_rectangles(
+                camera, vertices, off, margin_px=b.edit_margin_px, sd_px=b.edit_sd_px, rng=self.rng
+            )
+        if not rects and piece.any():  # what is left apart from the main surface goes too
+            rect = fragment_rectangle(camera, vertices, piece, sd_px=b.edit_sd_px, rng=self.rng)
+            rects = [] if rect is None else [rect]
         if not rects:
             return Done()
         self._edits_this_round += 1
@@ -302,13 +321,18 @@ class SimulatedParticipant:
         ok = True if rep is None else bool(getattr(rep, "ok", False))
         if not ok:
             self.exp.validation_failures += 1
-            if self._retry < self.params.behaviour.max_retries:
-                self._retry += 1
-                self._edits_this_round = 0
+            if self._retry >= self.params.behaviour.max_retries:
+                self.exp.approved = False
+                return True  # gives up and deploys what there is
+            self._retry += 1
+            self._edits_this_round = 0
         self.exp.approved = ok
         return ok
 
     def observe(self, view: View) -> None:
+        if view.stage == "intro":
+            self._spend(self.params.timing.intro_s)
+            return
         if view.deployed is not None:
             self.exp.coverage = float(view.deployed.get("coverage", 0.0))
             self.exp.off_target_m2 = float(view.deployed.get("off_target_area_m2", 0.0))

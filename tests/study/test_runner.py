@@ -16,14 +16,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 
 import interfaces
 from interfaces import CONDITIONS, TaskConfig, TaskModel, build_view, get_condition
 from interfaces.participant import ContactInput, Done, look_at_camera
-from study import Store
-from study.cli_simulate import prepare
+from study import Store, export_study
+from study.commands.simulate import prepare
 from study.runner import OUTCOMES, RunnerError, run_study
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -72,14 +71,11 @@ def make_study(tmp: Path, name: str, **kwargs) -> Path:
     return prepare(None, str(proto), str(tmp / name), kwargs.get("n", 1), 7)
 
 
-def tables(study_dir: Path) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
-    """Responses, outcomes, and the events of done sessions without store-internal ids."""
+def exports(study_dir: Path, out: Path) -> dict[str, bytes]:
+    """Every file `surfstudy export` writes, by relative path."""
     with Store.open(study_dir, read_only=True) as store:
-        ev = store.events()
-        ev = ev[ev["state"] == "done"].drop(columns=["session_id", "state"])
-        ev = ev.sort_values(["participant", "condition", "seq"]).reset_index(drop=True)
-        ev["payload"] = ev["payload"].map(repr)
-        return store.responses_table(), store.outcomes_table(), ev
+        export_study(store, out)
+    return {str(p.relative_to(out)): p.read_bytes() for p in sorted(out.rglob("*")) if p.is_file()}
 
 
 # ----------------------------------------------------------------------------- every condition
@@ -214,16 +210,20 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return study_dir
 
 
-def _assert_same(a: Path, b: Path) -> None:
-    for x, y in zip(tables(a), tables(b), strict=True):
-        pd.testing.assert_frame_equal(x.reset_index(drop=True), y.reset_index(drop=True))
+def _assert_same(a: Path, b: Path, tmp: Path) -> None:
+    """Byte-identical exports (tidy CSVs, wide, events, Psych-DS) of two study directories."""
+    ea, eb = exports(a, tmp / "export_a"), exports(b, tmp / "export_b")
+    assert sorted(ea) == sorted(eb)
+    assert len(ea) >= 6 and "events.jsonl" in ea and len(ea["events.jsonl"]) > 1000
+    for name in ea:
+        assert ea[name] == eb[name], f"{name} differs"
 
 
 @pytest.mark.slow
 def test_two_workers_give_the_same_study(reference: Path, tmp_path: Path) -> None:
     study_dir = make_study(tmp_path, "ref", conditions=["T-T", "H-H"], n=2)
     run_study(study_dir, progress=False, workers=2)
-    _assert_same(reference, study_dir)
+    _assert_same(reference, study_dir, tmp_path)
 
 
 def _wait_for_running_session(db: Path, proc: subprocess.Popen, timeout: float = 120) -> None:
@@ -276,7 +276,7 @@ def test_kill_9_then_resume_equals_an_uninterrupted_run(reference: Path, tmp_pat
     aborted = after[after["state"] == "aborted"]
     assert len(aborted) == 1  # the interrupted session, its partial events kept
     assert (events["session_id"] == aborted["session_id"].iloc[0]).sum() >= 4
-    _assert_same(reference, study_dir)
+    _assert_same(reference, study_dir, tmp_path)
 
 
 def test_resume_refuses_a_study_that_was_not_simulated(tmp_path: Path) -> None:
@@ -285,3 +285,116 @@ def test_resume_refuses_a_study_that_was_not_simulated(tmp_path: Path) -> None:
     proto = write_protocol(tmp_path / "p.yaml", conditions=["T-T", "H-H"])
     Store.create(tmp_path / "s", proto).close()
     assert main(["resume", str(tmp_path / "s")]) == 2
+
+
+# ----------------------------------------------------------------------------- the commands
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        ([], "give either a study directory DIR or --protocol FILE --out DIR"),
+        (["--protocol", "{proto}"], "--protocol FILE needs --out DIR"),
+        (["{study}", "--out", "x"], "--out is for a new study"),
+        (["{study}", "--protocol", "{proto}"], "give either a study directory DIR or"),
+        (["--protocol", "{proto}", "--out", "{new}", "--participants", "0"], "must be >= 1"),
+        (["{study}", "--participants", "3"], "has a plan for 2 participants"),
+        (["{study}", "--seed", "8"], "was simulated with seed 7"),
+        (["{study}", "--workers", "0"], "workers must be an integer >= 1; got 0"),
+    ],
+)
+def test_simulate_refuses_bad_arguments(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+) -> None:
+    from study.cli import main
+
+    proto = write_protocol(tmp_path / "p.yaml", conditions=["T-T", "H-H"], n=2)
+    study_dir = prepare(None, str(proto), str(tmp_path / "s"), 2, 7)
+    subs = {"{proto}": str(proto), "{study}": str(study_dir), "{new}": str(tmp_path / "new")}
+    args = [subs.get(a, a) for a in argv]
+    if "--seed" not in args and args[:1] == [str(study_dir)]:
+        args += ["--seed", "7"]
+    assert main(["simulate", *args, "--quiet"]) == 2
+    assert message in capsys.readouterr().err
+    with Store.open(study_dir, read_only=True) as store:
+        assert store.sessions()["state"].eq("planned").all()  # nothing ran
+
+
+def test_simulate_completes_a_study_made_by_init(tmp_path: Path) -> None:
+    from study.cli import main
+
+    proto = write_protocol(tmp_path / "p.yaml", conditions=["T-T", "H-H"], n=1)
+    assert main(["init", str(tmp_path / "s"), "--protocol", str(proto)]) == 0
+    assert main(["simulate", str(tmp_path / "s"), "--quiet"]) == 0
+    with Store.open(tmp_path / "s", read_only=True) as store:
+        assert store.sessions()["state"].eq("done").sum() == 2
+        assert bool(store.participants()["simulated"].all())
+    assert main(["resume", str(tmp_path / "s"), "--quiet"]) == 0  # nothing left: a no-op
+
+
+class _Stubborn:
+    """A participant who taps the same point twice: no shape primitive can be fitted."""
+
+    def __init__(self) -> None:
+        self.taps = 0
+
+    def contacts(self, view: interfaces.View) -> ContactInput | Done:
+        self.taps += 1
+        if self.taps > 2:
+            return Done()
+        return ContactInput("tablet", points=np.array([[0.1, 0.0, 0.21]]))
+
+    def edit(self, view: interfaces.View) -> Done:
+        return Done()
+
+    def approve(self, view: interfaces.View) -> bool:
+        return True
+
+    def answer(self, questionnaire: str, items: list[str]) -> dict[str, float]:
+        return dict.fromkeys(items, 3.0 if questionnaire != "tlx" else 50.0)
+
+    def observe(self, view: interfaces.View) -> None:
+        self.seen = view
+
+    def think_time_s(self) -> float:
+        return 1.0
+
+
+def test_a_failing_task_core_is_recorded_and_the_study_goes_on(tmp_path: Path) -> None:
+    study_dir = make_study(tmp_path, "s", conditions=["T-T", "H-H"], n=1)
+
+    def factory(pid: str, condition: object, position: int, seed: int, protocol: object):
+        return _Stubborn()
+
+    ran = run_study(study_dir, make_participant=factory, progress=False)
+    assert ran == {"P01": 2}
+    with Store.open(study_dir, read_only=True) as store:
+        sessions = store.sessions()
+        events = store.events()
+        outcomes = store.outcomes_table()
+    assert sessions["state"].eq("done").all() and len(sessions) == 2
+    errors = events[events["type"] == "error"]
+    assert len(errors) == 2
+    assert all("no shape primitive fits" in p["message"] for p in errors["payload"])
+    assert set(p["step"] for p in errors["payload"]) == {"edit"}
+    skipped = events[events["type"] == "step_skipped"]
+    assert {p["step"] for p in skipped["payload"]} == {"plan_validate", "deploy"}
+    ok = outcomes[outcomes["measure"] == "validation_ok"]["value"]
+    assert (ok == 0).all()
+    # the participant's own clock: 1 s per call
+    t = outcomes[outcomes["measure"] == "time_on_task_s"]["value"]
+    assert (t > 3).all() and (t < 20).all()
+
+
+def test_the_simulated_participant_implements_the_interface() -> None:
+    import workpieces
+    from study.simulated import SimulatedParticipant, SimulationParams, Traits
+
+    p = SimulatedParticipant(
+        workpiece=workpieces.get("chair"),
+        target="seat_area",
+        condition=get_condition("T-T"),
+        params=SimulationParams(),
+        traits=Traits.sample(SimulationParams(), 0),
+        seed=0,
+    )
+    assert isinstance(p, interfaces.Participant)
+    assert not isinstance(object(), interfaces.Participant)
