@@ -229,10 +229,11 @@ def _write_chunk(path: Path, verdicts: np.ndarray, first: int, ids: Sequence[str
 
 
 def _read_chunk(path: Path, ids: Sequence[str], size: int) -> np.ndarray | None:
+    """The verdicts of a written chunk holding at least ``size`` replicates, else None."""
     try:
         with np.load(path) as f:
             v = f["verdicts"]
-            if list(f["hypotheses"]) != list(ids) or v.shape != (len(ids), size):
+            if list(f["hypotheses"]) != list(ids) or v.shape[0] != len(ids) or v.shape[1] < size:
                 return None
             return np.asarray(v, dtype=bool)
     except (OSError, ValueError, KeyError):
@@ -284,7 +285,11 @@ def run_power(
                 )
                 for pid in todo
             ]
-            for done, (key, _path) in enumerate(runner.run(profile_tasks), start=1):
+            # the task core (MuJoCo, EGL) runs in spawned processes, not forked ones
+            stage = runner
+            if isinstance(runner, LocalExecutor) and runner.workers > 1:
+                stage = LocalExecutor(runner.workers, start_method="spawn")
+            for done, (key, _path) in enumerate(stage.run(profile_tasks), start=1):
                 say(f"profile {key.removeprefix('profile-')} done ({done}/{len(todo)})")
         t1 = time.perf_counter()
         timings["profiles_s"] = t1 - t0
@@ -305,15 +310,14 @@ def run_power(
                 for index, first in enumerate(range(0, settings.replicates, settings.chunk)):
                     size = min(settings.chunk, settings.replicates - first)
                     path = chunk_path(out, n, scale, index)
-                    full = settings.chunk if first + settings.chunk <= settings.replicates else size
-                    kept = _read_chunk(path, ids, full) if path.exists() else None
-                    if kept is not None:
+                    kept = _read_chunk(path, ids, size) if path.exists() else None
+                    if kept is not None:  # the first `size` replicates of a kept chunk
                         chunks[(n, scale, index)] = kept[:, :size]
                         continue
                     key = path.stem
                     seeds = tuple(
                         replicate_seed(settings.seed, n, scale, r)
-                        for r in range(first, first + full)
+                        for r in range(first, first + size)
                     )
                     specs[key] = (n, scale, index, first)
                     task = ChunkTask(

@@ -100,6 +100,12 @@ def test_rerun_resumes_and_extends_without_recomputing(proto, tmp_path):
     fresh = run_power(_sweep(proto, tmp_path / "fresh", replicates=40))
     assert more.counts["chunks_reused"] == first.counts["chunks"]
     pd.testing.assert_frame_equal(more.table, fresh.table)
+    # fewer replicates: the first ones of the kept chunks
+    fewer = run_power(_sweep(proto, out, replicates=15))
+    assert fewer.counts["chunks_reused"] == fewer.counts["chunks"]
+    pd.testing.assert_frame_equal(
+        fewer.table, run_power(_sweep(proto, tmp_path / "f15", replicates=15)).table
+    )
 
 
 def test_resume_after_a_killed_run_gives_the_uninterrupted_result(proto, tmp_path):
