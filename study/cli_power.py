@@ -139,10 +139,12 @@ def run(args: argparse.Namespace) -> int:
             f"  {r['hypothesis']} (scale {float(r['effect_scale']):g}): "
             f"80% {n_text(r['N_80'], largest)}, 90% {n_text(r['N_90'], largest)}"
         )
-    t = result.timings
+    t, c = result.timings, result.counts
     print(
-        f"\nprofiles {t.get('profiles_s', 0):.1f} s, replicates {t.get('replicates_s', 0):.1f} s; "
-        f"wrote {', '.join(str(p) for p in paths.values())}"
+        f"\nsetup + profiles {t.get('profiles_s', 0):.1f} s ({c.get('profiles_simulated', 0)} of "
+        f"{c.get('profiles', 0)} profiles simulated on the task core, the rest reused); replicates "
+        f"{t.get('replicates_s', 0):.1f} s ({c.get('chunks_reused', 0)} of {c.get('chunks', 0)} "
+        f"chunks reused); wrote {', '.join(str(p) for p in paths.values())}"
     )
     print("SIMULATED participants: power under the simulation's model, a planning aid.")
     return 0
