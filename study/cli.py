@@ -29,6 +29,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "study.commands.resume",
         "continue a simulated study at its first unfinished session",
     ),
+    "power": ("study.cli_power", "estimate the power of a protocol's hypotheses by simulation"),
 }
 
 
