@@ -16,7 +16,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 import planning
 import segmentation
@@ -26,10 +25,19 @@ if TYPE_CHECKING:  # pragma: no cover - imported for annotations only
     from planning import ToolPath
     from segmentation import SegmentationResult, SurfaceMesh
 
-__all__ = ["CropEdit", "TaskConfig", "TaskError", "TaskModel"]
+__all__ = ["CropEdit", "TaskConfig", "TaskError", "TaskModel", "too_small_message"]
 
 #: the stages in the order they depend on each other
-STAGES = ("segmentation", "surface", "cropped", "boundary", "obstacles", "path", "validation")
+STAGES = (
+    "segmentation",
+    "surface",
+    "cropped",
+    "cleaned",
+    "boundary",
+    "obstacles",
+    "path",
+    "validation",
+)
 
 
 class TaskError(ValueError):
@@ -112,6 +120,36 @@ class _Cache:
     def drop_from(self, stage: str) -> None:
         for name in STAGES[STAGES.index(stage) :]:
             self.values.pop(name, None)
+
+
+def too_small_message(err: planning.RegionTooSmallError, config: TaskConfig) -> str:
+    """The planner's 'no room' in the user's terms: the area's width, the tool's need, and
+    the tools that would fit (by `--tool NAME`)."""
+    tool = config.tool_spec
+    inset = err.needed_width_m / 2.0
+    what = "the selected area"
+    if np.isfinite(err.width_m):
+        size = f"{what} is {err.width_m * 100:.1f} cm wide at its widest"
+    else:
+        size = f"{what} is only {err.area_m2 * 1e4:.1f} cm²"
+    clear = " and clear of holes and obstacles by the pad's radius" if err.has_obstacles else ""
+    need = (
+        f"the {tool.label} needs at least {err.needed_width_m * 100:.1f} cm of room: its centre "
+        f"keeps {inset * 100:.1f} cm from the rim{clear}"
+    )
+    fits = [
+        t
+        for t in workpieces.TOOLS.values()
+        if t.name != tool.name
+        and np.isfinite(err.width_m)
+        and 2.0 * t.pad_radius_m * (1.0 - config.overlap) <= err.width_m
+    ]
+    if fits:
+        best = max(fits, key=lambda t: t.pad_radius_m)
+        advice = f"choose the {best.label} (`--tool {best.name}`) or enlarge the area"
+    else:
+        advice = "enlarge the area"
+    return f"{size}; {need}; {advice}"
 
 
 class TaskModel:
@@ -271,63 +309,64 @@ class TaskModel:
         return self._cache.values["cropped"]
 
     @property
+    def cleaned(self) -> segmentation.CleanedSurface:
+        """The edited surface cleaned for planning (`segmentation.clean_surface`): degenerate
+        triangles, fins and pinches resolved, pieces smaller than 5 % of the pad's footprint
+        dropped (each listed with its area in `.dropped_pieces`)."""
+        if "cleaned" not in self._cache.values:
+            footprint = np.pi * self.config.tool_radius_m**2
+            self._cache.values["cleaned"] = segmentation.clean_surface(
+                self.cropped, min_piece_area_m2=planning.MIN_PIECE_FOOTPRINT_FRACTION * footprint
+            )
+        return self._cache.values["cleaned"]
+
+    @property
     def boundary(self) -> list[NDArray[np.float64]]:
-        """Ordered boundary loops of the edited surface, outer loop first."""
+        """Ordered boundary loops of the cleaned edited surface: per piece (largest first) its
+        outer loop, then its holes (see `segmentation.boundary_contours`)."""
         if "boundary" not in self._cache.values:
-            self._cache.values["boundary"] = segmentation.boundary_loops(self.cropped)
+            self._cache.values["boundary"] = segmentation.boundary_loops(self.cleaned.mesh)
         return self._cache.values["boundary"]
 
     # -- S3: path and validation ---------------------------------------------------------------
     @property
     def obstacles(self) -> NDArray[np.float64]:
-        """Object points that stand proud of the surface next to the region, (P, 3).
-
-        A flat sanding pad cannot pass over something standing proud of the surface (the box's
-        corner protectors stand 2 cm above its top): such points are keep-out points for the
-        planner. A point counts when it lies within one tool radius (plus 2 cm) of the edited
-        surface and at least `obstacle_height_m` (default 3 tau: above the inlier band and the
-        sensor noise) and at most 0.3 m above its closest surface point, measured along that
-        point's normal on the tool side (the side the planner's outward normal points to), and
-        has at least three such neighbours within 2 cm (isolated noise points are not
-        obstacles). Measuring against the closest surface point, not the fitted model, keeps a
-        surface that simply curves on beyond the crop (the chair's seat) from counting.
-        """
+        """Object points that stand proud of the surface next to the region, (P, 3): keep-out
+        points for the planner (`planning.find_obstacles`, with the segmentation's inliers
+        ignored and `obstacle_height_m`, default 3 tau, as the lowest height that counts)."""
         if "obstacles" not in self._cache.values:
-            mesh = self.cropped
-            height = self.config.obstacle_height_m or 3.0 * self.config.tau
-            outward = planning.fit_plane_frame(mesh.vertices).normal
-            dist, _ = cKDTree(mesh.vertices).query(
-                self.object_points, distance_upper_bound=self.config.tool_radius_m + 0.02
+            self._cache.values["obstacles"] = planning.find_obstacles(
+                self.object_points,
+                self.cleaned.mesh,
+                tool_radius=self.config.tool_radius_m,
+                min_height_m=self.config.obstacle_height_m or 3.0 * self.config.tau,
+                ignore=self.segmentation.object_inliers,
             )
-            near = np.flatnonzero(np.isfinite(dist) & ~self.segmentation.object_inliers)
-            found = np.empty((0, 3))
-            if len(near):
-                pts = self.object_points[near]
-                closest, normals = mesh.project(pts)
-                normals = normals * np.sign(normals @ outward)[:, None]
-                h = np.einsum("ij,ij->i", pts - closest, normals)
-                cand = pts[(h >= height) & (h <= 0.3)]
-                if len(cand) >= 4:
-                    counts = cKDTree(cand).query_ball_point(cand, 0.02, return_length=True)
-                    found = cand[np.asarray(counts) >= 4]
-            self._cache.values["obstacles"] = found
         return self._cache.values["obstacles"]
 
     @property
     def path(self) -> ToolPath:
-        """Raster coverage path over the edited surface, projected onto it, avoiding obstacles."""
+        """Raster coverage path over the edited surface, projected onto it, avoiding obstacles.
+
+        A region the tool cannot work in raises TaskError worded for the user: how wide the
+        area is, how much room the tool needs, and which other tool would fit.
+        """
         if "path" not in self._cache.values:
-            mesh = self.cropped
+            mesh = self.cleaned.mesh
             obstacles = self.obstacles
-            self._cache.values["path"] = planning.raster_path(
-                mesh.vertices,
-                tool_radius=self.config.tool_radius_m,
-                overlap=self.config.overlap,
-                boundary=self.boundary,
-                model=mesh,
-                feed_m_s=self.config.feed_m_s,
-                keep_out=obstacles if len(obstacles) else None,
-            )
+            try:
+                path = planning.raster_path(
+                    mesh.vertices,
+                    tool_radius=self.config.tool_radius_m,
+                    overlap=self.config.overlap,
+                    boundary=self.boundary,
+                    model=mesh,
+                    feed_m_s=self.config.feed_m_s,
+                    keep_out=obstacles if len(obstacles) else None,
+                )
+            except planning.RegionTooSmallError as err:
+                raise TaskError(too_small_message(err, self.config)) from err
+            self._cache.values["path"] = path
         return self._cache.values["path"]
 
     @property

@@ -11,21 +11,28 @@ The policies (spacing, edges, holes, fill passes, moves between passes) are docu
 """
 
 from planning.coverage import Coverage, coverage
-from planning.errors import PlanningError
+from planning.errors import PlanningError, RegionTooSmallError
 from planning.frame import PlaneFrame, fit_plane_frame
-from planning.raster import raster_path
+from planning.metrics import DroppedRegion, PathMetrics
+from planning.obstacles import find_obstacles
+from planning.raster import MIN_PIECE_FOOTPRINT_FRACTION, raster_path
 from planning.rectangle import Rectangle, canonical_sign, min_area_rectangle
 from planning.toolpath import MOVE_KINDS, ToolPath
 
 __all__ = [
+    "MIN_PIECE_FOOTPRINT_FRACTION",
     "MOVE_KINDS",
     "Coverage",
+    "DroppedRegion",
+    "PathMetrics",
     "PlaneFrame",
     "PlanningError",
     "Rectangle",
+    "RegionTooSmallError",
     "ToolPath",
     "canonical_sign",
     "coverage",
+    "find_obstacles",
     "fit_plane_frame",
     "min_area_rectangle",
     "raster_path",

@@ -2,16 +2,71 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 from shapely.geometry.base import BaseGeometry
 
-from planning.errors import PlanningError
+from planning.errors import RegionTooSmallError
 from planning.fill import fill_rows
 from planning.region import Region2D, allowed_region
 from planning.room import Room, Segment, to_rect
 
-__all__ = ["order_segments", "plan_rows"]
+__all__ = ["RowPlan", "even_rows", "order_segments", "plan_rows"]
+
+
+@dataclass(frozen=True, eq=False)
+class RowPlan:
+    """The passes of one piece of region, in the rectangle frame (x along the raster axis)."""
+
+    rows: dict[float, list[Segment]]
+    """y -> segments (x_start, x_end) along the row, sorted."""
+    regular: tuple[float, ...]
+    """The y of the evenly spaced raster lines (the others in `rows` are fill passes)."""
+    link_room: BaseGeometry
+    """Where a move between passes may stay on the surface."""
+    target: BaseGeometry
+    """The region itself (outer minus holes), rectangle frame."""
+    width_m: float
+    """Extent of the region across the raster direction."""
+    ideal_passes: int
+    """Passes of the even raster over `width_m` (no holes, no keep-out, no fill)."""
+
+
+def _too_small(target: BaseGeometry, inset: float, tool_radius: float, cut: bool) -> None:
+    """Raise RegionTooSmallError with the region's widest room (its largest inscribed circle)."""
+    polys = [g for g in getattr(target, "geoms", [target]) if not g.is_empty]
+    width = 0.0
+    for g in polys:
+        tol = max(1e-5, 1e-3 * float(np.sqrt(g.area)))
+        circle = shapely.maximum_inscribed_circle(g, tolerance=tol)
+        width = max(width, 2.0 * float(circle.length))
+    why = "and it keeps tool_radius from holes and keep-out points, " if cut else ""
+    raise RegionTooSmallError(
+        f"region too small for one pass: it is {width:.4g} m wide at its widest (the diameter "
+        f"of the largest circle inside it), and the tool centre must keep e = tool_radius - "
+        f"edge_overrun_m = {inset:.4g} m from the outline {why}so the region needs to be at "
+        f"least 2 e = {2 * inset:.4g} m wide (use a smaller tool_radius or allow a larger "
+        f"edge_overrun_m)",
+        width_m=width,
+        needed_width_m=2.0 * inset,
+        tool_radius_m=tool_radius,
+        area_m2=float(target.area),
+        has_obstacles=cut,
+    )
+
+
+def even_rows(y_lo: float, y_hi: float, edge: float, spacing: float) -> list[float]:
+    """Raster lines across [y_lo, y_hi]: the first and last `edge` inside, the fewest lines
+    whose equal gaps are at most `spacing`; one line down the middle when the extent is at
+    most 2 `edge`."""
+    span = (y_hi - y_lo) - 2.0 * edge
+    if span <= 0.0:
+        return [0.5 * (y_lo + y_hi)]
+    n = int(np.ceil(span / spacing - 1e-9)) + 1
+    return [float(y) for y in np.linspace(y_lo + edge, y_hi - edge, n)]
 
 
 def plan_rows(
@@ -22,12 +77,12 @@ def plan_rows(
     spacing: float,
     keep_out: BaseGeometry | None,
     overrun: float,
-) -> tuple[dict[float, list[Segment]], BaseGeometry]:
+) -> RowPlan:
     """Passes (y -> segments along x, rectangle frame) over `region` and the room for moves.
 
     The rectangle frame has x along the raster axis `rect_a` and y along `rect_w`; spacing,
-    edge and fill policies are in `planning.raster`. Returns the rows and the (slightly grown)
-    room in which a move between passes may stay on the surface.
+    edge and fill policies are in `planning.raster`. Raises RegionTooSmallError when the tool
+    centre has no room.
     """
     inset = tool_radius - overrun
     outer = to_rect(region.outer, rect_a, rect_w)
@@ -47,37 +102,23 @@ def plan_rows(
     room = Room(strict=allowed, soft=soft)
     x_lo, y_lo, x_hi, y_hi = target.bounds
     width = y_hi - y_lo
+    cut = bool(holes) or keep_out_r is not None
     if allowed.is_empty or (allowed.area <= 0.0 and allowed.length <= 0.0):
-        raise PlanningError(
-            f"region too small for one pass: across the raster direction it is {width:.4g} m "
-            f"wide (extent along it {x_hi - x_lo:.4g} m), and the tool centre must keep "
-            f"e = tool_radius - edge_overrun_m = {inset:.4g} m from the outline and "
-            f"tool_radius = {tool_radius:.4g} m from holes and keep-out points, which leaves "
-            f"no room; a region needs "
-            f"to be at least 2 e = {2 * inset:.4g} m wide (use a smaller tool_radius or allow "
-            f"a larger edge_overrun_m)"
-        )
+        _too_small(target, inset, tool_radius, cut)
     # Edge passes lie e_edge = tool_radius - v / 2 inside the near and far edges: their
     # footprint overruns the edge by v / 2, and a pass that far in still meets the room left
     # for the tool centre along its whole length when the outline wiggles by less than that.
     edge = tool_radius - 0.5 * overrun
-    if width <= 2.0 * edge:
-        ys = [0.5 * (y_lo + y_hi)]
-    else:
-        ys = list(np.arange(y_lo + edge, y_hi - edge + 1e-12, spacing))
-        if ys[-1] < y_hi - edge - 0.25 * overrun - 1e-12:
-            ys.append(y_hi - edge)
+    ys = even_rows(y_lo, y_hi, edge, spacing)
     rows: dict[float, list[Segment]] = {}
     for y in ys:
         segs = room.segments(float(y), x_lo - 1.0, x_hi + 1.0)
         if segs:
             rows[float(y)] = segs
+    regular = tuple(rows)
     fill_rows(rows, target, room, tool_radius)
     if not rows:
-        raise PlanningError(
-            f"region too small for one pass: no raster line at spacing {spacing:.4g} m meets the "
-            f"room left for the tool centre (region {width:.4g} m wide across the raster direction)"
-        )
+        _too_small(target, inset, tool_radius, cut)
     # Where a move between passes may stay in contact: footprint out of holes and keep-out
     # points, overrun of the outline at most 2 v (a short move; lifting is the alternative).
     link_room = allowed_region(
@@ -86,7 +127,14 @@ def plan_rows(
         hole_clearance_m=tool_radius,
         keep_out=keep_out_r,
     )
-    return rows, link_room.buffer(1e-7)
+    return RowPlan(
+        rows=rows,
+        regular=regular,
+        link_room=link_room.buffer(1e-7),
+        target=target,
+        width_m=float(width),
+        ideal_passes=len(ys),
+    )
 
 
 def order_segments(

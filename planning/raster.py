@@ -52,26 +52,38 @@ resampling in `planning.resample` and the pose tangents in `planning.tangents`.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import LineString
+from shapely.geometry.base import BaseGeometry
 
 from planning.checks import point_rows
 from planning.direction import prefer_direction
-from planning.errors import PlanningError
-from planning.fill import FILL_MIN_FOOTPRINT_FRACTION, FILL_ROUNDS
-from planning.frame import fit_plane_frame
-from planning.passes import order_segments, plan_rows
+from planning.errors import PlanningError, RegionTooSmallError
+from planning.frame import PlaneFrame, fit_plane_frame
+from planning.metrics import DroppedRegion, PathMetrics, line_metrics
+from planning.passes import RowPlan, order_segments, plan_rows
 from planning.rectangle import Rectangle, canonical_sign, min_area_rectangle
-from planning.region import keep_out_shape, polygon_from_boundary, polygon_from_points
-from planning.resample import DENSE_FRACTION, resample_segments
+from planning.region import (
+    SLIVER_AREA_M2,
+    Region2D,
+    keep_out_shape,
+    pieces_from_boundary,
+    polygon_from_points,
+    split_pieces,
+)
+from planning.resample import resample_segments
 from planning.surface import SurfaceProjector, check_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
 
-__all__ = ["DENSE_FRACTION", "FILL_MIN_FOOTPRINT_FRACTION", "FILL_ROUNDS", "raster_path"]
+__all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
+
+#: Pieces of region smaller than this fraction of the pad's footprint are dropped (reported).
+MIN_PIECE_FOOTPRINT_FRACTION = 0.05
 
 
 def _positive(name: str, value: float) -> float:
@@ -101,6 +113,7 @@ def raster_path(
     surface_normals: ArrayLike | None = None,
     keep_out: ArrayLike | None = None,
     edge_overrun_m: float | None = None,
+    min_piece_area_m2: float | None = None,
 ) -> ToolPath:
     """Plan a raster coverage path over a surface region.
 
@@ -123,6 +136,8 @@ def raster_path(
         edge_overrun_m: how far the footprint may reach beyond the outer outline (default
             tool_radius * overlap; 0 keeps it inside, e.g. when the outline borders an excluded
             region that is not given as a hole or keep-out points).
+        min_piece_area_m2: separate pieces of the region smaller than this are left out and
+            reported in `ToolPath.dropped_pieces` (default 5 % of the pad's footprint).
 
     Returns:
         The `ToolPath`; the policies are in this module's docstring.
@@ -163,8 +178,103 @@ def raster_path(
             "region too small for one pass: surface_points are collinear (no extent across "
             "a line), so the region has no area"
         )
-    region = polygon_from_points(uv) if boundary is None else polygon_from_boundary(boundary, frame)
-    outline = region.area_shape
+    notes: tuple[str, ...] = ()
+    if boundary is None:
+        region = polygon_from_points(uv)
+        pieces = split_pieces(region.area_shape, min_area=SLIVER_AREA_M2)
+    else:
+        pieces, notes = pieces_from_boundary(boundary, frame)
+    spacing = 2.0 * tool_radius * (1.0 - overlap)
+    min_area = (
+        MIN_PIECE_FOOTPRINT_FRACTION * np.pi * tool_radius**2
+        if min_piece_area_m2 is None
+        else float(min_piece_area_m2)
+    )
+    keep_out_geom = None
+    if keep_out_pts is not None and len(keep_out_pts):
+        keep_out_geom = keep_out_shape(frame.to_plane(keep_out_pts)[:, :2], tool_radius)
+
+    plans: list[_PiecePlan] = []
+    dropped: list[DroppedRegion] = []
+    too_small: list[RegionTooSmallError] = []
+    for piece in pieces:
+        shape = piece.area_shape
+        c = shape.centroid
+        centroid = frame.to_world(np.array([[c.x, c.y, 0.0]]))[0]
+        where = (float(centroid[0]), float(centroid[1]), float(centroid[2]))
+        if shape.area < min_area:
+            dropped.append(
+                DroppedRegion(
+                    float(shape.area),
+                    where,
+                    f"smaller than {min_area * 1e4:.3g} cm² "
+                    f"({MIN_PIECE_FOOTPRINT_FRACTION:g} of the pad's footprint)",
+                )
+            )
+            continue
+        try:
+            plans.append(_plan_piece(piece, frame, tool_radius, spacing, keep_out_geom, overrun))
+        except RegionTooSmallError as err:
+            too_small.append(err)
+            dropped.append(
+                DroppedRegion(
+                    float(shape.area),
+                    where,
+                    f"too narrow for the pad: {err.width_m * 100:.3g} cm wide, the tool "
+                    f"centre needs {err.needed_width_m * 100:.3g} cm",
+                )
+            )
+    if not plans:
+        if too_small:
+            raise max(too_small, key=lambda e: e.area_m2)
+        largest = max(d.area_m2 for d in dropped)
+        raise RegionTooSmallError(
+            f"region too small for one pass: its largest piece has {largest * 1e4:.3g} cm², "
+            f"below the smallest piece planned ({min_area * 1e4:.3g} cm²)",
+            width_m=float("nan"),
+            needed_width_m=2.0 * (tool_radius - overrun),
+            tool_radius_m=tool_radius,
+            area_m2=largest,
+        )
+    plans = _order_pieces(plans)
+    return _assemble(
+        plans,
+        frame=frame,
+        pts=pts,
+        model=model,
+        spacing_pose=spacing_pose,
+        approach_height_m=approach_height_m,
+        feed_m_s=feed_m_s,
+        spacing=spacing,
+        tool_radius=tool_radius,
+        dropped=tuple(dropped),
+        notes=notes,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class _PiecePlan:
+    """The passes of one piece in visiting order, plane frame and rectangle frame."""
+
+    rows: RowPlan
+    a: NDArray
+    w: NDArray
+    direction: NDArray
+    segments_uv: list[tuple[NDArray, NDArray]]
+    seg_pass: list[int]
+    seg_rect: list[tuple[tuple[float, float], tuple[float, float]]]
+
+
+def _plan_piece(
+    piece: Region2D,
+    frame: PlaneFrame,
+    tool_radius: float,
+    spacing: float,
+    keep_out: BaseGeometry | None,
+    overrun: float,
+) -> _PiecePlan:
+    """Raster of one piece along the long side of its minimum-area rectangle."""
+    outline = piece.area_shape
     hull_pts = np.concatenate(
         [np.asarray(g.exterior.coords) for g in getattr(outline, "geoms", [outline])]
     )
@@ -174,16 +284,48 @@ def raster_path(
     a = np.array([direction @ frame.u, direction @ frame.v])
     a /= np.linalg.norm(a)
     w = np.array([-a[1], a[0]])  # in-plane, so (a, w, normal) is right-handed
+    rows = plan_rows(piece, a, w, tool_radius, spacing, keep_out, overrun)
+    segments_uv, seg_pass, seg_rect = order_segments(rows.rows, a, w)
+    return _PiecePlan(rows, a, w, direction, segments_uv, seg_pass, seg_rect)
 
-    spacing = 2.0 * tool_radius * (1.0 - overlap)
-    keep_out_geom = None
-    if keep_out_pts is not None and len(keep_out_pts):
-        keep_out_geom = keep_out_shape(frame.to_plane(keep_out_pts)[:, :2], tool_radius)
-    rows, link_room = plan_rows(region, a, w, tool_radius, spacing, keep_out_geom, overrun)
 
-    segments_uv, seg_pass, seg_rect = order_segments(rows, a, w)
+def _order_pieces(plans: list[_PiecePlan]) -> list[_PiecePlan]:
+    """Largest piece first (it sets the path's direction), then always the piece whose first
+    pass starts nearest to where the previous piece ended."""
+    remaining = list(plans)
+    out = [remaining.pop(0)]
+    while remaining:
+        here = out[-1].segments_uv[-1][1]
+        k = min(
+            range(len(remaining)),
+            key=lambda i: float(np.linalg.norm(remaining[i].segments_uv[0][0] - here)),
+        )
+        out.append(remaining.pop(k))
+    return out
+
+
+def _assemble(
+    plans: list[_PiecePlan],
+    *,
+    frame: PlaneFrame,
+    pts: NDArray,
+    model: Any,
+    spacing_pose: float,
+    approach_height_m: float,
+    feed_m_s: float,
+    spacing: float,
+    tool_radius: float,
+    dropped: tuple[DroppedRegion, ...],
+    notes: tuple[str, ...],
+) -> ToolPath:
+    """Poses of the ordered pieces: approach, passes and links, lifts between pieces, retract."""
     projector = SurfaceProjector(frame, pts, model)
+    segments_uv = [s for p in plans for s in p.segments_uv]
     sampled = resample_segments(projector, segments_uv, spacing_pose)
+    piece_of = [k for k, p in enumerate(plans) for _ in p.segments_uv]
+    offsets = np.cumsum([0] + [max(p.seg_pass) + 1 for p in plans])
+    seg_pass = [int(offsets[k]) + r for k, p in enumerate(plans) for r in p.seg_pass]
+    seg_rect = [s for p in plans for s in p.seg_rect]
 
     pos: list[NDArray] = []
     nor: list[NDArray] = []
@@ -200,20 +342,27 @@ def raster_path(
         contact.append(np.full(len(p), c))
         move.append(np.full(len(p), m))
 
+    n_lifts = 0
     first_p, first_n = sampled[0][1][:1], sampled[0][2][:1]
     add(first_p + approach_height_m * first_n, first_n, -1, False, APPROACH)
     for i, (_, xyz, normals) in enumerate(sampled):
         if i > 0:
-            (_, prev_end), (next_start, _) = seg_rect[i - 1], seg_rect[i]
-            link = LineString([prev_end, next_start])
             u0, u1 = segments_uv[i - 1][1], segments_uv[i][0]
             n_link = int(np.ceil(np.linalg.norm(u1 - u0) / spacing_pose))
             t = np.linspace(0.0, 1.0, n_link + 1)
-            if link_room.covers(link):
+            same_piece = piece_of[i] == piece_of[i - 1]
+            stay = False
+            if same_piece:
+                (_, prev_end), (next_start, _) = seg_rect[i - 1], seg_rect[i]
+                stay = bool(
+                    plans[piece_of[i]].rows.link_room.covers(LineString([prev_end, next_start]))
+                )
+            if stay:
                 if n_link > 1:
                     p, n = projector.lift(u0 + t[1:-1, None] * (u1 - u0))
                     add(p, n, -1, True, TRANSITION)
             else:
+                n_lifts += 1
                 p, n = projector.lift(u0 + t[:, None] * (u1 - u0))
                 add(p + approach_height_m * n, n, -1, False, LIFT)
         add(xyz, normals, seg_pass[i], True, PASS)
@@ -223,7 +372,11 @@ def raster_path(
     positions = np.concatenate(pos)
     normals_all = np.concatenate(nor)
     in_contact = np.concatenate(contact)
+    direction = plans[0].direction
     tangents = pose_tangents(positions, normals_all, in_contact, np.concatenate(block), direction)
+    both = in_contact[:-1] & in_contact[1:]
+    contact_length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1)[both].sum())
+    metrics = _metrics(plans, spacing, tool_radius, contact_length, n_lifts)
     return ToolPath(
         positions=positions,
         normals=normals_all,
@@ -235,4 +388,45 @@ def raster_path(
         feed_m_s=feed_m_s,
         spacing_m=spacing,
         tool_radius_m=tool_radius,
+        metrics=metrics,
+        dropped_pieces=dropped,
+        notes=notes,
+    )
+
+
+def _metrics(
+    plans: list[_PiecePlan],
+    spacing: float,
+    tool_radius: float,
+    contact_length: float,
+    n_lifts: int,
+) -> PathMetrics:
+    gaps_min, gaps_max, repeated, twice_area, area = [], [], 0, 0.0, 0.0
+    n_passes = ideal = n_fill = 0
+    for p in plans:
+        g0, g1, rep, mult = line_metrics(p.seg_rect, p.rows.regular, p.rows.target, tool_radius)
+        if np.isfinite(g0):
+            gaps_min.append(g0)
+            gaps_max.append(g1)
+        repeated += rep
+        piece_area = float(p.rows.target.area)
+        twice_area += mult * piece_area
+        area += piece_area
+        n_passes += len(p.rows.rows)
+        n_fill += len(p.rows.rows) - len(p.rows.regular)
+        ideal += p.rows.ideal_passes
+    return PathMetrics(
+        n_pieces=len(plans),
+        n_passes=n_passes,
+        ideal_passes=ideal,
+        n_fill_passes=n_fill,
+        spacing_m=spacing,
+        gap_min_m=min(gaps_min) if gaps_min else float("nan"),
+        gap_max_m=max(gaps_max) if gaps_max else float("nan"),
+        repeated_lines=repeated,
+        multiple_coverage_fraction=twice_area / area if area else 0.0,
+        target_area_m2=area,
+        contact_length_m=contact_length,
+        ideal_contact_length_m=area / spacing,
+        n_lifts=n_lifts,
     )

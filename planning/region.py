@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 from scipy.spatial import cKDTree
 from shapely import affinity
-from shapely.geometry import Polygon
+from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.validation import explain_validity
 
@@ -29,35 +29,6 @@ from planning.frame import PlaneFrame
 CLOSING_GAP_FACTOR = 1.5
 #: Disc radius of the point outline, in median distances to the 8th nearest neighbour.
 OUTLINE_RADIUS_SPACINGS = 2.0
-
-
-def _loop_2d(loop: ArrayLike, index: int, frame: PlaneFrame) -> NDArray[np.float64]:
-    arr = np.asarray(loop, dtype=float)
-    role = "outer loop" if index == 0 else "hole"
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise PlanningError(f"boundary[{index}] ({role}) must have shape (L, 3); got {arr.shape}")
-    bad = ~np.all(np.isfinite(arr), axis=1)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise PlanningError(f"boundary[{index}] ({role}) has a non-finite point at row {i}")
-    uv = frame.to_plane(arr)[:, :2]
-    if len(uv) >= 2 and np.linalg.norm(uv[-1] - uv[0]) <= 1e-12:
-        uv = uv[:-1]  # explicitly closed: first point repeated
-    if len(uv) < 3:
-        raise PlanningError(
-            f"boundary[{index}] ({role}) needs at least 3 distinct points; got {len(uv)}"
-        )
-    edges = np.linalg.norm(np.diff(uv, axis=0), axis=1)
-    gap = float(np.linalg.norm(uv[-1] - uv[0]))
-    longest = float(edges.max())
-    if gap > CLOSING_GAP_FACTOR * longest:
-        raise PlanningError(
-            f"boundary[{index}] ({role}) is not closed: the gap from its last point to its first "
-            f"is {gap:.4g} m, longer than {CLOSING_GAP_FACTOR} x its longest edge "
-            f"({longest:.4g} m); pass a closed loop (ordered points around the region, the first "
-            f"point optionally repeated at the end)"
-        )
-    return uv
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,38 +47,112 @@ class Region2D:
         return self.outer.difference(shapely.union_all(list(self.holes)))
 
 
-def polygon_from_boundary(boundary: Sequence[ArrayLike], frame: PlaneFrame) -> Region2D:
-    """Outer loop and holes, in plane coordinates; checks closure, validity, hole placement."""
+def _loop_2d(loop: ArrayLike, index: int, frame: PlaneFrame) -> tuple[NDArray[np.float64], str]:
+    """A loop in plane coordinates and a note on any repair made ('' when none).
+
+    Shape and finiteness are checked (a wrong array is a caller's mistake); an artefact of the
+    surface — a chain that does not close, fewer than 3 distinct points — is repaired or noted.
+    """
+    arr = np.asarray(loop, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise PlanningError(f"boundary[{index}] must have shape (L, 3); got {arr.shape}")
+    bad = ~np.all(np.isfinite(arr), axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise PlanningError(f"boundary[{index}] has a non-finite point at row {i}")
+    uv = frame.to_plane(arr)[:, :2]
+    if len(uv) >= 2 and np.linalg.norm(uv[-1] - uv[0]) <= 1e-12:
+        uv = uv[:-1]  # explicitly closed: first point repeated
+    if len(uv) < 3:
+        return uv, f"boundary[{index}] has {len(uv)} distinct points: left out"
+    edges = np.linalg.norm(np.diff(uv, axis=0), axis=1)
+    gap = float(np.linalg.norm(uv[-1] - uv[0]))
+    longest = float(edges.max())
+    if gap > CLOSING_GAP_FACTOR * longest:
+        return uv, (
+            f"boundary[{index}] is an open chain (its ends are {gap:.4g} m apart, more than "
+            f"{CLOSING_GAP_FACTOR} x its longest edge {longest:.4g} m): closed by a straight line"
+        )
+    return uv, ""
+
+
+def _polygonal(geom: BaseGeometry) -> BaseGeometry:
+    """The polygonal part of a geometry (make_valid can return lines and points too)."""
+    parts = [g for g in getattr(geom, "geoms", [geom]) if isinstance(g, Polygon | MultiPolygon)]
+    return shapely.union_all(parts) if parts else Polygon()
+
+
+def _ring_area(uv: NDArray[np.float64]) -> BaseGeometry:
+    """The area a ring encloses, valid: a self-intersecting ring becomes its lobes."""
+    return _polygonal(shapely.make_valid(Polygon(uv)))
+
+
+def split_pieces(shape: BaseGeometry, *, min_area: float = 0.0) -> list[Region2D]:
+    """Each polygon of `shape` as a Region2D (its exterior and its holes), largest first;
+    polygons of at most `min_area` are left out."""
+    pieces = []
+    for g in getattr(shape, "geoms", [shape]):
+        if not isinstance(g, Polygon) or g.is_empty or g.area <= min_area:
+            continue
+        pieces.append(
+            Region2D(outer=Polygon(g.exterior), holes=tuple(Polygon(ring) for ring in g.interiors))
+        )
+    return sorted(pieces, key=lambda r: -r.area_shape.area)
+
+
+#: Pieces of the even-odd union smaller than this (m²) are numerical slivers, not regions.
+SLIVER_AREA_M2 = 1e-9
+
+
+def pieces_from_boundary(
+    boundary: Sequence[ArrayLike], frame: PlaneFrame
+) -> tuple[list[Region2D], tuple[str, ...]]:
+    """The region the loops bound, by the even-odd rule, split into its pieces (largest first).
+
+    A point belongs to the region when it lies inside an odd number of loops, so the loops
+    need no roles: an outer loop with holes, several pieces each with their own holes (as
+    `segmentation.boundary_loops` lists them), a "hole" that lies outside every outer loop (it
+    becomes a piece of its own, usually then dropped as too small), a self-intersecting loop
+    (made valid: shapely `make_valid`, its lobes) and an open chain (closed by a straight line)
+    all give a valid region. Returns the pieces and notes on every repair made.
+    """
     if isinstance(boundary, np.ndarray) and boundary.ndim == 2:
         boundary = [boundary]  # a single (L, 3) loop
     loops = list(boundary)
     if not loops:
         raise PlanningError("boundary must hold at least the outer loop; got an empty list")
-    rings = [_loop_2d(loop, i, frame) for i, loop in enumerate(loops)]
-    outer = Polygon(rings[0])
-    if not outer.is_valid:
+    notes = []
+    region: BaseGeometry = Polygon()
+    for i, loop in enumerate(loops):
+        uv, note = _loop_2d(loop, i, frame)
+        if note:
+            notes.append(note)
+        if len(uv) < 3:
+            continue
+        ring = Polygon(uv)
+        if not ring.is_valid:
+            notes.append(
+                f"boundary[{i}] is not a simple polygon in the region's plane "
+                f"({explain_validity(ring)}): made valid"
+            )
+        region = region.symmetric_difference(_ring_area(uv))
+    pieces = split_pieces(_polygonal(region), min_area=SLIVER_AREA_M2)
+    if not pieces:
         raise PlanningError(
-            f"boundary[0] (outer loop) is not a simple polygon in the region's plane: "
-            f"{explain_validity(outer)}"
+            f"the {len(loops)} boundary loops enclose no area in the region's plane "
+            f"(notes: {'; '.join(notes) or 'none'})"
         )
-    holes: list[BaseGeometry] = []
-    for i, ring in enumerate(rings[1:], start=1):
-        hole = Polygon(ring)
-        if not hole.is_valid:
-            raise PlanningError(
-                f"boundary[{i}] (hole) is not a simple polygon in the region's plane: "
-                f"{explain_validity(hole)}"
-            )
-        if not outer.intersects(hole):
-            raise PlanningError(
-                f"boundary[{i}] (hole) lies entirely outside the outer loop boundary[0]; holes "
-                f"must overlap the region they are cut from"
-            )
-        holes.append(hole)
-    region = Region2D(outer=outer, holes=tuple(holes))
-    if region.area_shape.area <= 0.0:
-        raise PlanningError("the holes of boundary cover the whole outer loop: nothing to plan")
-    return region
+    return pieces, tuple(notes)
+
+
+def polygon_from_boundary(boundary: Sequence[ArrayLike], frame: PlaneFrame) -> Region2D:
+    """The region the loops bound (see `pieces_from_boundary`) as one Region2D: the union of
+    the pieces' outlines and all their holes."""
+    pieces, _ = pieces_from_boundary(boundary, frame)
+    return Region2D(
+        outer=shapely.union_all([p.outer for p in pieces]),
+        holes=tuple(h for p in pieces for h in p.holes),
+    )
 
 
 #: Points whose neighbour distances are measured for the spacing estimate (at most).

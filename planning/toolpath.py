@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planning.errors import PlanningError
+from planning.metrics import DroppedRegion, PathMetrics
 
 #: Codes of `ToolPath.move`, by index.
 MOVE_KINDS: tuple[str, ...] = ("approach", "pass", "transition", "lift", "retract")
@@ -66,6 +67,12 @@ class ToolPath:
     """Nominal pass spacing 2 * tool_radius * (1 - overlap) (NaN if unknown)."""
     tool_radius_m: float = field(default=float("nan"))
     """Tool pad radius the path was planned for (NaN if unknown)."""
+    metrics: PathMetrics | None = None
+    """Quality figures of the passes (`planning.metrics`); None for a path built by hand."""
+    dropped_pieces: tuple[DroppedRegion, ...] = ()
+    """Pieces of the region left out (too small or too narrow for the pad), with their areas."""
+    notes: tuple[str, ...] = ()
+    """Repairs made to the boundary (an open chain closed, a self-intersection made valid)."""
 
     def __post_init__(self) -> None:
         pos = np.asarray(self.positions, dtype=float)
@@ -175,6 +182,9 @@ class ToolPath:
             "tool_radius_m": None if np.isnan(self.tool_radius_m) else self.tool_radius_m,
             "length_m": self.length_m,
             "duration_s": self.duration_s,
+            "metrics": None if self.metrics is None else self.metrics.to_dict(),
+            "dropped_pieces": [d.to_dict() for d in self.dropped_pieces],
+            "notes": list(self.notes),
         }
 
     @classmethod
@@ -217,4 +227,9 @@ class ToolPath:
             feed_m_s=float(data.get("feed_m_s", 0.05)),
             spacing_m=_num("spacing_m"),
             tool_radius_m=_num("tool_radius_m"),
+            metrics=None if data.get("metrics") is None else PathMetrics.from_dict(data["metrics"]),
+            dropped_pieces=tuple(
+                DroppedRegion.from_dict(d) for d in data.get("dropped_pieces", [])
+            ),
+            notes=tuple(data.get("notes", ())),
         )

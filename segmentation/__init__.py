@@ -26,6 +26,12 @@ from segmentation.result import SegmentationResult
 from segmentation.segmenter import DEFAULT_PRIMITIVES, ContactPointSegmenter
 from segmentation.surface import SurfaceMesh
 from segmentation.surface_boundary import BoundaryLoop, boundary_contours, boundary_loops
+from segmentation.surface_clean import (
+    DEFAULT_MIN_PIECE_AREA_M2,
+    CleanedSurface,
+    DroppedPiece,
+    clean_surface,
+)
 from segmentation.surface_crop import Box3D, PinholeCamera, crop, submesh
 from segmentation.surface_reconstruct import (
     MIN_SURFACE_POINTS,
@@ -34,14 +40,17 @@ from segmentation.surface_reconstruct import (
 )
 
 __all__ = [
+    "DEFAULT_MIN_PIECE_AREA_M2",
     "DEFAULT_PRIMITIVES",
     "FORMATS",
     "MIN_SURFACE_POINTS",
     "PRIMITIVES",
     "BoundaryLoop",
     "Box3D",
+    "CleanedSurface",
     "ContactPointSegmenter",
     "ContactPointsFarWarning",
+    "DroppedPiece",
     "LineModel",
     "LinePrimitive",
     "Model",
@@ -61,6 +70,7 @@ __all__ = [
     "UnknownPrimitiveError",
     "boundary_contours",
     "boundary_loops",
+    "clean_surface",
     "crop",
     "default_trim_distance",
     "downsample",
