@@ -10,10 +10,20 @@ from shapely.ops import nearest_points
 
 from planning.room import Room, Segment
 
-__all__ = ["FILL_MIN_FOOTPRINT_FRACTION", "FILL_ROUNDS", "fill_rows", "footprints", "merge"]
+__all__ = [
+    "FILL_MIN_FOOTPRINT_FRACTION",
+    "FILL_MIN_GAIN_FRACTION",
+    "FILL_ROUNDS",
+    "fill_rows",
+    "footprints",
+    "merge",
+]
 
 #: Uncovered pieces smaller than this fraction of a footprint get no fill pass.
 FILL_MIN_FOOTPRINT_FRACTION = 0.05
+#: A fill pass must sand at least this fraction of new area under its footprint (else it
+#: mostly runs over what a neighbouring pass already covers).
+FILL_MIN_GAIN_FRACTION = 0.1
 #: Rounds of fill passes.
 FILL_ROUNDS = 3
 
@@ -64,8 +74,9 @@ def fill_rows(
             segs = [(a, b) for a, b in segs if b >= a]
             if not segs:
                 continue
-            gain = footprints({y: segs}, radius).intersection(piece).area
-            if gain <= min_area:
+            swept = footprints({y: segs}, radius)
+            gain = swept.intersection(piece).area
+            if gain <= min_area or gain < FILL_MIN_GAIN_FRACTION * swept.area:
                 continue
             match = next((k for k in rows if abs(k - y) <= 1e-9), y)
             rows[match] = merge(rows.get(match, []) + segs)

@@ -138,23 +138,28 @@ def plan_rows(
 
 
 def order_segments(
-    rows: dict[float, list[Segment]], a: NDArray, w: NDArray
+    rows: dict[float, list[Segment]],
+    a: NDArray,
+    w: NDArray,
+    regular: tuple[float, ...] | None = None,
 ) -> tuple[
     list[tuple[NDArray, NDArray]], list[int], list[tuple[tuple[float, float], tuple[float, float]]]
 ]:
-    """Boustrophedon order of the pass segments: (plane (start, end) per segment, pass rank per
+    """Visiting order of the pass segments: (plane (start, end) per segment, pass rank per
     segment, rectangle-frame ((x, y) start, (x, y) end) per segment).
 
-    Rows in order across the raster direction; the first runs along +direction, each next one
-    starts at its end nearer to where the previous one ended (which alternates the direction of
-    full-length passes; short fill passes are entered from their near end instead of causing a
-    long diagonal move).
+    The regular raster lines (`regular`; all rows when None) are visited boustrophedon: in
+    order across the raster direction, the first along +direction, each next one entered at
+    its end nearer to where the previous one ended (full-length passes alternate direction;
+    the segments of a line cut by a hole or keep-out follow each other along the line). Each
+    fill segment is then inserted where it adds the least travel (cheapest insertion, either
+    way round), so a short fill pass next to a keep-out is done on the way past it instead of
+    costing a move across the region. The pass rank numbers the lines in visiting order.
     """
-    segments_uv: list[tuple[NDArray, NDArray]] = []
-    seg_pass: list[int] = []
-    seg_rect: list[tuple[tuple[float, float], tuple[float, float]]] = []
+    reg = sorted(rows) if regular is None else sorted(y for y in regular if y in rows)
+    order: list[tuple[float, float, float]] = []  # (x_start, x_end, y)
     here: float | None = None
-    for rank, y in enumerate(sorted(rows)):
+    for y in reg:
         forward = rows[y]
         backward = [(x1, x0) for x0, x1 in reversed(rows[y])]
         if here is None:
@@ -162,8 +167,34 @@ def order_segments(
         else:
             segs = forward if abs(forward[0][0] - here) <= abs(backward[0][0] - here) else backward
         here = segs[-1][1]
-        for xs, xe in segs:
-            seg_rect.append(((xs, y), (xe, y)))
-            segments_uv.append((xs * a + y * w, xe * a + y * w))
-            seg_pass.append(rank)
+        order.extend((xs, xe, y) for xs, xe in segs)
+    fills = sorted((x0, x1, y) for y in rows if y not in set(reg) for x0, x1 in rows[y])
+    if not order and fills:
+        order.append(fills.pop(0))
+
+    def dist(p: tuple[float, float], q: tuple[float, float]) -> float:
+        return float(np.hypot(p[0] - q[0], p[1] - q[1]))
+
+    for x0, x1, y in fills:
+        best: tuple[float, int, tuple[float, float, float]] | None = None
+        for pos in range(len(order) + 1):
+            prev = (order[pos - 1][1], order[pos - 1][2]) if pos > 0 else None
+            nxt = (order[pos][0], order[pos][2]) if pos < len(order) else None
+            for seg in ((x0, x1, y), (x1, x0, y)):
+                s0, s1 = (seg[0], y), (seg[1], y)
+                cost = (dist(prev, s0) if prev else 0.0) + (dist(s1, nxt) if nxt else 0.0)
+                cost -= dist(prev, nxt) if prev and nxt else 0.0
+                if best is None or cost < best[0] - 1e-12:
+                    best = (cost, pos, seg)
+        assert best is not None
+        order.insert(best[1], best[2])
+    segments_uv: list[tuple[NDArray, NDArray]] = []
+    seg_pass: list[int] = []
+    seg_rect: list[tuple[tuple[float, float], tuple[float, float]]] = []
+    rank: dict[float, int] = {}
+    for xs, xe, y in order:
+        rank.setdefault(y, len(rank))
+        seg_rect.append(((xs, y), (xe, y)))
+        segments_uv.append((xs * a + y * w, xe * a + y * w))
+        seg_pass.append(rank[y])
     return segments_uv, seg_pass, seg_rect

@@ -82,6 +82,9 @@ from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPat
 
 __all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
 
+#: A move between passes stays on the surface only when at most this many spacings long
+#: (a step to the neighbouring line); a longer one would sand a diagonal across the region.
+LINK_MAX_SPACINGS = 1.5
 #: Pieces of region smaller than this fraction of the pad's footprint are dropped (reported).
 MIN_PIECE_FOOTPRINT_FRACTION = 0.05
 
@@ -285,7 +288,7 @@ def _plan_piece(
     a /= np.linalg.norm(a)
     w = np.array([-a[1], a[0]])  # in-plane, so (a, w, normal) is right-handed
     rows = plan_rows(piece, a, w, tool_radius, spacing, keep_out, overrun)
-    segments_uv, seg_pass, seg_rect = order_segments(rows.rows, a, w)
+    segments_uv, seg_pass, seg_rect = order_segments(rows.rows, a, w, rows.regular)
     return _PiecePlan(rows, a, w, direction, segments_uv, seg_pass, seg_rect)
 
 
@@ -352,8 +355,11 @@ def _assemble(
             t = np.linspace(0.0, 1.0, n_link + 1)
             same_piece = piece_of[i] == piece_of[i - 1]
             stay = False
-            if same_piece:
-                (_, prev_end), (next_start, _) = seg_rect[i - 1], seg_rect[i]
+            (_, prev_end), (next_start, _) = seg_rect[i - 1], seg_rect[i]
+            short = (
+                float(np.hypot(*np.subtract(prev_end, next_start))) <= LINK_MAX_SPACINGS * spacing
+            )
+            if same_piece and short:
                 stay = bool(
                     plans[piece_of[i]].rows.link_room.covers(LineString([prev_end, next_start]))
                 )

@@ -123,6 +123,7 @@ def pieces_from_boundary(
         raise PlanningError("boundary must hold at least the outer loop; got an empty list")
     notes = []
     region: BaseGeometry = Polygon()
+    cut: list[BaseGeometry] = []  # area a loop removed from the region so far: hole material
     for i, loop in enumerate(loops):
         uv, note = _loop_2d(loop, i, frame)
         if note:
@@ -135,8 +136,33 @@ def pieces_from_boundary(
                 f"boundary[{i}] is not a simple polygon in the region's plane "
                 f"({explain_validity(ring)}): made valid"
             )
-        region = region.symmetric_difference(_ring_area(uv))
+        area = _ring_area(uv)
+        removed = _polygonal(region.intersection(area))
+        if removed.area > SLIVER_AREA_M2:
+            cut.append(removed)
+        region = region.symmetric_difference(area)
     pieces = split_pieces(_polygonal(region), min_area=SLIVER_AREA_M2)
+    if cut:
+        # Holes keep their role even where they touch the rim (a notch): the footprint may
+        # overrun the outline by the edge policy but never enter a hole.
+        hole_parts = [
+            g
+            for g in getattr(_polygonal(shapely.union_all(cut)), "geoms", [])
+            or [_polygonal(shapely.union_all(cut))]
+            if g.area > SLIVER_AREA_M2
+        ]
+        pieces = [
+            Region2D(
+                outer=p.outer,
+                holes=p.holes
+                + tuple(
+                    h
+                    for h in hole_parts
+                    if h.distance(p.outer) <= 1e-9 and not any(h.equals(q) for q in p.holes)
+                ),
+            )
+            for p in pieces
+        ]
     if not pieces:
         raise PlanningError(
             f"the {len(loops)} boundary loops enclose no area in the region's plane "

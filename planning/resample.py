@@ -40,7 +40,7 @@ def resample_segments(
             final_t.append(np.zeros(1))
             continue
         arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xyz, axis=0), axis=1))])
-        n = max(1, int(np.ceil(arc[-1] / spacing)))
+        n = max(1, int(np.ceil(arc[-1] / spacing - 1e-9)))
         final_t.append(np.interp(np.linspace(0.0, arc[-1], n + 1), arc, t))
     final_uv = [
         p0 + t[:, None] * (p1 - p0) for (p0, p1), t in zip(segments_uv, final_t, strict=True)

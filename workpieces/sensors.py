@@ -33,6 +33,9 @@ class SensorProfile:
     outlier_fraction: float = 0.0
     max_range_m: float = 4.0
     voxel_m: float | None = None
+    suggested_tau_m: float = 0.005
+    """RANSAC inlier threshold suited to the noise (about 3 sigma; docs/perf/pipeline.md):
+    what a protocol or the CLI uses when no tau is given."""
 
     def __post_init__(self) -> None:
         for what in ("width_px", "height_px"):
@@ -78,7 +81,7 @@ SENSORS: dict[str, SensorProfile] = {
     "rgbd": SensorProfile("rgbd", 640, 480, 69.0, 0.0015, 0.0, 3.0, None),
     # A head-mounted display's spatial map (HoloLens class): sparse, one point per 1.75 cm voxel
     # (~1.75 cm spacing on a surface), 1 cm noise.
-    "hmd": SensorProfile("hmd", 320, 240, 70.0, 0.01, 0.0, 5.0, 0.0175),
+    "hmd": SensorProfile("hmd", 320, 240, 70.0, 0.01, 0.0, 5.0, 0.0175, suggested_tau_m=0.025),
 }
 
 

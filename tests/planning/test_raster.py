@@ -47,11 +47,16 @@ def test_spacing_matches_the_formula_and_edge_passes_sit_e_edge_inside(overlap, 
     assert path.direction == pytest.approx([1.0, 0.0, 0.0], abs=1e-9)
     offsets = _pass_offsets(path)
     assert offsets[0] == pytest.approx(-width / 2 + edge, abs=1e-9)
-    gaps = np.diff(offsets)
-    assert gaps[:-1] == pytest.approx(np.full(len(gaps) - 1, spacing), abs=1e-9)
-    assert 0 < gaps[-1] <= spacing + 1e-9
-    # Far edge: the last pass is e_edge inside, or within R·overlap/4 of that place.
-    assert width / 2 - edge - R_TOOL * overlap / 4 - 1e-9 <= offsets[-1] <= width / 2 - edge + 1e-9
+    # The fewest lines whose equal gaps are at most the spacing, first and last e_edge inside.
+    n = int(np.ceil((width - 2 * edge) / spacing)) + 1
+    assert len(offsets) == n
+    np.testing.assert_allclose(np.diff(offsets), (width - 2 * edge) / (n - 1), atol=1e-9)
+    assert offsets[-1] == pytest.approx(width / 2 - edge, abs=1e-9)
+    m = path.metrics
+    assert (m.n_passes, m.ideal_passes, m.n_fill_passes, m.repeated_lines) == (n, n, 0, 0)
+    assert m.gap_min_m == pytest.approx((width - 2 * edge) / (n - 1))
+    assert m.gap_max_m == pytest.approx(m.gap_min_m)
+    assert m.target_area_m2 == pytest.approx(length * width)
     # Along the passes, the tool centre stops e = R(1 - overlap) before the ends.
     contact = path.positions[path.move == MOVE_KINDS.index("pass")]
     e = R_TOOL * (1 - overlap)
@@ -340,28 +345,41 @@ def test_region_too_small_for_one_pass_raises(geom):
         raster_path(pts, boundary=[geom.rectangle_loop(0.6, 0.08)])
 
 
-def test_boundary_that_is_not_closed_raises(geom):
+def test_an_open_boundary_chain_is_closed_and_noted(geom):
     # A U-shaped polyline: three sides of a rectangle, densely sampled, the fourth missing.
+    # It is closed by a straight line, so the region is the whole rectangle.
     t = np.linspace(0, 1, 50)[:, None]
     a, b, c, d = geom.rectangle_loop(0.6, 0.4)
     loop = np.concatenate([a + t * (b - a), b + t * (c - b), c + t * (d - c)])
     pts, _ = geom.grid_samples((-0.3, -0.2), (0.3, 0.2), 0.01)
-    with pytest.raises(PlanningError, match=r"boundary\[0\] \(outer loop\) is not closed"):
-        raster_path(pts, boundary=[loop])
+    path = raster_path(pts, boundary=[loop])
+    closed = raster_path(pts, boundary=[geom.rectangle_loop(0.6, 0.4)])
+    assert any("open chain" in n for n in path.notes) and not closed.notes
+    np.testing.assert_allclose(path.positions, closed.positions, atol=1e-9)
+    assert path.metrics.target_area_m2 == pytest.approx(0.6 * 0.4)
 
 
-def test_boundary_problems_raise_with_the_loop_index(geom):
+def test_boundary_artefacts_give_a_valid_region_not_an_error(geom):
     pts, _ = geom.grid_samples((-0.3, -0.2), (0.3, 0.2), 0.01)
     outer = geom.rectangle_loop(0.6, 0.4)
+    # A self-intersecting (bow-tie) loop: made valid, its two triangular lobes (each 0.06 m²).
     bowtie = outer[[0, 2, 1, 3]]
-    with pytest.raises(PlanningError, match=r"boundary\[0\] \(outer loop\) is not a simple"):
-        raster_path(pts, boundary=[bowtie])
-    far_hole = geom.rectangle_loop(0.1, 0.1, center=(2.0, 2.0))
-    with pytest.raises(PlanningError, match=r"boundary\[1\] \(hole\) lies entirely outside"):
-        raster_path(pts, boundary=[outer, far_hole])
-    with pytest.raises(PlanningError, match=r"boundary\[1\] \(hole\) must have shape \(L, 3\)"):
+    path = raster_path(pts, boundary=[bowtie])
+    assert any("not a simple polygon" in n for n in path.notes)
+    assert path.metrics.target_area_m2 == pytest.approx(2 * 0.5 * 0.6 * 0.2, rel=1e-6)
+    # A "hole" outside the outer loop is a separate piece (even-odd rule); 1 cm² is dropped.
+    far_hole = geom.rectangle_loop(0.01, 0.01, center=(2.0, 2.0))
+    path = raster_path(pts, boundary=[outer, far_hole])
+    assert [d.area_m2 for d in path.dropped_pieces] == pytest.approx([1e-4])
+    assert path.dropped_pieces[0].centroid == pytest.approx((2.0, 2.0, 0.0), abs=1e-9)
+    assert path.metrics.n_pieces == 1 and path.metrics.target_area_m2 == pytest.approx(0.24)
+    # A loop with fewer than 3 distinct points is left out, with a note.
+    path = raster_path(pts, boundary=[outer, outer[:2]])
+    assert any("boundary[1] has 2 distinct points" in n for n in path.notes)
+    # Wrong arrays are the caller's mistake and still raise, naming the loop.
+    with pytest.raises(PlanningError, match=r"boundary\[1\] must have shape \(L, 3\)"):
         raster_path(pts, boundary=[outer, np.zeros((4, 2))])
-    with pytest.raises(PlanningError, match=r"boundary\[0\] \(outer loop\) needs at least 3"):
+    with pytest.raises(PlanningError, match="enclose no area"):
         raster_path(pts, boundary=[outer[:2]])
     with pytest.raises(PlanningError, match="at least the outer loop"):
         raster_path(pts, boundary=[])
@@ -480,7 +498,9 @@ def test_box_outline_without_holes_and_no_overrun_keeps_the_footprint_off_the_pr
             protectors.append(shapely.box(*(c - half), *(c + half)))
     assert len(protectors) == 4
     contact = path.positions[path.in_contact]
-    assert _min_distance_to(protectors, contact[:, :2]) >= R_TOOL * (1 - 1e-6)
+    # The inset outline's arcs around reflex corners are polygons inscribed in the true arcs
+    # (16 segments a quarter circle), so a pass end may come up to R (1 - cos(pi / 64)) closer.
+    assert _min_distance_to(protectors, contact[:, :2]) >= R_TOOL * np.cos(np.pi / 64) - 1e-9
     cov = coverage(
         path,
         s.points,
