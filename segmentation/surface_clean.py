@@ -141,11 +141,14 @@ def _split_pinches(tri: np.ndarray, n_vertices: int) -> tuple[np.ndarray, np.nda
     graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
     _, group = connected_components(graph, directed=False)
     corner_vertex = tri.reshape(-1)
-    # One new vertex per group; groups are numbered in order of first appearance.
+    # One new vertex per group, numbered in the order of the vertex it copies (then of its
+    # first corner), so a mesh without pinches keeps its vertex order.
     uniq, first = np.unique(group, return_index=True)
-    source = np.empty(len(uniq), dtype=np.int64)
-    source[uniq] = corner_vertex[first]
-    return group.reshape(-1, 3).astype(np.int64), source
+    src = corner_vertex[first]
+    order = np.lexsort((first, src))
+    rank = np.empty(len(uniq), dtype=np.int64)
+    rank[uniq[order]] = np.arange(len(uniq))
+    return rank[group].reshape(-1, 3), src[order].astype(np.int64)
 
 
 def _pieces(tri: np.ndarray, n_vertices: int) -> np.ndarray:
