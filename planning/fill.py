@@ -24,6 +24,8 @@ FILL_MIN_FOOTPRINT_FRACTION = 0.05
 #: A fill pass must sand at least this fraction of new area under its footprint (else it
 #: mostly runs over what a neighbouring pass already covers).
 FILL_MIN_GAIN_FRACTION = 0.1
+#: Pieces of a fill pass shorter than this many tool radii are left out.
+FILL_MIN_LENGTH_RADII = 0.25
 #: Rounds of fill passes.
 FILL_ROUNDS = 3
 
@@ -49,6 +51,36 @@ def merge(segs: list[Segment]) -> list[Segment]:
     return out
 
 
+def _best_fill(
+    piece: BaseGeometry, room: Room, radius: float, min_area: float
+) -> tuple[float, list[Segment]] | None:
+    """The fill pass over `piece` that sands most of it: candidate lines through the room
+    nearest to the piece's centroid and to the middles of its lower and upper edges."""
+    x0, y0, x1, y1 = piece.bounds
+    window = room.strict.intersection(box(x0 - radius, -1e9, x1 + radius, 1e9))
+    if window.is_empty:
+        return None
+    c = piece.centroid
+    best: tuple[float, float, list[Segment]] | None = None
+    for target in (c, Point(c.x, y0), Point(c.x, y1)):
+        y = float(nearest_points(window, target)[0].y)
+        segs = [
+            (max(a, x0 - radius), min(b, x1 + radius))
+            for a, b in room.segments(y, x0 - radius, x1 + radius)
+        ]
+        # A piece of a fill pass shorter than a quarter radius adds little but a lift.
+        segs = [(a, b) for a, b in segs if b - a >= FILL_MIN_LENGTH_RADII * radius]
+        if not segs:
+            continue
+        swept = footprints({y: segs}, radius)
+        gain = swept.intersection(piece).area
+        if gain <= min_area or gain < FILL_MIN_GAIN_FRACTION * swept.area:
+            continue
+        if best is None or gain > best[0] + 1e-12:
+            best = (gain, y, segs)
+    return None if best is None else (best[1], best[2])
+
+
 def fill_rows(
     rows: dict[float, list[Segment]],
     target: BaseGeometry,
@@ -62,22 +94,10 @@ def fill_rows(
         pieces = [g for g in getattr(uncovered, "geoms", [uncovered]) if g.area > min_area]
         added = False
         for piece in sorted(pieces, key=lambda g: (g.bounds[1], g.bounds[0])):
-            x0, _, x1, _ = piece.bounds
-            window = room.strict.intersection(box(x0 - radius, -1e9, x1 + radius, 1e9))
-            if window.is_empty:
+            best = _best_fill(piece, room, radius, min_area)
+            if best is None:
                 continue
-            y = float(nearest_points(window, piece.centroid)[0].y)
-            segs = [
-                (max(a, x0 - radius), min(b, x1 + radius))
-                for a, b in room.segments(y, x0 - radius, x1 + radius)
-            ]
-            segs = [(a, b) for a, b in segs if b >= a]
-            if not segs:
-                continue
-            swept = footprints({y: segs}, radius)
-            gain = swept.intersection(piece).area
-            if gain <= min_area or gain < FILL_MIN_GAIN_FRACTION * swept.area:
-                continue
+            y, segs = best
             match = next((k for k in rows if abs(k - y) <= 1e-9), y)
             rows[match] = merge(rows.get(match, []) + segs)
             added = True

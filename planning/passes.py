@@ -17,6 +17,10 @@ from planning.room import Room, Segment, to_rect
 __all__ = ["RowPlan", "even_rows", "order_segments", "plan_rows"]
 
 
+#: The closing radius of the outline smoothing, in edge overruns v.
+SMOOTH_OVERRUNS = 2.0
+
+
 @dataclass(frozen=True, eq=False)
 class RowPlan:
     """The passes of one piece of region, in the rectangle frame (x along the raster axis)."""
@@ -86,6 +90,14 @@ def plan_rows(
     """
     inset = tool_radius - overrun
     outer = to_rect(region.outer, rect_a, rect_w)
+    if overrun > 0.0:
+        # Smooth the outline (crop and reconstruction noise along a straight rim): a closing
+        # by 2 v fills dents narrower than 4 v, which would cut passes short, and an opening
+        # by v removes spikes narrower than 2 v, which would shift every raster line.
+        d = SMOOTH_OVERRUNS * overrun
+        smooth = outer.buffer(d, quad_segs=16).buffer(-d - overrun, quad_segs=16)
+        smooth = smooth.buffer(overrun, quad_segs=16)
+        outer = smooth if smooth.area > 0.5 * outer.area else outer
     holes = tuple(to_rect(h, rect_a, rect_w) for h in region.holes)
     region_r = Region2D(outer=outer, holes=holes)
     keep_out_r = None if keep_out is None else to_rect(keep_out, rect_a, rect_w)

@@ -193,6 +193,13 @@ def raster_path(
         if min_piece_area_m2 is None
         else float(min_piece_area_m2)
     )
+    pieces, filled = _fill_small_holes(pieces, min_area)
+    if filled:
+        notes = (
+            *notes,
+            f"{filled} holes smaller than {min_area * 1e4:.3g} cm² (gaps in the data, which "
+            f"the pad passes over) were treated as surface",
+        )
     keep_out_geom = None
     if keep_out_pts is not None and len(keep_out_pts):
         keep_out_geom = keep_out_shape(frame.to_plane(keep_out_pts)[:, :2], tool_radius)
@@ -253,6 +260,20 @@ def raster_path(
         dropped=tuple(dropped),
         notes=notes,
     )
+
+
+def _fill_small_holes(pieces: list[Region2D], min_area: float) -> tuple[list[Region2D], int]:
+    """The pieces without their holes smaller than `min_area`, and how many were filled.
+
+    A hole a fraction of the pad's footprint in size is a gap in the data (a sensor dropout,
+    a hole of the reconstruction) rather than something to keep the pad out of: keeping the
+    pad's centre a radius away from it would cut every pass that comes near."""
+    out, filled = [], 0
+    for p in pieces:
+        keep = tuple(h for h in p.holes if h.area >= min_area)
+        filled += len(p.holes) - len(keep)
+        out.append(Region2D(outer=p.outer, holes=keep))
+    return out, filled
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,6 +22,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.validation import explain_validity
 
+from planning.checks import check_grid
 from planning.errors import PlanningError
 from planning.frame import PlaneFrame
 
@@ -181,6 +182,10 @@ def polygon_from_boundary(boundary: Sequence[ArrayLike], frame: PlaneFrame) -> R
     )
 
 
+#: Grid pitch of the keep-out dilation, as a fraction of the tool radius.
+KEEP_OUT_CELLS_PER_RADIUS = 32.0
+
+
 #: Points whose neighbour distances are measured for the spacing estimate (at most).
 SPACING_QUERIES = 1000
 
@@ -246,6 +251,7 @@ def polygon_from_points(uv: NDArray[np.float64]) -> Region2D:
     lo = uv.min(axis=0)
     idx = np.round((uv - lo) / cell).astype(np.int64) + pad
     shape = tuple(int(n) for n in idx.max(axis=0) + pad + 1)
+    check_grid(shape, cell, "surface_points")
     occupied = np.zeros(shape, dtype=bool)
     occupied[idx[:, 0], idx[:, 1]] = True
     dilated = ndimage.distance_transform_edt(~occupied) <= r / cell
@@ -299,13 +305,15 @@ def allowed_region(
 def keep_out_shape(uv: NDArray[np.float64], radius_m: float) -> BaseGeometry:
     """Everything within `radius_m` of the (P, 2) keep-out points: the places a footprint of
     that radius centred there would touch one of them. Exact Euclidean dilation on a grid of
-    pitch radius/12 (scipy.ndimage), grown by one extra cell so the grid never under-covers;
-    a union of one shapely disc per point gives the same set but is far slower."""
-    cell = radius_m / 12.0
+    pitch radius/32 (scipy.ndimage), grown by 1.5 extra cells (about 3 % of the radius) so
+    the grid never under-covers; a union of one shapely disc per point gives the same set but
+    is far slower."""
+    cell = radius_m / KEEP_OUT_CELLS_PER_RADIUS
     pad = int(np.ceil(radius_m / cell)) + 3
     lo = uv.min(axis=0)
     idx = np.round((uv - lo) / cell).astype(np.int64) + pad
     shape = tuple(int(n) for n in idx.max(axis=0) + pad + 1)
+    check_grid(shape, cell, "the keep-out points")
     occupied = np.zeros(shape, dtype=bool)
     occupied[idx[:, 0], idx[:, 1]] = True
     grown = ndimage.distance_transform_edt(~occupied) <= radius_m / cell + 1.5

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
+import planning
 import segmentation
 from interfaces.task import CropEdit, TaskConfig, TaskError, TaskModel
 
@@ -144,3 +147,58 @@ def test_something_standing_proud_next_to_the_region_is_kept_out_of_the_pad_foot
 
 def test_noise_alone_makes_no_obstacle(task: TaskModel) -> None:
     assert len(task.obstacles) == 0
+
+
+# --- issue 7: edited surface -> plannable region, in the user's terms -------------------------
+
+
+def _cropped_task(box: segmentation.Box3D, *, keep_inside: bool, tool: str = "orbital125"):
+    t = TaskModel(_table_with_wall(), TaskConfig(iterations_per_update=30, seed=1, tool=tool))
+    t.add_contact_points(CONTACTS)
+    t.crop(CropEdit(box=box, keep_inside=keep_inside))
+    return t
+
+
+def test_two_kept_patches_are_both_planned_and_joined_by_a_lift() -> None:
+    # Remove a 10 cm strip across the middle of the 0.4 x 0.3 m patch: two 15 x 30 cm patches.
+    strip = segmentation.Box3D(center=(0.0, 0.0, 0.1), half_extents=(0.05, 0.2, 0.05))
+    t = _cropped_task(strip, keep_inside=False)
+    path = t.path
+    assert path.metrics is not None and path.metrics.n_pieces == 2
+    contact = path.positions[path.in_contact]
+    assert (contact[:, 0] < -0.05).any() and (contact[:, 0] > 0.05).any()
+    # No pose in contact inside the removed strip: the move between the patches is lifted.
+    assert not (np.abs(contact[:, 0]) < 0.05 - 1e-3).any()
+    assert path.metrics.n_lifts >= 1
+    assert path.to_dict()["metrics"]["n_pieces"] == 2
+
+
+def test_an_area_too_narrow_for_the_pad_is_refused_naming_the_tool_that_fits() -> None:
+    # Keep an 8 cm wide strip: the Ø125 mm pad (centre 5 cm from the rim) needs 10 cm.
+    strip = segmentation.Box3D(center=(0.0, 0.0, 0.1), half_extents=(0.04, 0.2, 0.05))
+    t = _cropped_task(strip, keep_inside=True)
+    with pytest.raises(TaskError) as info:
+        _ = t.path
+    message = str(info.value)
+    width = float(re.search(r"the selected area is ([\d.]+) cm wide", message).group(1))
+    assert 7.0 <= width <= 8.0  # the crop keeps the vertices inside the box: a little less
+    assert "Ø125 mm random-orbit sander needs at least 10.0 cm of room" in message
+    assert "`--tool detail50`" in message
+    assert isinstance(info.value.__cause__, planning.RegionTooSmallError)
+    assert info.value.__cause__.width_m == pytest.approx(width / 100, abs=1e-3)
+    # The detail pad fits: the same area is planned.
+    small = _cropped_task(strip, keep_inside=True, tool="detail50")
+    assert small.path.metrics is not None and small.path.metrics.n_passes >= 2
+
+
+def test_cleaning_reports_what_it_dropped_and_obstacles_come_from_planning(task: TaskModel) -> None:
+    assert task.stage_ready("cleaned") or task.cleaned is not None
+    assert task.cleaned.n_pieces == 1
+    direct = planning.find_obstacles(
+        task.object_points,
+        task.cleaned.mesh,
+        tool_radius=task.config.tool_radius_m,
+        min_height_m=3 * task.config.tau,
+        ignore=task.segmentation.object_inliers,
+    )
+    np.testing.assert_array_equal(task.obstacles, direct)
