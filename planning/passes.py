@@ -90,6 +90,10 @@ def plan_rows(
     """
     inset = tool_radius - overrun
     outer = to_rect(region.outer, rect_a, rect_w)
+    holes = tuple(to_rect(h, rect_a, rect_w) for h in region.holes)
+    # The target (what coverage and fill passes measure) is the region as given; the room
+    # for the tool centre comes from the smoothed outline.
+    target = Region2D(outer=outer, holes=holes).area_shape
     if overrun > 0.0:
         # Smooth the outline (crop and reconstruction noise along a straight rim): a closing
         # by 2 v fills dents narrower than 4 v, which would cut passes short, and an opening
@@ -98,10 +102,8 @@ def plan_rows(
         smooth = outer.buffer(d, quad_segs=16).buffer(-d - overrun, quad_segs=16)
         smooth = smooth.buffer(overrun, quad_segs=16)
         outer = smooth if smooth.area > 0.5 * outer.area else outer
-    holes = tuple(to_rect(h, rect_a, rect_w) for h in region.holes)
     region_r = Region2D(outer=outer, holes=holes)
     keep_out_r = None if keep_out is None else to_rect(keep_out, rect_a, rect_w)
-    target = region_r.area_shape
     allowed = allowed_region(
         region_r, inset_m=inset, hole_clearance_m=tool_radius, keep_out=keep_out_r
     )
@@ -112,7 +114,8 @@ def plan_rows(
         keep_out=keep_out_r,
     )
     room = Room(strict=allowed, soft=soft)
-    x_lo, y_lo, x_hi, y_hi = target.bounds
+    # Raster lines span the smoothed outline (a spike of the rim does not shift them).
+    x_lo, y_lo, x_hi, y_hi = region_r.area_shape.bounds
     width = y_hi - y_lo
     cut = bool(holes) or keep_out_r is not None
     if allowed.is_empty or (allowed.area <= 0.0 and allowed.length <= 0.0):
