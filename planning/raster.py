@@ -57,7 +57,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from shapely.geometry import LineString
+from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from planning.checks import point_rows
@@ -193,12 +193,13 @@ def raster_path(
         if min_piece_area_m2 is None
         else float(min_piece_area_m2)
     )
-    pieces, filled = _fill_small_holes(pieces, min_area)
+    footprint = np.pi * tool_radius**2
+    pieces, filled = _fill_small_holes(pieces, footprint)
     if filled:
         notes = (
             *notes,
-            f"{filled} holes smaller than {min_area * 1e4:.3g} cm² (gaps in the data, which "
-            f"the pad passes over) were treated as surface",
+            f"{filled} holes inside the region smaller than the pad's footprint "
+            f"({footprint * 1e4:.3g} cm²) are passed over (the pad spans them)",
         )
     keep_out_geom = None
     if keep_out_pts is not None and len(keep_out_pts):
@@ -263,14 +264,16 @@ def raster_path(
 
 
 def _fill_small_holes(pieces: list[Region2D], min_area: float) -> tuple[list[Region2D], int]:
-    """The pieces without their holes smaller than `min_area`, and how many were filled.
+    """The pieces without their inner holes smaller than `min_area`, and how many were filled.
 
-    A hole a fraction of the pad's footprint in size is a gap in the data (a sensor dropout,
-    a hole of the reconstruction) rather than something to keep the pad out of: keeping the
-    pad's centre a radius away from it would cut every pass that comes near."""
+    A hole inside the region that is smaller than the pad's footprint is passed over (the pad
+    spans it): most are gaps in the data (a sensor dropout, a hole of a sparse reconstruction),
+    and keeping the pad's centre a radius away from each would cut every pass that comes near.
+    Holes that touch the outline (notches) keep their role."""
     out, filled = [], 0
     for p in pieces:
-        keep = tuple(h for h in p.holes if h.area >= min_area)
+        rim = p.outer.exterior if isinstance(p.outer, Polygon) else p.outer.boundary
+        keep = tuple(h for h in p.holes if h.area >= min_area or h.distance(rim) <= 1e-9)
         filled += len(p.holes) - len(keep)
         out.append(Region2D(outer=p.outer, holes=keep))
     return out, filled
