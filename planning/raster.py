@@ -56,6 +56,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
@@ -193,6 +194,7 @@ def raster_path(
         if min_piece_area_m2 is None
         else float(min_piece_area_m2)
     )
+    _check_size(pieces, spacing, spacing_pose)
     footprint = np.pi * tool_radius**2
     pieces, filled = _fill_small_holes(pieces, footprint)
     if filled:
@@ -261,6 +263,26 @@ def raster_path(
         dropped=tuple(dropped),
         notes=notes,
     )
+
+
+#: Most poses a path may have: a raster of the box top has about 2000.
+MAX_POSES = 2_000_000
+
+
+def _check_size(pieces: list[Region2D], spacing: float, spacing_pose: float) -> None:
+    """Refuse a region whose raster would need more than MAX_POSES poses (the estimate is
+    area / spacing / pose spacing), naming its extent: a cloud in millimetres read as metres
+    gives a million times the area, and every later step would grow with it."""
+    area = sum(float(p.area_shape.area) for p in pieces)
+    poses = area / spacing / spacing_pose
+    if poses > MAX_POSES:
+        x0, y0, x1, y1 = shapely.union_all([p.outer for p in pieces]).bounds
+        raise PlanningError(
+            f"the region spans {x1 - x0:.4g} x {y1 - y0:.4g} m ({area:.4g} m²): at a pass "
+            f"spacing of {spacing:.3g} m its raster would need about {poses:.3g} poses (at most "
+            f"{MAX_POSES:.3g}); is the cloud in metres (a table-top workpiece spans a few "
+            f"metres at most)?"
+        )
 
 
 def _fill_small_holes(pieces: list[Region2D], min_area: float) -> tuple[list[Region2D], int]:

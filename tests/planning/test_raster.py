@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import shapely
 
+import planning
 from planning import MOVE_KINDS, PlanningError, ToolPath, coverage, raster_path
 
 R_TOOL = 0.0625
@@ -584,3 +585,101 @@ def test_sparse_noisy_hmd_scan_of_the_chair_seat_is_still_covered():
         normals=truth.normals,
     )
     assert cov.target_fraction >= 0.97
+
+
+# --- issue 7: raster quality, pieces, size guard ---------------------------------------------
+
+
+def _lines(path):
+    """Per pass segment: (offset across the raster, start, end along it), plane z = const."""
+    d = path.direction[:2]
+    w = np.array([-d[1], d[0]])
+    out = []
+    for k in np.unique(path.pass_index[path.pass_index >= 0]):
+        p = path.positions[path.pass_index == k][:, :2]
+        out.append((float(np.median(p @ w)), float((p @ d).min()), float((p @ d).max())))
+    return out
+
+
+def test_box_top_raster_meets_the_quality_goals_with_keep_out_protectors(geom):
+    # The box top (1.6 x 0.45 m) with its four protectors as keep-out points, as the task
+    # model plans it: 5 evenly spaced lines (closed form), each run once, the links between
+    # passes either short steps on the surface or lifts, contact length near area / spacing.
+    workpieces = pytest.importorskip("workpieces")
+    box = workpieces.get("box")
+    s = box.sample_surface(0.006, seed=0)
+    path = raster_path(s.points[s.region == "top"], keep_out=s.points[s.region == "protectors"])
+    m = path.metrics
+    edge = R_TOOL * (1 - 0.5 * 0.2)
+    n = int(np.ceil((0.45 - 2 * edge) / path.spacing_m)) + 1
+    assert m.ideal_passes == n == 5
+    assert m.gap_max_m - m.gap_min_m <= 0.005 and m.gap_max_m <= path.spacing_m
+    assert m.gap_min_m == pytest.approx((0.45 - 2 * edge) / (n - 1), abs=0.006)
+    assert m.repeated_lines == 0
+    assert abs(m.contact_length_ratio - 1.0) <= 0.15
+    # No pass line is run twice, measured on the poses (independently of the metrics).
+    lines = _lines(path)
+    for i, (y, a0, a1) in enumerate(lines):
+        for y2, b0, b1 in lines[i + 1 :]:
+            assert abs(y - y2) > 1e-6 or a1 <= b0 + 1e-6 or b1 <= a0 + 1e-6
+    # Every move in contact between passes is a step to a neighbouring line, never a diagonal.
+    transition = MOVE_KINDS.index("transition")
+    starts = np.flatnonzero(np.diff((path.move == transition).astype(int)) == 1) + 1
+    for st in starts:
+        end = st
+        while path.move[end] == transition:
+            end += 1
+        step = np.linalg.norm(path.positions[end, :2] - path.positions[st - 1, :2])
+        assert step <= 1.5 * path.spacing_m + 1e-9
+    cov = coverage(
+        path,
+        s.points,
+        s.region == "top",
+        tool_radius=R_TOOL,
+        area_per_point_m2=s.area_per_point_m2,
+        normals=s.normals,
+    )
+    assert cov.target_fraction >= 0.97
+
+
+def test_two_separate_patches_are_planned_each_and_a_sliver_piece_is_dropped(geom):
+    left = geom.rectangle_loop(0.4, 0.3, center=(-0.4, 0.0))
+    right = geom.rectangle_loop(0.4, 0.3, center=(0.4, 0.0))
+    crumb = geom.rectangle_loop(0.02, 0.02, center=(0.0, 0.5))  # 4 cm² < 5 % of 123 cm²
+    pts = np.vstack(
+        [geom.grid_samples((cx - 0.2, -0.15), (cx + 0.2, 0.15), 0.01)[0] for cx in (-0.4, 0.4)]
+    )
+    path = raster_path(pts, boundary=[left, right, crumb])
+    assert path.metrics.n_pieces == 2
+    assert path.metrics.target_area_m2 == pytest.approx(2 * 0.12)
+    (dropped,) = path.dropped_pieces
+    assert dropped.area_m2 == pytest.approx(4e-4) and "smaller than" in dropped.reason
+    assert dropped.centroid == pytest.approx((0.0, 0.5, 0.0), abs=1e-9)
+    contact = path.positions[path.in_contact]
+    assert not (np.abs(contact[:, 0]) < 0.2 - 1e-9).any()  # nothing between the patches
+    lifts = path.positions[path.move == MOVE_KINDS.index("lift")]
+    assert (np.abs(lifts[:, 0]) < 0.2).any()  # the move across the gap is lifted
+    # Each patch alone gives the same passes as part of the pair.
+    alone = raster_path(pts[pts[:, 0] < 0], boundary=[left])
+    assert alone.metrics.n_passes * 2 == path.metrics.n_passes
+    data = path.to_dict()
+    again = type(path).from_dict(data)
+    assert again.metrics == path.metrics and again.dropped_pieces == path.dropped_pieces
+
+
+def test_a_narrow_region_raises_the_structured_error(geom):
+    pts, _ = geom.grid_samples((-0.3, -0.04), (0.3, 0.04), 0.005)
+    with pytest.raises(planning.RegionTooSmallError) as info:
+        raster_path(pts, boundary=[geom.rectangle_loop(0.6, 0.08)])
+    err = info.value
+    assert err.width_m == pytest.approx(0.08, abs=1e-3)  # the largest inscribed circle
+    assert err.needed_width_m == pytest.approx(2 * R_TOOL * (1 - 0.2))
+    assert err.tool_radius_m == R_TOOL and err.area_m2 == pytest.approx(0.048)
+
+
+def test_a_cloud_in_millimetres_is_refused_quickly_naming_its_extent(geom):
+    pts, _ = geom.grid_samples((-300, -200), (300, 200), 10.0)
+    with pytest.raises(PlanningError, match=r"spans 600 x 400 m .*is the cloud in metres"):
+        raster_path(pts, boundary=[geom.rectangle_loop(600, 400)])
+    with pytest.raises(PlanningError, match=r"surface_points span .* cells .*in metres"):
+        raster_path(np.vstack([pts[:, :] / 1000, [[500.0, 500.0, 0.0]]]))
