@@ -118,6 +118,7 @@ def raster_path(
     keep_out: ArrayLike | None = None,
     edge_overrun_m: float | None = None,
     min_piece_area_m2: float | None = None,
+    keep_out_margin_m: float = 0.006,
 ) -> ToolPath:
     """Plan a raster coverage path over a surface region.
 
@@ -140,6 +141,9 @@ def raster_path(
         edge_overrun_m: how far the footprint may reach beyond the outer outline (default
             tool_radius * overlap; 0 keeps it inside, e.g. when the outline borders an excluded
             region that is not given as a hole or keep-out points).
+        keep_out_margin_m: extra clearance of the footprint from keep-out points (default
+            6 mm: sensor noise on the obstacle's points and the tolerance with which a
+            validation attributes a contact to an excluded region).
         min_piece_area_m2: separate pieces of the region smaller than this are left out and
             reported in `ToolPath.dropped_pieces` (default 5 % of the pad's footprint).
 
@@ -168,6 +172,11 @@ def raster_path(
     if not (np.isfinite(overrun) and 0.0 <= overrun <= tool_radius):
         raise PlanningError(
             f"edge_overrun_m must be in [0, tool_radius = {tool_radius}] m; got {edge_overrun_m}"
+        )
+    if not (np.isfinite(keep_out_margin_m) and 0.0 <= keep_out_margin_m <= tool_radius):
+        raise PlanningError(
+            f"keep_out_margin_m must be in [0, tool_radius = {tool_radius}] m; got "
+            f"{keep_out_margin_m}"
         )
     keep_out_pts = None
     if keep_out is not None:
@@ -205,7 +214,9 @@ def raster_path(
         )
     keep_out_geom = None
     if keep_out_pts is not None and len(keep_out_pts):
-        keep_out_geom = keep_out_shape(frame.to_plane(keep_out_pts)[:, :2], tool_radius)
+        keep_out_geom = keep_out_shape(
+            frame.to_plane(keep_out_pts)[:, :2], tool_radius + keep_out_margin_m
+        )
 
     plans: list[_PiecePlan] = []
     dropped: list[DroppedRegion] = []
