@@ -40,7 +40,8 @@ def find_obstacles(
 
     A point counts when it lies within tool_radius + 2 cm of a surface vertex, at least
     `min_height_m` and at most 0.3 m above its closest surface point (measured along that
-    point's normal on the tool side, the side the planner's outward normal points to), and has
+    point's normal on the tool side, the side the planner's outward normal points to, and
+    along that outward normal), and has
     at least three such neighbours within 2 cm. Measuring against the closest surface point,
     not a fitted model, keeps a surface that simply curves on beyond the crop (the chair's
     seat) from counting.
@@ -80,7 +81,11 @@ def find_obstacles(
     closest, normals = surface.project(pts)
     normals = normals * np.sign(normals @ outward)[:, None]
     h = np.einsum("ij,ij->i", pts - closest, normals)
-    cand = pts[(h >= min_height_m) & (h <= OBSTACLE_MAX_HEIGHT_M)]
+    # Above the surface along the region's outward normal too: next to a curved region (a
+    # dome), what lies beyond its rim is below it, though on the tool side of the rim's
+    # tilted normal.
+    up = (pts - closest) @ outward
+    cand = pts[(h >= min_height_m) & (h <= OBSTACLE_MAX_HEIGHT_M) & (up >= min_height_m)]
     if len(cand) < OBSTACLE_NEIGHBOURS:
         return np.empty((0, 3))
     # return_length counts without building the neighbour lists (bounded memory).

@@ -202,3 +202,64 @@ def test_cleaning_reports_what_it_dropped_and_obstacles_come_from_planning(task:
         ignore=task.segmentation.object_inliers,
     )
     np.testing.assert_array_equal(task.obstacles, direct)
+
+
+def _planned(name: str, region: str, seed: int):
+    """The task model's path for a built-in workpiece, as the pipeline runs it (no robot)."""
+    import workpieces
+    from interfaces.pipeline import simulated_crop
+
+    wp = workpieces.get(name)
+    scan = wp.scan("rgbd", seed=seed)
+    t = TaskModel(
+        scan.points, TaskConfig(seed=seed, iterations_per_update=200, tool=wp.default_tool)
+    )
+    t.add_contact_points(wp.sample_contacts(region, 8, seed=seed))
+    edit = simulated_crop(t, wp, region)
+    if edit is not None:
+        t.crop(edit)
+    gt = wp.sample_surface(0.005, seed=99)
+    cov = planning.coverage(
+        t.path,
+        gt.points,
+        gt.mask(region),
+        tool_radius=t.config.tool_radius_m,
+        area_per_point_m2=gt.area_per_point_m2,
+        normals=gt.normals,
+    )
+    return t.path, cov
+
+
+@pytest.mark.slow
+def test_box_top_over_five_seeds_meets_the_raster_goals() -> None:
+    # Issue 7 section 3 on the box top (rgbd scan, sampled contacts, simulated crop): every
+    # seed plans; even lines, none further apart than nominal, none run twice, contact length
+    # within 15 % of area / spacing; coverage (ground truth, geometric) median >= 0.97 and
+    # every seed >= 0.95; the same region gives about the same path (length spread <= 5 %).
+    results = [_planned("box", "top", seed) for seed in range(5)]
+    lengths, covs = [], []
+    for path, cov in results:
+        m = path.metrics
+        assert m is not None and m.ideal_passes == 5
+        assert m.gap_max_m - m.gap_min_m <= 0.005 and m.gap_max_m <= path.spacing_m
+        assert m.repeated_lines == 0
+        assert abs(m.contact_length_ratio - 1.0) <= 0.15
+        lengths.append(path.length_m)
+        covs.append(cov.target_fraction)
+    assert np.median(covs) >= 0.97 and min(covs) >= 0.95
+    assert (max(lengths) - min(lengths)) / np.median(lengths) <= 0.05
+
+
+@pytest.mark.slow
+def test_test_object_regions_are_planned_with_the_detail_pad_over_five_seeds() -> None:
+    # Each of the four target regions (the fifth seed repeats flat_top) is planned with the
+    # test object's default tool, the Ø50 mm pad: no region is refused.
+    regions = ("flat_top", "slope", "sphere_cap", "freeform", "flat_top")
+    covs = {}
+    for seed, region in enumerate(regions):
+        path, cov = _planned("test_object", region, seed)
+        assert path.tool_radius_m == pytest.approx(0.025)
+        assert path.metrics is not None and path.metrics.n_passes >= 2
+        covs[(region, seed)] = cov.target_fraction
+    # flat_top, the region the segmentation and the planner both handle well, is covered.
+    assert min(covs[("flat_top", 0)], covs[("flat_top", 4)]) >= 0.95
