@@ -23,7 +23,7 @@ import workpieces
 
 if TYPE_CHECKING:  # pragma: no cover - imported for annotations only
     from planning import ToolPath
-    from segmentation import SegmentationResult, SurfaceMesh
+    from segmentation import CleanedSurface, SegmentationResult, SurfaceMesh
 
 __all__ = ["CropEdit", "TaskConfig", "TaskError", "TaskModel", "too_small_message"]
 
@@ -309,7 +309,7 @@ class TaskModel:
         return self._cache.values["cropped"]
 
     @property
-    def cleaned(self) -> segmentation.CleanedSurface:
+    def cleaned(self) -> CleanedSurface:
         """The edited surface cleaned for planning (`segmentation.clean_surface`): degenerate
         triangles, fins and pinches resolved, pieces smaller than 5 % of the pad's footprint
         dropped (each listed with its area in `.dropped_pieces`)."""
@@ -332,15 +332,16 @@ class TaskModel:
     @property
     def obstacles(self) -> NDArray[np.float64]:
         """Object points that stand proud of the surface next to the region, (P, 3): keep-out
-        points for the planner (`planning.find_obstacles`, with the segmentation's inliers
-        ignored and `obstacle_height_m`, default 3 tau, as the lowest height that counts)."""
+        points for the planner (`planning.find_obstacles`, with `obstacle_height_m` as the
+        lowest height that counts: default 3 tau, at most 1.5 cm, so a coarse tau for a noisy
+        sensor does not hide the box's 2 cm protectors). The segmentation's inliers are
+        not left out: with a coarse tau the protectors' tops are inliers of the plane."""
         if "obstacles" not in self._cache.values:
             self._cache.values["obstacles"] = planning.find_obstacles(
                 self.object_points,
                 self.cleaned.mesh,
                 tool_radius=self.config.tool_radius_m,
-                min_height_m=self.config.obstacle_height_m or 3.0 * self.config.tau,
-                ignore=self.segmentation.object_inliers,
+                min_height_m=self.config.obstacle_height_m or min(3.0 * self.config.tau, 0.015),
             )
         return self._cache.values["obstacles"]
 

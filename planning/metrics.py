@@ -87,9 +87,28 @@ class PathMetrics:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> PathMetrics:
-        names = cls.__dataclass_fields__
-        values = {k: (float("nan") if data.get(k) is None else data[k]) for k in names}
-        return cls(**values)
+        def num(key: str) -> float:
+            value = data.get(key)
+            return float("nan") if value is None else float(value)
+
+        ints = (
+            "n_pieces",
+            "n_passes",
+            "ideal_passes",
+            "n_fill_passes",
+            "repeated_lines",
+            "n_lifts",
+        )
+        return cls(
+            **{k: int(data[k]) for k in ints},
+            spacing_m=num("spacing_m"),
+            gap_min_m=num("gap_min_m"),
+            gap_max_m=num("gap_max_m"),
+            multiple_coverage_fraction=num("multiple_coverage_fraction"),
+            target_area_m2=num("target_area_m2"),
+            contact_length_m=num("contact_length_m"),
+            ideal_contact_length_m=num("ideal_contact_length_m"),
+        )
 
 
 def line_metrics(

@@ -55,7 +55,9 @@ def find_obstacles(
         ignore: optional (N,) bool mask of points never to count (the surface's own inliers).
     """
     pts_all = point_rows(object_points, "object_points")
-    vertices = point_rows(getattr(surface, "vertices", None), "surface.vertices", shape="(V, 3)")
+    if getattr(surface, "vertices", None) is None:
+        raise PlanningError("surface must have vertices (V, 3) (a segmentation.SurfaceMesh)")
+    vertices = point_rows(surface.vertices, "surface.vertices", shape="(V, 3)")
     if not callable(getattr(surface, "project", None)):
         raise PlanningError("surface must have project(points) -> (points, normals)")
     if not (np.isfinite(tool_radius) and tool_radius > 0):
