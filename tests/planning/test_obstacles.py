@@ -1,0 +1,71 @@
+"""find_obstacles: what stands proud of the edited surface next to it, and what does not."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planning import PlanningError, find_obstacles
+from segmentation import SurfaceMesh
+
+
+def _plane_mesh(half: float = 0.2, n: int = 20) -> SurfaceMesh:
+    xs = np.linspace(-half, half, n + 1)
+    X, Y = np.meshgrid(xs, xs, indexing="ij")
+    V = np.c_[X.ravel(), Y.ravel(), np.zeros(X.size)]
+    T = []
+    for i in range(n):
+        for j in range(n):
+            a, b = i * (n + 1) + j, (i + 1) * (n + 1) + j
+            T += [[a, b, b + 1], [a, b + 1, a + 1]]
+    return SurfaceMesh.from_arrays(V, np.array(T))
+
+
+def test_a_block_standing_2_cm_proud_beside_the_region_is_found_and_noise_is_not():
+    rng = np.random.default_rng(0)
+    mesh = _plane_mesh()
+    surface = np.c_[rng.uniform(-0.2, 0.2, (4000, 2)), rng.normal(0, 0.0015, 4000)]
+    # A 4 x 4 cm block top 2 cm high, just beyond the region's edge at x = 0.2.
+    block = np.c_[rng.uniform(0.21, 0.25, (300, 1)), rng.uniform(-0.02, 0.02, (300, 1))]
+    block = np.c_[block, np.full(300, 0.02)]
+    # A far block (beyond tool radius + 2 cm) does not count.
+    far = block + np.array([0.3, 0.0, 0.0])
+    pts = np.vstack([surface, block, far])
+    found = find_obstacles(pts, mesh, tool_radius=0.0625, min_height_m=0.015)
+    assert len(found) == len(block)
+    np.testing.assert_allclose(np.sort(found[:, 0]), np.sort(block[:, 0]))
+
+
+def test_what_lies_below_the_rim_of_a_curved_region_is_not_an_obstacle():
+    # A dome cap region; the floor around it is lower than the rim, though it lies on the tool
+    # side of the rim's tilted normals.
+    r, h = 0.06, 0.04
+    u, v = np.meshgrid(np.linspace(-0.05, 0.05, 41), np.linspace(-0.05, 0.05, 41))
+    keep = u**2 + v**2 <= 0.05**2
+    z = np.sqrt(r**2 - u[keep] ** 2 - v[keep] ** 2) - (r - h)
+    from scipy.spatial import Delaunay
+
+    xy = np.c_[u[keep], v[keep]]
+    mesh = SurfaceMesh.from_arrays(np.c_[xy, z], Delaunay(xy).simplices)
+    if mesh.triangle_normals[:, 2].mean() < 0:
+        mesh = SurfaceMesh.from_arrays(mesh.vertices, mesh.triangles[:, ::-1])
+    ring = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    floor = np.concatenate(
+        [np.c_[rr * np.cos(ring), rr * np.sin(ring), np.zeros(400)] for rr in (0.06, 0.07, 0.08)]
+    )
+    assert len(find_obstacles(floor, mesh, tool_radius=0.025, min_height_m=0.005)) == 0
+
+
+def test_bad_arguments_name_what_is_accepted():
+    mesh = _plane_mesh()
+    pts = np.zeros((5, 3))
+    with pytest.raises(PlanningError, match="tool_radius must be > 0"):
+        find_obstacles(pts, mesh, tool_radius=0.0, min_height_m=0.01)
+    with pytest.raises(PlanningError, match=r"min_height_m must be in \(0, 0.3\)"):
+        find_obstacles(pts, mesh, tool_radius=0.05, min_height_m=0.5)
+    with pytest.raises(PlanningError, match="surface must have vertices"):
+        find_obstacles(pts, object(), tool_radius=0.05, min_height_m=0.01)
+    with pytest.raises(PlanningError, match=r"ignore must be a bool mask of shape \(5,\)"):
+        find_obstacles(pts, mesh, tool_radius=0.05, min_height_m=0.01, ignore=[True])
+    with pytest.raises(PlanningError, match=r"object_points must have shape \(N, 3\)"):
+        find_obstacles(np.zeros((5, 2)), mesh, tool_radius=0.05, min_height_m=0.01)
