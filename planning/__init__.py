@@ -5,9 +5,11 @@
     cov = planning.coverage(path, sample_points, target_mask, tool_radius=0.0625,
                             area_per_point_m2=a, normals=None)
 
-The policies (spacing, edges, holes, fill passes, moves between passes) are documented in
-`planning.raster`; the coverage measure in `planning.coverage`; the pose layout in
-`planning.toolpath.ToolPath`. Every bad input raises `PlanningError` (a ValueError).
+The policies (region and pieces, spacing, edges, holes, fill passes, moves between passes)
+are documented in `planning.raster`; the path metrics in `planning.metrics`; keep-out
+detection in `planning.obstacles`; the coverage measure in `planning.coverage`; the pose
+layout in `planning.toolpath.ToolPath`. Every bad input raises `PlanningError` (a
+ValueError); a region the pad has no room in raises `RegionTooSmallError` with its figures.
 """
 
 from planning.coverage import Coverage, coverage

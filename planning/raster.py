@@ -6,43 +6,59 @@ bounding rectangle of the region, so passes are long and turns are few.
 
 Policies (all in the 2-D frame of the region's best-fit plane, see `planning.frame`):
 
-- **Spacing.** Consecutive passes are ``s = 2 * tool_radius * (1 - overlap)`` apart, so
-  neighbouring footprints overlap by ``2 * tool_radius * overlap``.
+- **Region.** Boundary loops are combined by the even-odd rule (a point is in the region when
+  it lies inside an odd number of loops), so loops need no roles: several pieces with their
+  holes, a "hole" outside every outer loop, a self-intersecting loop (shapely `make_valid`)
+  and an open chain (closed by a straight line) all give a valid region; each repair is noted
+  in `ToolPath.notes`. Without loops the region is the outline of the points.
+- **Pieces.** Each separate piece is planned on its own (its own minimum-area rectangle) and
+  the pieces are joined by lifts, largest first, then always the nearest. Pieces smaller than
+  `min_piece_area_m2` (default 5 % of the pad's footprint) and pieces too narrow for the pad
+  are left out and listed in `ToolPath.dropped_pieces` with their areas; only when no piece
+  can be planned does `RegionTooSmallError` say how wide the region is (its largest inscribed
+  circle) and how wide it must be.
+- **Spacing.** The raster lines are evenly spaced, at most ``s = 2 * tool_radius * (1 -
+  overlap)`` apart: the fewest lines with equal gaps <= s from ``e_edge`` inside the near edge
+  to ``e_edge`` inside the far edge (below), so neighbouring footprints overlap by at least
+  ``2 * tool_radius * overlap``.
 - **Edge policy.** The footprint may overrun the outer outline by ``v = edge_overrun_m``
   (default ``tool_radius * overlap``; 0 keeps the footprint inside the outline). The tool
   centre stays at least ``e = tool_radius - v`` inside the outline (with the default,
   ``e = tool_radius * (1 - overlap) = s / 2``): along the passes, a pass ends ``e`` before the
-  outline, so its footprint reaches ``v`` beyond it. Across the raster direction the first pass
-  lies ``e_edge = tool_radius - v / 2`` inside the near edge, the next ones every ``s``, and a
-  last pass lies ``e_edge`` inside the far edge (so the last gap is <= s; it is left out when
-  the grid's last pass is already within ``v / 4`` of that place), so edge passes overrun the
-  near and far edges by ``v / 2`` and the far edge is covered. Passes are cut only where the
-  room left with the smaller inset ``max(0, tool_radius - 1.5 v)`` is cut (by a hole, a
-  keep-out point or a real notch), so small wiggles of an outline from sampled points do not
-  split a pass; across such a wiggle the centre may come up to that smaller inset. A region
-  narrower than ``2 e_edge`` gets one pass down its middle; one narrower than ``2 e`` is too
-  small (PlanningError). The overrun is what `coverage` reports as off-target area.
-- **Holes** (boundary loops after the first, or holes of the point outline) are excluded
-  regions: the footprint may not enter them, so the tool centre keeps ``tool_radius`` away
-  from every hole. `keep_out` points (e.g. samples of an excluded region next to the target)
-  are kept out the same way: the centre keeps ``tool_radius`` from each. A pass cut by a hole
-  becomes several segments, visited in the pass's direction; the tool lifts over the hole
-  between them. Without holes or keep-out points, an excluded region that borders the outline
-  is only protected by ``edge_overrun_m=0``.
-- **Fill passes.** Where the outline is not convex (e.g. notches or holes whose edges run
-  parallel to the passes), a strip between a pass and an edge can stay uncovered. Uncovered
-  pieces larger than 5 % of a footprint get an extra pass parallel to the others, as close to
-  the piece as the tool may go, clipped to the piece's extent.
-- **Order (boustrophedon).** Passes are visited in order across the raster direction; the
-  first runs along ``+direction``, each next one is entered from its end nearer to where the
-  previous one ended (so full-length passes alternate direction).
-- **Moves between passes** stay on the surface when the straight connection keeps the
-  footprint out of holes and keep-out points and overruns the outline by at most ``2 v``
-  (usual for sanding), else the tool lifts to `approach_height_m` above the
-  surface and comes down at the next pass.
+  outline, so its footprint reaches ``v`` beyond it. Across the raster direction the first and
+  last lines lie ``e_edge = tool_radius - v / 2`` inside the edges, so edge passes overrun the
+  near and far edges by ``v / 2``. The outline that bounds the tool centre is smoothed first
+  (a closing by 2 v, then an opening by v: crop noise along a straight rim neither cuts
+  passes short nor shifts the lines). Passes are cut only where the room left with the
+  smaller inset ``max(0, tool_radius - 1.5 v)`` is cut (by a hole, a keep-out point or a real
+  notch), so small wiggles do not split a pass. A region narrower than ``2 e_edge`` gets one
+  pass down its middle; one narrower than ``2 e`` is too small. The overrun is what
+  `coverage` reports as off-target area.
+- **Holes** are excluded regions: the footprint may not enter them, so the tool centre keeps
+  ``tool_radius`` away from every hole, also one that touches the rim (a notch). Holes inside
+  the region smaller than the pad's footprint are passed over (the pad spans them; they are
+  mostly gaps in the data), with a note. `keep_out` points (e.g. what stands proud of the
+  surface, see `planning.obstacles`) are kept out by ``tool_radius + keep_out_margin_m``. A
+  pass cut by a hole or keep-out becomes several segments, visited along the line; the tool
+  lifts between them.
+- **Fill passes.** Where the room is notched (e.g. between the box's corner protectors), a
+  strip between a pass and an edge can stay uncovered. Uncovered pieces larger than 5 % of a
+  footprint get an extra pass parallel to the others, on the best of three lines through the
+  room next to the piece, when it sands at least 10 % new area under its footprint.
+- **Order.** The regular lines are visited boustrophedon: in order across the raster
+  direction, the first along ``+direction``, each next one entered at its end nearer to where
+  the previous one ended. Each fill pass is inserted where it adds the least travel.
+- **Moves between passes** stay on the surface only when short (at most 1.5 s, a step to the
+  neighbouring line) and the straight connection keeps the footprint out of holes and
+  keep-out points and overruns the outline by at most ``2 v``; else the tool lifts to
+  `approach_height_m` above the surface and comes down at the next pass. So no move in contact
+  runs diagonally across the region.
 - **Resampling.** Every pass is resampled uniformly along its arc length on the surface
   (spacing <= `point_spacing_m`) and every point is put on the surface (see
   `planning.surface`).
+- **Metrics.** `ToolPath.metrics` (`planning.metrics.PathMetrics`) reports passes against the
+  ideal, the gaps between neighbouring lines, lines run twice, the share sanded more than
+  once and contact length against area / spacing.
 
 The steps live next to this module: the tie-break direction in `planning.direction`, the
 passes in `planning.passes` (room in `planning.room`, fill passes in `planning.fill`), the
