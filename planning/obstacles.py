@@ -42,7 +42,8 @@ def find_obstacles(
     `min_height_m` and at most 0.3 m above its closest surface point (measured along that
     point's normal on the tool side, the side the planner's outward normal points to, and
     along that outward normal), and has
-    at least three such neighbours within 2 cm. Measuring against the closest surface point,
+    at least three such neighbours within 2 cm (or 2.5 median point spacings of the cloud,
+    if larger). Measuring against the closest surface point,
     not a fitted model, keeps a surface that simply curves on beyond the crop (the chair's
     seat) from counting.
 
@@ -90,6 +91,12 @@ def find_obstacles(
     cand = pts[(h >= min_height_m) & (h <= OBSTACLE_MAX_HEIGHT_M) & (up >= min_height_m)]
     if len(cand) < OBSTACLE_NEIGHBOURS:
         return np.empty((0, 3))
+    # The cluster radius grows with the cloud's spacing (a sparse HMD map has ~1.75 cm
+    # between points): at least 2 cm, at least 2.5 median point spacings.
+    tree = cKDTree(pts_all)
+    sample = pts_all[:: max(1, len(pts_all) // 1000)]
+    d, _ = tree.query(sample, k=2)
+    radius = max(OBSTACLE_RADIUS_M, 2.5 * float(np.median(d[:, 1])))
     # return_length counts without building the neighbour lists (bounded memory).
-    counts = cKDTree(cand).query_ball_point(cand, OBSTACLE_RADIUS_M, return_length=True)
+    counts = cKDTree(cand).query_ball_point(cand, radius, return_length=True)
     return cand[np.asarray(counts) >= OBSTACLE_NEIGHBOURS]
