@@ -293,7 +293,7 @@ def raster_path(
 
 
 #: Most poses a path may have: a raster of the box top has about 2000.
-MAX_POSES = 2_000_000
+MAX_POSES = 500_000
 
 
 def _check_size(pieces: list[Region2D], spacing: float, spacing_pose: float) -> None:

@@ -23,6 +23,8 @@ from planning.frame import PlaneFrame
 
 #: Neighbours of the local plane fit.
 LOCAL_FIT_NEIGHBOURS = 16
+#: Query points per chunk of the local fit (bounds its arrays to about 20 MB).
+FIT_CHUNK = 50_000
 
 
 def _first_bad_row(mask: NDArray[np.bool_]) -> int:
@@ -111,6 +113,10 @@ class SurfaceProjector:
         unit normals in plane coordinates (always with a positive normal component).
         """
         uv = np.atleast_2d(np.asarray(uv, dtype=float))
+        if len(uv) > FIT_CHUNK:
+            # In chunks: the (Q, k, 3) design arrays grow with Q, memory stays bounded.
+            parts = [self.local_fit(uv[i : i + FIT_CHUNK]) for i in range(0, len(uv), FIT_CHUNK)]
+            return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
         _, idx = self._tree.query(uv, k=self._k)
         idx = np.asarray(idx).reshape(len(uv), self._k)
         d = self._uv[idx] - uv[:, None, :]  # (Q, k, 2)

@@ -683,3 +683,20 @@ def test_a_cloud_in_millimetres_is_refused_quickly_naming_its_extent(geom):
         raster_path(pts, boundary=[geom.rectangle_loop(600, 400)])
     with pytest.raises(PlanningError, match=r"surface_points span .* cells .*in metres"):
         raster_path(np.vstack([pts[:, :] / 1000, [[500.0, 500.0, 0.0]]]))
+
+
+def test_the_local_fit_in_chunks_equals_the_fit_in_one_go(monkeypatch):
+    from planning import surface
+    from planning.frame import fit_plane_frame
+
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(-1, 1, (3000, 2))
+    pts = np.c_[xy, 0.1 * xy[:, 0] ** 2]
+    projector = surface.SurfaceProjector(fit_plane_frame(pts), pts)
+    q = rng.uniform(-0.5, 0.5, (2507, 2))
+    monkeypatch.setattr(surface, "FIT_CHUNK", 1000)
+    h_chunked, n_chunked = projector.local_fit(q)
+    monkeypatch.setattr(surface, "FIT_CHUNK", 10**9)
+    h_whole, n_whole = projector.local_fit(q)
+    np.testing.assert_array_equal(h_chunked, h_whole)
+    np.testing.assert_array_equal(n_chunked, n_whole)
