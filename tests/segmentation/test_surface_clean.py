@@ -101,5 +101,8 @@ def test_bad_input_and_nothing_left_raise():
         clean_surface(np.zeros((3, 3)))  # type: ignore[arg-type]
     with pytest.raises(SegmentationError, match="min_piece_area_m2 must be a finite number"):
         clean_surface(join(grid(1, 0.1)), min_piece_area_m2=-1.0)
-    with pytest.raises(SegmentationError, match=r"largest piece has 100 cm², below the smallest piece kept \(200 cm²\)"):
+    with pytest.raises(
+        SegmentationError,
+        match=r"largest piece has 100 cm², below the smallest piece kept \(200 cm²\)",
+    ):
         clean_surface(join(grid(1, 0.1)), min_piece_area_m2=0.02)
