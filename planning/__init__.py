@@ -5,27 +5,36 @@
     cov = planning.coverage(path, sample_points, target_mask, tool_radius=0.0625,
                             area_per_point_m2=a, normals=None)
 
-The policies (spacing, edges, holes, fill passes, moves between passes) are documented in
-`planning.raster`; the coverage measure in `planning.coverage`; the pose layout in
-`planning.toolpath.ToolPath`. Every bad input raises `PlanningError` (a ValueError).
+The policies (region and pieces, spacing, edges, holes, fill passes, moves between passes)
+are documented in `planning.raster`; the path metrics in `planning.metrics`; keep-out
+detection in `planning.obstacles`; the coverage measure in `planning.coverage`; the pose
+layout in `planning.toolpath.ToolPath`. Every bad input raises `PlanningError` (a
+ValueError); a region the pad has no room in raises `RegionTooSmallError` with its figures.
 """
 
 from planning.coverage import Coverage, coverage
-from planning.errors import PlanningError
+from planning.errors import PlanningError, RegionTooSmallError
 from planning.frame import PlaneFrame, fit_plane_frame
-from planning.raster import raster_path
+from planning.metrics import DroppedRegion, PathMetrics
+from planning.obstacles import find_obstacles
+from planning.raster import MIN_PIECE_FOOTPRINT_FRACTION, raster_path
 from planning.rectangle import Rectangle, canonical_sign, min_area_rectangle
 from planning.toolpath import MOVE_KINDS, ToolPath
 
 __all__ = [
+    "MIN_PIECE_FOOTPRINT_FRACTION",
     "MOVE_KINDS",
     "Coverage",
+    "DroppedRegion",
+    "PathMetrics",
     "PlaneFrame",
     "PlanningError",
     "Rectangle",
+    "RegionTooSmallError",
     "ToolPath",
     "canonical_sign",
     "coverage",
+    "find_obstacles",
     "fit_plane_frame",
     "min_area_rectangle",
     "raster_path",

@@ -6,43 +6,59 @@ bounding rectangle of the region, so passes are long and turns are few.
 
 Policies (all in the 2-D frame of the region's best-fit plane, see `planning.frame`):
 
-- **Spacing.** Consecutive passes are ``s = 2 * tool_radius * (1 - overlap)`` apart, so
-  neighbouring footprints overlap by ``2 * tool_radius * overlap``.
+- **Region.** Boundary loops are combined by the even-odd rule (a point is in the region when
+  it lies inside an odd number of loops), so loops need no roles: several pieces with their
+  holes, a "hole" outside every outer loop, a self-intersecting loop (shapely `make_valid`)
+  and an open chain (closed by a straight line) all give a valid region; each repair is noted
+  in `ToolPath.notes`. Without loops the region is the outline of the points.
+- **Pieces.** Each separate piece is planned on its own (its own minimum-area rectangle) and
+  the pieces are joined by lifts, largest first, then always the nearest. Pieces smaller than
+  `min_piece_area_m2` (default 5 % of the pad's footprint) and pieces too narrow for the pad
+  are left out and listed in `ToolPath.dropped_pieces` with their areas; only when no piece
+  can be planned does `RegionTooSmallError` say how wide the region is (its largest inscribed
+  circle) and how wide it must be.
+- **Spacing.** The raster lines are evenly spaced, at most ``s = 2 * tool_radius * (1 -
+  overlap)`` apart: the fewest lines with equal gaps <= s from ``e_edge`` inside the near edge
+  to ``e_edge`` inside the far edge (below), so neighbouring footprints overlap by at least
+  ``2 * tool_radius * overlap``.
 - **Edge policy.** The footprint may overrun the outer outline by ``v = edge_overrun_m``
   (default ``tool_radius * overlap``; 0 keeps the footprint inside the outline). The tool
   centre stays at least ``e = tool_radius - v`` inside the outline (with the default,
   ``e = tool_radius * (1 - overlap) = s / 2``): along the passes, a pass ends ``e`` before the
-  outline, so its footprint reaches ``v`` beyond it. Across the raster direction the first pass
-  lies ``e_edge = tool_radius - v / 2`` inside the near edge, the next ones every ``s``, and a
-  last pass lies ``e_edge`` inside the far edge (so the last gap is <= s; it is left out when
-  the grid's last pass is already within ``v / 4`` of that place), so edge passes overrun the
-  near and far edges by ``v / 2`` and the far edge is covered. Passes are cut only where the
-  room left with the smaller inset ``max(0, tool_radius - 1.5 v)`` is cut (by a hole, a
-  keep-out point or a real notch), so small wiggles of an outline from sampled points do not
-  split a pass; across such a wiggle the centre may come up to that smaller inset. A region
-  narrower than ``2 e_edge`` gets one pass down its middle; one narrower than ``2 e`` is too
-  small (PlanningError). The overrun is what `coverage` reports as off-target area.
-- **Holes** (boundary loops after the first, or holes of the point outline) are excluded
-  regions: the footprint may not enter them, so the tool centre keeps ``tool_radius`` away
-  from every hole. `keep_out` points (e.g. samples of an excluded region next to the target)
-  are kept out the same way: the centre keeps ``tool_radius`` from each. A pass cut by a hole
-  becomes several segments, visited in the pass's direction; the tool lifts over the hole
-  between them. Without holes or keep-out points, an excluded region that borders the outline
-  is only protected by ``edge_overrun_m=0``.
-- **Fill passes.** Where the outline is not convex (e.g. notches or holes whose edges run
-  parallel to the passes), a strip between a pass and an edge can stay uncovered. Uncovered
-  pieces larger than 5 % of a footprint get an extra pass parallel to the others, as close to
-  the piece as the tool may go, clipped to the piece's extent.
-- **Order (boustrophedon).** Passes are visited in order across the raster direction; the
-  first runs along ``+direction``, each next one is entered from its end nearer to where the
-  previous one ended (so full-length passes alternate direction).
-- **Moves between passes** stay on the surface when the straight connection keeps the
-  footprint out of holes and keep-out points and overruns the outline by at most ``2 v``
-  (usual for sanding), else the tool lifts to `approach_height_m` above the
-  surface and comes down at the next pass.
+  outline, so its footprint reaches ``v`` beyond it. Across the raster direction the first and
+  last lines lie ``e_edge = tool_radius - v / 2`` inside the edges, so edge passes overrun the
+  near and far edges by ``v / 2``. The outline that bounds the tool centre is smoothed first
+  (a closing by 2 v, then an opening by v: crop noise along a straight rim neither cuts
+  passes short nor shifts the lines). Passes are cut only where the room left with the
+  smaller inset ``max(0, tool_radius - 1.5 v)`` is cut (by a hole, a keep-out point or a real
+  notch), so small wiggles do not split a pass. A region narrower than ``2 e_edge`` gets one
+  pass down its middle; one narrower than ``2 e`` is too small. The overrun is what
+  `coverage` reports as off-target area.
+- **Holes** are excluded regions: the footprint may not enter them, so the tool centre keeps
+  ``tool_radius`` away from every hole, also one that touches the rim (a notch). Holes inside
+  the region smaller than the pad's footprint are passed over (the pad spans them; they are
+  mostly gaps in the data), with a note. `keep_out` points (e.g. what stands proud of the
+  surface, see `planning.obstacles`) are kept out by ``tool_radius + keep_out_margin_m``. A
+  pass cut by a hole or keep-out becomes several segments, visited along the line; the tool
+  lifts between them.
+- **Fill passes.** Where the room is notched (e.g. between the box's corner protectors), a
+  strip between a pass and an edge can stay uncovered. Uncovered pieces larger than 5 % of a
+  footprint get an extra pass parallel to the others, on the best of three lines through the
+  room next to the piece, when it sands at least 10 % new area under its footprint.
+- **Order.** The regular lines are visited boustrophedon: in order across the raster
+  direction, the first along ``+direction``, each next one entered at its end nearer to where
+  the previous one ended. Each fill pass is inserted where it adds the least travel.
+- **Moves between passes** stay on the surface only when short (at most 1.5 s, a step to the
+  neighbouring line) and the straight connection keeps the footprint out of holes and
+  keep-out points and overruns the outline by at most ``2 v``; else the tool lifts to
+  `approach_height_m` above the surface and comes down at the next pass. So no move in contact
+  runs diagonally across the region.
 - **Resampling.** Every pass is resampled uniformly along its arc length on the surface
   (spacing <= `point_spacing_m`) and every point is put on the surface (see
   `planning.surface`).
+- **Metrics.** `ToolPath.metrics` (`planning.metrics.PathMetrics`) reports passes against the
+  ideal, the gaps between neighbouring lines, lines run twice, the share sanded more than
+  once and contact length against area / spacing.
 
 The steps live next to this module: the tie-break direction in `planning.direction`, the
 passes in `planning.passes` (room in `planning.room`, fill passes in `planning.fill`), the
@@ -52,26 +68,42 @@ resampling in `planning.resample` and the pose tangents in `planning.tangents`.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
-from shapely.geometry import LineString
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from planning.checks import point_rows
 from planning.direction import prefer_direction
-from planning.errors import PlanningError
-from planning.fill import FILL_MIN_FOOTPRINT_FRACTION, FILL_ROUNDS
-from planning.frame import fit_plane_frame
-from planning.passes import order_segments, plan_rows
+from planning.errors import PlanningError, RegionTooSmallError
+from planning.frame import PlaneFrame, fit_plane_frame
+from planning.metrics import DroppedRegion, PathMetrics, line_metrics
+from planning.passes import RowPlan, order_segments, plan_rows
 from planning.rectangle import Rectangle, canonical_sign, min_area_rectangle
-from planning.region import keep_out_shape, polygon_from_boundary, polygon_from_points
-from planning.resample import DENSE_FRACTION, resample_segments
+from planning.region import (
+    SLIVER_AREA_M2,
+    Region2D,
+    keep_out_shape,
+    pieces_from_boundary,
+    polygon_from_points,
+    split_pieces,
+)
+from planning.resample import resample_segments
 from planning.surface import SurfaceProjector, check_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
 
-__all__ = ["DENSE_FRACTION", "FILL_MIN_FOOTPRINT_FRACTION", "FILL_ROUNDS", "raster_path"]
+__all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
+
+#: A move between passes stays on the surface only when at most this many spacings long
+#: (a step to the neighbouring line); a longer one would sand a diagonal across the region.
+LINK_MAX_SPACINGS = 1.5
+#: Pieces of region smaller than this fraction of the pad's footprint are dropped (reported).
+MIN_PIECE_FOOTPRINT_FRACTION = 0.05
 
 
 def _positive(name: str, value: float) -> float:
@@ -101,6 +133,8 @@ def raster_path(
     surface_normals: ArrayLike | None = None,
     keep_out: ArrayLike | None = None,
     edge_overrun_m: float | None = None,
+    min_piece_area_m2: float | None = None,
+    keep_out_margin_m: float = 0.006,
 ) -> ToolPath:
     """Plan a raster coverage path over a surface region.
 
@@ -123,6 +157,11 @@ def raster_path(
         edge_overrun_m: how far the footprint may reach beyond the outer outline (default
             tool_radius * overlap; 0 keeps it inside, e.g. when the outline borders an excluded
             region that is not given as a hole or keep-out points).
+        keep_out_margin_m: extra clearance of the footprint from keep-out points (default
+            6 mm: sensor noise on the obstacle's points and the tolerance with which a
+            validation attributes a contact to an excluded region).
+        min_piece_area_m2: separate pieces of the region smaller than this are left out and
+            reported in `ToolPath.dropped_pieces` (default 5 % of the pad's footprint).
 
     Returns:
         The `ToolPath`; the policies are in this module's docstring.
@@ -150,6 +189,11 @@ def raster_path(
         raise PlanningError(
             f"edge_overrun_m must be in [0, tool_radius = {tool_radius}] m; got {edge_overrun_m}"
         )
+    if not (np.isfinite(keep_out_margin_m) and 0.0 <= keep_out_margin_m <= tool_radius):
+        raise PlanningError(
+            f"keep_out_margin_m must be in [0, tool_radius = {tool_radius}] m; got "
+            f"{keep_out_margin_m}"
+        )
     keep_out_pts = None
     if keep_out is not None:
         keep_out_pts = point_rows(keep_out, "keep_out", shape="(P, 3)")
@@ -163,8 +207,150 @@ def raster_path(
             "region too small for one pass: surface_points are collinear (no extent across "
             "a line), so the region has no area"
         )
-    region = polygon_from_points(uv) if boundary is None else polygon_from_boundary(boundary, frame)
-    outline = region.area_shape
+    notes: tuple[str, ...] = ()
+    if boundary is None:
+        region = polygon_from_points(uv)
+        pieces = split_pieces(region.area_shape, min_area=SLIVER_AREA_M2)
+    else:
+        pieces, notes = pieces_from_boundary(boundary, frame)
+    spacing = 2.0 * tool_radius * (1.0 - overlap)
+    min_area = (
+        MIN_PIECE_FOOTPRINT_FRACTION * np.pi * tool_radius**2
+        if min_piece_area_m2 is None
+        else float(min_piece_area_m2)
+    )
+    _check_size(pieces, spacing, spacing_pose)
+    footprint = np.pi * tool_radius**2
+    pieces, filled = _fill_small_holes(pieces, footprint)
+    if filled:
+        notes = (
+            *notes,
+            f"{filled} holes inside the region smaller than the pad's footprint "
+            f"({footprint * 1e4:.3g} cm²) are passed over (the pad spans them)",
+        )
+    keep_out_geom = None
+    if keep_out_pts is not None and len(keep_out_pts):
+        keep_out_geom = keep_out_shape(
+            frame.to_plane(keep_out_pts)[:, :2], tool_radius + keep_out_margin_m
+        )
+
+    plans: list[_PiecePlan] = []
+    dropped: list[DroppedRegion] = []
+    too_small: list[RegionTooSmallError] = []
+    for piece in pieces:
+        shape = piece.area_shape
+        c = shape.centroid
+        centroid = frame.to_world(np.array([[c.x, c.y, 0.0]]))[0]
+        where = (float(centroid[0]), float(centroid[1]), float(centroid[2]))
+        if shape.area < min_area:
+            dropped.append(
+                DroppedRegion(
+                    float(shape.area),
+                    where,
+                    f"smaller than {min_area * 1e4:.3g} cm² "
+                    f"({MIN_PIECE_FOOTPRINT_FRACTION:g} of the pad's footprint)",
+                )
+            )
+            continue
+        try:
+            plans.append(_plan_piece(piece, frame, tool_radius, spacing, keep_out_geom, overrun))
+        except RegionTooSmallError as err:
+            too_small.append(err)
+            dropped.append(
+                DroppedRegion(
+                    float(shape.area),
+                    where,
+                    f"too narrow for the pad: {err.width_m * 100:.3g} cm wide, the tool "
+                    f"centre needs {err.needed_width_m * 100:.3g} cm",
+                )
+            )
+    if not plans:
+        if too_small:
+            raise max(too_small, key=lambda e: e.area_m2)
+        largest = max(d.area_m2 for d in dropped)
+        raise RegionTooSmallError(
+            f"region too small for one pass: its largest piece has {largest * 1e4:.3g} cm², "
+            f"below the smallest piece planned ({min_area * 1e4:.3g} cm²)",
+            width_m=float("nan"),
+            needed_width_m=2.0 * (tool_radius - overrun),
+            tool_radius_m=tool_radius,
+            area_m2=largest,
+        )
+    plans = _order_pieces(plans)
+    return _assemble(
+        plans,
+        frame=frame,
+        pts=pts,
+        model=model,
+        spacing_pose=spacing_pose,
+        approach_height_m=approach_height_m,
+        feed_m_s=feed_m_s,
+        spacing=spacing,
+        tool_radius=tool_radius,
+        dropped=tuple(dropped),
+        notes=notes,
+    )
+
+
+#: Most poses a path may have: a raster of the box top has about 2000.
+MAX_POSES = 500_000
+
+
+def _check_size(pieces: list[Region2D], spacing: float, spacing_pose: float) -> None:
+    """Refuse a region whose raster would need more than MAX_POSES poses (the estimate is
+    area / spacing / pose spacing), naming its extent: a cloud in millimetres read as metres
+    gives a million times the area, and every later step would grow with it."""
+    area = sum(float(p.area_shape.area) for p in pieces)
+    poses = area / spacing / spacing_pose
+    if poses > MAX_POSES:
+        x0, y0, x1, y1 = shapely.union_all([p.outer for p in pieces]).bounds
+        raise PlanningError(
+            f"the region spans {x1 - x0:.4g} x {y1 - y0:.4g} m ({area:.4g} m²): at a pass "
+            f"spacing of {spacing:.3g} m its raster would need about {poses:.3g} poses (at most "
+            f"{MAX_POSES:.3g}); is the cloud in metres (a table-top workpiece spans a few "
+            f"metres at most)?"
+        )
+
+
+def _fill_small_holes(pieces: list[Region2D], min_area: float) -> tuple[list[Region2D], int]:
+    """The pieces without their inner holes smaller than `min_area`, and how many were filled.
+
+    A hole inside the region that is smaller than the pad's footprint is passed over (the pad
+    spans it): most are gaps in the data (a sensor dropout, a hole of a sparse reconstruction),
+    and keeping the pad's centre a radius away from each would cut every pass that comes near.
+    Holes that touch the outline (notches) keep their role."""
+    out, filled = [], 0
+    for p in pieces:
+        rim = p.outer.exterior if isinstance(p.outer, Polygon) else p.outer.boundary
+        keep = tuple(h for h in p.holes if h.area >= min_area or h.distance(rim) <= 1e-9)
+        filled += len(p.holes) - len(keep)
+        out.append(Region2D(outer=p.outer, holes=keep))
+    return out, filled
+
+
+@dataclass(frozen=True, eq=False)
+class _PiecePlan:
+    """The passes of one piece in visiting order, plane frame and rectangle frame."""
+
+    rows: RowPlan
+    a: NDArray
+    w: NDArray
+    direction: NDArray
+    segments_uv: list[tuple[NDArray, NDArray]]
+    seg_pass: list[int]
+    seg_rect: list[tuple[tuple[float, float], tuple[float, float]]]
+
+
+def _plan_piece(
+    piece: Region2D,
+    frame: PlaneFrame,
+    tool_radius: float,
+    spacing: float,
+    keep_out: BaseGeometry | None,
+    overrun: float,
+) -> _PiecePlan:
+    """Raster of one piece along the long side of its minimum-area rectangle."""
+    outline = piece.area_shape
     hull_pts = np.concatenate(
         [np.asarray(g.exterior.coords) for g in getattr(outline, "geoms", [outline])]
     )
@@ -174,16 +360,48 @@ def raster_path(
     a = np.array([direction @ frame.u, direction @ frame.v])
     a /= np.linalg.norm(a)
     w = np.array([-a[1], a[0]])  # in-plane, so (a, w, normal) is right-handed
+    rows = plan_rows(piece, a, w, tool_radius, spacing, keep_out, overrun)
+    segments_uv, seg_pass, seg_rect = order_segments(rows.rows, a, w, rows.regular)
+    return _PiecePlan(rows, a, w, direction, segments_uv, seg_pass, seg_rect)
 
-    spacing = 2.0 * tool_radius * (1.0 - overlap)
-    keep_out_geom = None
-    if keep_out_pts is not None and len(keep_out_pts):
-        keep_out_geom = keep_out_shape(frame.to_plane(keep_out_pts)[:, :2], tool_radius)
-    rows, link_room = plan_rows(region, a, w, tool_radius, spacing, keep_out_geom, overrun)
 
-    segments_uv, seg_pass, seg_rect = order_segments(rows, a, w)
+def _order_pieces(plans: list[_PiecePlan]) -> list[_PiecePlan]:
+    """Largest piece first (it sets the path's direction), then always the piece whose first
+    pass starts nearest to where the previous piece ended."""
+    remaining = list(plans)
+    out = [remaining.pop(0)]
+    while remaining:
+        here = out[-1].segments_uv[-1][1]
+        k = min(
+            range(len(remaining)),
+            key=lambda i: float(np.linalg.norm(remaining[i].segments_uv[0][0] - here)),
+        )
+        out.append(remaining.pop(k))
+    return out
+
+
+def _assemble(
+    plans: list[_PiecePlan],
+    *,
+    frame: PlaneFrame,
+    pts: NDArray,
+    model: Any,
+    spacing_pose: float,
+    approach_height_m: float,
+    feed_m_s: float,
+    spacing: float,
+    tool_radius: float,
+    dropped: tuple[DroppedRegion, ...],
+    notes: tuple[str, ...],
+) -> ToolPath:
+    """Poses of the ordered pieces: approach, passes and links, lifts between pieces, retract."""
     projector = SurfaceProjector(frame, pts, model)
+    segments_uv = [s for p in plans for s in p.segments_uv]
     sampled = resample_segments(projector, segments_uv, spacing_pose)
+    piece_of = [k for k, p in enumerate(plans) for _ in p.segments_uv]
+    offsets = np.cumsum([0] + [max(p.seg_pass) + 1 for p in plans])
+    seg_pass = [int(offsets[k]) + r for k, p in enumerate(plans) for r in p.seg_pass]
+    seg_rect = [s for p in plans for s in p.seg_rect]
 
     pos: list[NDArray] = []
     nor: list[NDArray] = []
@@ -200,20 +418,30 @@ def raster_path(
         contact.append(np.full(len(p), c))
         move.append(np.full(len(p), m))
 
+    n_lifts = 0
     first_p, first_n = sampled[0][1][:1], sampled[0][2][:1]
     add(first_p + approach_height_m * first_n, first_n, -1, False, APPROACH)
     for i, (_, xyz, normals) in enumerate(sampled):
         if i > 0:
-            (_, prev_end), (next_start, _) = seg_rect[i - 1], seg_rect[i]
-            link = LineString([prev_end, next_start])
             u0, u1 = segments_uv[i - 1][1], segments_uv[i][0]
             n_link = int(np.ceil(np.linalg.norm(u1 - u0) / spacing_pose))
             t = np.linspace(0.0, 1.0, n_link + 1)
-            if link_room.covers(link):
+            same_piece = piece_of[i] == piece_of[i - 1]
+            stay = False
+            (_, prev_end), (next_start, _) = seg_rect[i - 1], seg_rect[i]
+            short = (
+                float(np.hypot(*np.subtract(prev_end, next_start))) <= LINK_MAX_SPACINGS * spacing
+            )
+            if same_piece and short:
+                stay = bool(
+                    plans[piece_of[i]].rows.link_room.covers(LineString([prev_end, next_start]))
+                )
+            if stay:
                 if n_link > 1:
                     p, n = projector.lift(u0 + t[1:-1, None] * (u1 - u0))
                     add(p, n, -1, True, TRANSITION)
             else:
+                n_lifts += 1
                 p, n = projector.lift(u0 + t[:, None] * (u1 - u0))
                 add(p + approach_height_m * n, n, -1, False, LIFT)
         add(xyz, normals, seg_pass[i], True, PASS)
@@ -223,7 +451,11 @@ def raster_path(
     positions = np.concatenate(pos)
     normals_all = np.concatenate(nor)
     in_contact = np.concatenate(contact)
+    direction = plans[0].direction
     tangents = pose_tangents(positions, normals_all, in_contact, np.concatenate(block), direction)
+    both = in_contact[:-1] & in_contact[1:]
+    contact_length = float(np.linalg.norm(np.diff(positions, axis=0), axis=1)[both].sum())
+    metrics = _metrics(plans, spacing, tool_radius, contact_length, n_lifts)
     return ToolPath(
         positions=positions,
         normals=normals_all,
@@ -235,4 +467,45 @@ def raster_path(
         feed_m_s=feed_m_s,
         spacing_m=spacing,
         tool_radius_m=tool_radius,
+        metrics=metrics,
+        dropped_pieces=dropped,
+        notes=notes,
+    )
+
+
+def _metrics(
+    plans: list[_PiecePlan],
+    spacing: float,
+    tool_radius: float,
+    contact_length: float,
+    n_lifts: int,
+) -> PathMetrics:
+    gaps_min, gaps_max, repeated, twice_area, area = [], [], 0, 0.0, 0.0
+    n_passes = ideal = n_fill = 0
+    for p in plans:
+        g0, g1, rep, mult = line_metrics(p.seg_rect, p.rows.regular, p.rows.target, tool_radius)
+        if np.isfinite(g0):
+            gaps_min.append(g0)
+            gaps_max.append(g1)
+        repeated += rep
+        piece_area = float(p.rows.target.area)
+        twice_area += mult * piece_area
+        area += piece_area
+        n_passes += len(p.rows.rows)
+        n_fill += len(p.rows.rows) - len(p.rows.regular)
+        ideal += p.rows.ideal_passes
+    return PathMetrics(
+        n_pieces=len(plans),
+        n_passes=n_passes,
+        ideal_passes=ideal,
+        n_fill_passes=n_fill,
+        spacing_m=spacing,
+        gap_min_m=min(gaps_min) if gaps_min else float("nan"),
+        gap_max_m=max(gaps_max) if gaps_max else float("nan"),
+        repeated_lines=repeated,
+        multiple_coverage_fraction=twice_area / area if area else 0.0,
+        target_area_m2=area,
+        contact_length_m=contact_length,
+        ideal_contact_length_m=area / spacing,
+        n_lifts=n_lifts,
     )

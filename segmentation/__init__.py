@@ -27,6 +27,12 @@ from segmentation.result import SegmentationResult
 from segmentation.segmenter import DEFAULT_PRIMITIVES, ContactPointSegmenter
 from segmentation.surface import SurfaceMesh
 from segmentation.surface_boundary import BoundaryLoop, boundary_contours, boundary_loops
+from segmentation.surface_clean import (
+    DEFAULT_MIN_PIECE_AREA_M2,
+    CleanedSurface,
+    DroppedPiece,
+    clean_surface,
+)
 from segmentation.surface_crop import Box3D, PinholeCamera, crop, submesh
 from segmentation.surface_reconstruct import (
     MIN_SURFACE_POINTS,
@@ -44,6 +50,7 @@ from segmentation.units import (
 )
 
 __all__ = [
+    "DEFAULT_MIN_PIECE_AREA_M2",
     "DEFAULT_PRIMITIVES",
     "FORMATS",
     "MIN_SURFACE_POINTS",
@@ -52,8 +59,10 @@ __all__ = [
     "UNITS",
     "BoundaryLoop",
     "Box3D",
+    "CleanedSurface",
     "ContactPointSegmenter",
     "ContactPointsFarWarning",
+    "DroppedPiece",
     "LineModel",
     "LinePrimitive",
     "Model",
@@ -77,6 +86,7 @@ __all__ = [
     "check_contacts_near_cloud",
     "check_table_top",
     "check_tau",
+    "clean_surface",
     "crop",
     "default_trim_distance",
     "downsample",

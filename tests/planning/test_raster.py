@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import shapely
 
+import planning
 from planning import MOVE_KINDS, PlanningError, ToolPath, coverage, raster_path
 
 R_TOOL = 0.0625
@@ -47,11 +48,16 @@ def test_spacing_matches_the_formula_and_edge_passes_sit_e_edge_inside(overlap, 
     assert path.direction == pytest.approx([1.0, 0.0, 0.0], abs=1e-9)
     offsets = _pass_offsets(path)
     assert offsets[0] == pytest.approx(-width / 2 + edge, abs=1e-9)
-    gaps = np.diff(offsets)
-    assert gaps[:-1] == pytest.approx(np.full(len(gaps) - 1, spacing), abs=1e-9)
-    assert 0 < gaps[-1] <= spacing + 1e-9
-    # Far edge: the last pass is e_edge inside, or within R·overlap/4 of that place.
-    assert width / 2 - edge - R_TOOL * overlap / 4 - 1e-9 <= offsets[-1] <= width / 2 - edge + 1e-9
+    # The fewest lines whose equal gaps are at most the spacing, first and last e_edge inside.
+    n = int(np.ceil((width - 2 * edge) / spacing)) + 1
+    assert len(offsets) == n
+    np.testing.assert_allclose(np.diff(offsets), (width - 2 * edge) / (n - 1), atol=1e-9)
+    assert offsets[-1] == pytest.approx(width / 2 - edge, abs=1e-9)
+    m = path.metrics
+    assert (m.n_passes, m.ideal_passes, m.n_fill_passes, m.repeated_lines) == (n, n, 0, 0)
+    assert m.gap_min_m == pytest.approx((width - 2 * edge) / (n - 1))
+    assert m.gap_max_m == pytest.approx(m.gap_min_m)
+    assert m.target_area_m2 == pytest.approx(length * width)
     # Along the passes, the tool centre stops e = R(1 - overlap) before the ends.
     contact = path.positions[path.move == MOVE_KINDS.index("pass")]
     e = R_TOOL * (1 - overlap)
@@ -340,28 +346,41 @@ def test_region_too_small_for_one_pass_raises(geom):
         raster_path(pts, boundary=[geom.rectangle_loop(0.6, 0.08)])
 
 
-def test_boundary_that_is_not_closed_raises(geom):
+def test_an_open_boundary_chain_is_closed_and_noted(geom):
     # A U-shaped polyline: three sides of a rectangle, densely sampled, the fourth missing.
+    # It is closed by a straight line, so the region is the whole rectangle.
     t = np.linspace(0, 1, 50)[:, None]
     a, b, c, d = geom.rectangle_loop(0.6, 0.4)
     loop = np.concatenate([a + t * (b - a), b + t * (c - b), c + t * (d - c)])
     pts, _ = geom.grid_samples((-0.3, -0.2), (0.3, 0.2), 0.01)
-    with pytest.raises(PlanningError, match=r"boundary\[0\] \(outer loop\) is not closed"):
-        raster_path(pts, boundary=[loop])
+    path = raster_path(pts, boundary=[loop])
+    closed = raster_path(pts, boundary=[geom.rectangle_loop(0.6, 0.4)])
+    assert any("open chain" in n for n in path.notes) and not closed.notes
+    np.testing.assert_allclose(path.positions, closed.positions, atol=1e-9)
+    assert path.metrics.target_area_m2 == pytest.approx(0.6 * 0.4)
 
 
-def test_boundary_problems_raise_with_the_loop_index(geom):
+def test_boundary_artefacts_give_a_valid_region_not_an_error(geom):
     pts, _ = geom.grid_samples((-0.3, -0.2), (0.3, 0.2), 0.01)
     outer = geom.rectangle_loop(0.6, 0.4)
+    # A self-intersecting (bow-tie) loop: made valid, its two triangular lobes (each 0.06 m²).
     bowtie = outer[[0, 2, 1, 3]]
-    with pytest.raises(PlanningError, match=r"boundary\[0\] \(outer loop\) is not a simple"):
-        raster_path(pts, boundary=[bowtie])
-    far_hole = geom.rectangle_loop(0.1, 0.1, center=(2.0, 2.0))
-    with pytest.raises(PlanningError, match=r"boundary\[1\] \(hole\) lies entirely outside"):
-        raster_path(pts, boundary=[outer, far_hole])
-    with pytest.raises(PlanningError, match=r"boundary\[1\] \(hole\) must have shape \(L, 3\)"):
+    path = raster_path(pts, boundary=[bowtie])
+    assert any("not a simple polygon" in n for n in path.notes)
+    assert path.metrics.target_area_m2 == pytest.approx(2 * 0.5 * 0.6 * 0.2, rel=1e-6)
+    # A "hole" outside the outer loop is a separate piece (even-odd rule); 1 cm² is dropped.
+    far_hole = geom.rectangle_loop(0.01, 0.01, center=(2.0, 2.0))
+    path = raster_path(pts, boundary=[outer, far_hole])
+    assert [d.area_m2 for d in path.dropped_pieces] == pytest.approx([1e-4])
+    assert path.dropped_pieces[0].centroid == pytest.approx((2.0, 2.0, 0.0), abs=1e-9)
+    assert path.metrics.n_pieces == 1 and path.metrics.target_area_m2 == pytest.approx(0.24)
+    # A loop with fewer than 3 distinct points is left out, with a note.
+    path = raster_path(pts, boundary=[outer, outer[:2]])
+    assert any("boundary[1] has 2 distinct points" in n for n in path.notes)
+    # Wrong arrays are the caller's mistake and still raise, naming the loop.
+    with pytest.raises(PlanningError, match=r"boundary\[1\] must have shape \(L, 3\)"):
         raster_path(pts, boundary=[outer, np.zeros((4, 2))])
-    with pytest.raises(PlanningError, match=r"boundary\[0\] \(outer loop\) needs at least 3"):
+    with pytest.raises(PlanningError, match="enclose no area"):
         raster_path(pts, boundary=[outer[:2]])
     with pytest.raises(PlanningError, match="at least the outer loop"):
         raster_path(pts, boundary=[])
@@ -480,7 +499,9 @@ def test_box_outline_without_holes_and_no_overrun_keeps_the_footprint_off_the_pr
             protectors.append(shapely.box(*(c - half), *(c + half)))
     assert len(protectors) == 4
     contact = path.positions[path.in_contact]
-    assert _min_distance_to(protectors, contact[:, :2]) >= R_TOOL * (1 - 1e-6)
+    # The inset outline's arcs around reflex corners are polygons inscribed in the true arcs
+    # (16 segments a quarter circle), so a pass end may come up to R (1 - cos(pi / 64)) closer.
+    assert _min_distance_to(protectors, contact[:, :2]) >= R_TOOL * np.cos(np.pi / 64) - 1e-9
     cov = coverage(
         path,
         s.points,
@@ -564,3 +585,118 @@ def test_sparse_noisy_hmd_scan_of_the_chair_seat_is_still_covered():
         normals=truth.normals,
     )
     assert cov.target_fraction >= 0.97
+
+
+# --- issue 7: raster quality, pieces, size guard ---------------------------------------------
+
+
+def _lines(path):
+    """Per pass segment: (offset across the raster, start, end along it), plane z = const."""
+    d = path.direction[:2]
+    w = np.array([-d[1], d[0]])
+    out = []
+    for k in np.unique(path.pass_index[path.pass_index >= 0]):
+        p = path.positions[path.pass_index == k][:, :2]
+        out.append((float(np.median(p @ w)), float((p @ d).min()), float((p @ d).max())))
+    return out
+
+
+def test_box_top_raster_meets_the_quality_goals_with_keep_out_protectors(geom):
+    # The box top (1.6 x 0.45 m) with its four protectors as keep-out points, as the task
+    # model plans it: 5 evenly spaced lines (closed form), each run once, the links between
+    # passes either short steps on the surface or lifts, contact length near area / spacing.
+    workpieces = pytest.importorskip("workpieces")
+    box = workpieces.get("box")
+    s = box.sample_surface(0.006, seed=0)
+    path = raster_path(s.points[s.region == "top"], keep_out=s.points[s.region == "protectors"])
+    m = path.metrics
+    edge = R_TOOL * (1 - 0.5 * 0.2)
+    n = int(np.ceil((0.45 - 2 * edge) / path.spacing_m)) + 1
+    assert m.ideal_passes == n == 5
+    assert m.gap_max_m - m.gap_min_m <= 0.005 and m.gap_max_m <= path.spacing_m
+    assert m.gap_min_m == pytest.approx((0.45 - 2 * edge) / (n - 1), abs=0.006)
+    assert m.repeated_lines == 0
+    assert abs(m.contact_length_ratio - 1.0) <= 0.15
+    # No pass line is run twice, measured on the poses (independently of the metrics).
+    lines = _lines(path)
+    for i, (y, a0, a1) in enumerate(lines):
+        for y2, b0, b1 in lines[i + 1 :]:
+            assert abs(y - y2) > 1e-6 or a1 <= b0 + 1e-6 or b1 <= a0 + 1e-6
+    # Every move in contact between passes is a step to a neighbouring line, never a diagonal.
+    transition = MOVE_KINDS.index("transition")
+    starts = np.flatnonzero(np.diff((path.move == transition).astype(int)) == 1) + 1
+    for st in starts:
+        end = st
+        while path.move[end] == transition:
+            end += 1
+        step = np.linalg.norm(path.positions[end, :2] - path.positions[st - 1, :2])
+        assert step <= 1.5 * path.spacing_m + 1e-9
+    cov = coverage(
+        path,
+        s.points,
+        s.region == "top",
+        tool_radius=R_TOOL,
+        area_per_point_m2=s.area_per_point_m2,
+        normals=s.normals,
+    )
+    assert cov.target_fraction >= 0.97
+
+
+def test_two_separate_patches_are_planned_each_and_a_sliver_piece_is_dropped(geom):
+    left = geom.rectangle_loop(0.4, 0.3, center=(-0.4, 0.0))
+    right = geom.rectangle_loop(0.4, 0.3, center=(0.4, 0.0))
+    crumb = geom.rectangle_loop(0.02, 0.02, center=(0.0, 0.5))  # 4 cm² < 5 % of 123 cm²
+    pts = np.vstack(
+        [geom.grid_samples((cx - 0.2, -0.15), (cx + 0.2, 0.15), 0.01)[0] for cx in (-0.4, 0.4)]
+    )
+    path = raster_path(pts, boundary=[left, right, crumb])
+    assert path.metrics.n_pieces == 2
+    assert path.metrics.target_area_m2 == pytest.approx(2 * 0.12)
+    (dropped,) = path.dropped_pieces
+    assert dropped.area_m2 == pytest.approx(4e-4) and "smaller than" in dropped.reason
+    assert dropped.centroid == pytest.approx((0.0, 0.5, 0.0), abs=1e-9)
+    contact = path.positions[path.in_contact]
+    assert not (np.abs(contact[:, 0]) < 0.2 - 1e-9).any()  # nothing between the patches
+    lifts = path.positions[path.move == MOVE_KINDS.index("lift")]
+    assert (np.abs(lifts[:, 0]) < 0.2).any()  # the move across the gap is lifted
+    # Each patch alone gives the same passes as part of the pair.
+    alone = raster_path(pts[pts[:, 0] < 0], boundary=[left])
+    assert alone.metrics.n_passes * 2 == path.metrics.n_passes
+    data = path.to_dict()
+    again = type(path).from_dict(data)
+    assert again.metrics == path.metrics and again.dropped_pieces == path.dropped_pieces
+
+
+def test_a_narrow_region_raises_the_structured_error(geom):
+    pts, _ = geom.grid_samples((-0.3, -0.04), (0.3, 0.04), 0.005)
+    with pytest.raises(planning.RegionTooSmallError) as info:
+        raster_path(pts, boundary=[geom.rectangle_loop(0.6, 0.08)])
+    err = info.value
+    assert err.width_m == pytest.approx(0.08, abs=1e-3)  # the largest inscribed circle
+    assert err.needed_width_m == pytest.approx(2 * R_TOOL * (1 - 0.2))
+    assert err.tool_radius_m == R_TOOL and err.area_m2 == pytest.approx(0.048)
+
+
+def test_a_cloud_in_millimetres_is_refused_quickly_naming_its_extent(geom):
+    pts, _ = geom.grid_samples((-300, -200), (300, 200), 10.0)
+    with pytest.raises(PlanningError, match=r"spans 600 x 400 m .*is the cloud in metres"):
+        raster_path(pts, boundary=[geom.rectangle_loop(600, 400)])
+    with pytest.raises(PlanningError, match=r"surface_points span .* cells .*in metres"):
+        raster_path(np.vstack([pts[:, :] / 1000, [[500.0, 500.0, 0.0]]]))
+
+
+def test_the_local_fit_in_chunks_equals_the_fit_in_one_go(monkeypatch):
+    from planning import surface
+    from planning.frame import fit_plane_frame
+
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(-1, 1, (3000, 2))
+    pts = np.c_[xy, 0.1 * xy[:, 0] ** 2]
+    projector = surface.SurfaceProjector(fit_plane_frame(pts), pts)
+    q = rng.uniform(-0.5, 0.5, (2507, 2))
+    monkeypatch.setattr(surface, "FIT_CHUNK", 1000)
+    h_chunked, n_chunked = projector.local_fit(q)
+    monkeypatch.setattr(surface, "FIT_CHUNK", 10**9)
+    h_whole, n_whole = projector.local_fit(q)
+    np.testing.assert_array_equal(h_chunked, h_whole)
+    np.testing.assert_array_equal(n_chunked, n_whole)
