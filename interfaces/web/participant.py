@@ -1,0 +1,509 @@
+"""`BrowserParticipant`: a person at the tablet, behind the `interfaces.Participant` interface.
+
+The session runner calls ``contacts(view)``, ``edit(view)``, ``approve(view)``,
+``answer(questionnaire, items)`` exactly as it calls a simulated participant; each call draws
+the view in the browser and blocks until the page sends the input:
+
+- contacts (S1): the environment cloud (downsampled, in a centred frame, float32, points a few
+  millimetres big), contact points red, the current inliers blue when the view carries them
+  (the runner's `build_view` leaves them out as the condition's feedback timing says), the
+  fitted primitive drawn (purple: the cloud near the inliers projected onto it) only with a
+  model overlay. Tablet input: a tap is picked server-side (`scene.pick_point`) and returned
+  as one `ContactInput`; robot input: the contacts come from ``contact_source`` (the robot
+  driver), a tap is not accepted.
+- edit (S2): the yellow Poisson surface; a rectangle drag returns ``CropEdit(screen_rect=...,
+  camera=...)`` with the client's camera at that moment.
+- plan_validate (S3): the path on the surface, a tool marker running along it, approve or
+  edit again.
+- answer: the questionnaire page; only a complete, on-scale submit returns.
+
+What the condition does not allow is neither drawn (the view does not carry it) nor accepted
+(buttons are not offered, their messages are refused by the server, taps outside the tablet
+contact step are ignored). Undo / clear of contacts and undo of a crop need runner support:
+they are offered only when `interfaces.participant` defines ``UndoContacts``,
+``ClearContacts`` and ``UndoCrop`` (otherwise the buttons are not shown).
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+import interfaces.participant as participant_api
+from interfaces.participant import ContactInput, Done, View
+from interfaces.task import CropEdit
+from interfaces.web import scene as sc
+from interfaces.web.projector import ProjectorConfig
+from interfaces.web.questionnaires import AnswerError, check_answers, page_spec
+from interfaces.web.server import WebServer
+
+__all__ = ["BrowserParticipant", "SessionAborted"]
+
+ContactSource = Callable[[], "ContactInput | Done | None"] | queue.Queue
+
+STEP_LABELS = {
+    "contacts": "S1: give contact points",
+    "edit": "S2: remove what should not be processed (drag a rectangle)",
+    "plan_validate": "S3: check the planned path",
+    "deploy": "The robot runs the program",
+}
+
+
+class SessionAborted(BaseException):
+    """The experimenter aborted the session (BaseException: the runner's task-core error
+    handling, which catches Exception, must not swallow it)."""
+
+
+def _runner_action(name: str) -> Any:
+    return getattr(participant_api, name, None)
+
+
+class BrowserParticipant:
+    """The participant at the browser; implements `interfaces.Participant` (see module doc)."""
+
+    def __init__(
+        self,
+        server: WebServer,
+        *,
+        contact_source: ContactSource | None = None,
+        projector: ProjectorConfig | None = None,
+        max_points: int = 60_000,
+        point_size_m: float = 0.003,
+        pick_radius_px: float = 12.0,
+        seed: int = 0,
+        poll_s: float = 0.05,
+    ) -> None:
+        self.server = server
+        self.contact_source = contact_source
+        self.projector = projector
+        self.max_points = max_points
+        self.point_size_m = point_size_m
+        self.pick_radius_px = pick_radius_px
+        self.seed = seed
+        self.poll_s = poll_s
+        self._seq = 0
+        self._page: dict[str, Any] = {"page": "wait", "seq": 0, "buttons": []}
+        self._spec: dict[str, Any] | None = None
+        self._condition: Any = None
+        self._lock = threading.Lock()
+        self._abort: str | None = None
+        self._last = time.monotonic()
+        self._points: NDArray[np.float64] | None = None  # full object cloud (world)
+        self._idx: NDArray[np.int64] | None = None  # displayed subset
+        self._centre = np.zeros(3)
+        self._handles: dict[str, Any] = {}
+        self._proj_handles: dict[str, Any] = {}
+        self._animate: threading.Event | None = None
+        self.last_camera: Any = None
+        server.add_action_check(self._check)
+        server.tablet.scene.on_click()(self._on_click)
+        server.tablet.scene.on_rect_select()(self._on_rect)
+        server.projector.on_client_connect(self._fix_projector_camera)
+        server.projector.scene.set_background_image(np.zeros((4, 4, 3), dtype=np.uint8))
+        self._publish("wait", message="Please wait for the experimenter.")
+
+    # ---------------------------------------------------------------- Participant interface
+    def contacts(self, view: View) -> ContactInput | Done:
+        self._condition = view.condition
+        self._draw(view)
+        tablet = view.condition.input_device == "tablet"
+        buttons = []
+        if len(view.contact_points):
+            if _runner_action("UndoContacts") is not None:
+                buttons += ["undo", "clear"]
+            buttons.append("done")
+        hint = (
+            "Tap the surface to add contact points."
+            if tablet
+            else (
+                "Guide the robot onto the surface."
+                if view.condition.input_device == "robot"
+                else "Select points in the headset."
+            )
+        )
+        self._publish("scene", step="contacts", buttons=buttons, message=view.message or hint)
+        while True:
+            msg = self._next(poll_source=not tablet)
+            kind = msg.get("type")
+            if kind == "source":
+                return msg["input"]
+            if kind == "tap" and tablet:
+                return ContactInput("tablet", points=msg["point"][None, :], meta=msg["meta"])
+            if kind == "action":
+                if msg["name"] == "done":
+                    return Done()
+                if msg["name"] == "undo":
+                    return _runner_action("UndoContacts")()  # type: ignore[no-any-return]
+                if msg["name"] == "clear":
+                    return _runner_action("ClearContacts")()  # type: ignore[no-any-return]
+
+    def edit(self, view: View) -> CropEdit | Done:
+        self._condition = view.condition
+        self._draw(view)
+        buttons = ["done"]
+        if view.surface is not None and _runner_action("UndoCrop") is not None:
+            buttons.insert(0, "undo_crop")
+        self._publish("scene", step="edit", buttons=buttons, message=view.message)
+        while True:
+            msg = self._next()
+            if msg.get("type") == "rect":
+                return CropEdit(screen_rect=msg["screen_rect"], camera=msg["camera"])
+            if msg.get("type") == "action":
+                if msg["name"] == "done":
+                    return Done()
+                if msg["name"] == "undo_crop":
+                    return _runner_action("UndoCrop")()  # type: ignore[no-any-return]
+
+    def approve(self, view: View) -> bool:
+        self._condition = view.condition
+        self._draw(view)
+        report = "validation: no report"
+        if view.validation is not None:
+            d = view.validation.to_dict()
+            report = (
+                "validation ok"
+                if d.get("ok")
+                else ("validation failed: " + " ".join(d.get("failure_reasons", [])))
+            )
+        self._publish("scene", step="plan_validate", buttons=["reject", "approve"], message=report)
+        while True:
+            msg = self._next()
+            if msg.get("type") == "action" and msg["name"] in ("approve", "reject"):
+                self._stop_animation()
+                return bool(msg["name"] == "approve")
+
+    def observe(self, view: View) -> None:
+        self._condition = view.condition
+        d = view.deployed
+        text = "The session's robot program is done."
+        if d and d.get("ran"):
+            text = (
+                f"The robot processed {100 * d.get('coverage', 0.0):.0f} % of the target "
+                f"({1e4 * d.get('off_target_area_m2', 0.0):.0f} cm^2 outside it)."
+            )
+        self._publish("wait", step="deploy", message=text)
+
+    def answer(self, questionnaire: str, items: Sequence[str]) -> dict[str, float]:
+        spec = page_spec(questionnaire, items)
+        with self._lock:
+            self._spec = spec
+        self._publish("questionnaire", step="questionnaire", questionnaire=spec)
+        try:
+            while True:
+                msg = self._next()
+                if msg.get("type") == "submit" and msg.get("questionnaire") == questionnaire:
+                    try:
+                        return check_answers(spec, msg.get("answers"))
+                    except AnswerError:
+                        continue  # the server already told the page; keep waiting
+        finally:
+            with self._lock:
+                self._spec = None
+            self._publish("wait", message="Saved. Please wait.")
+
+    def think_time_s(self) -> float:
+        now = time.monotonic()
+        dt, self._last = now - self._last, now
+        return dt
+
+    # ---------------------------------------------------------------- experimenter controls
+    def abort(self, reason: str) -> None:
+        """Make the blocked call raise `SessionAborted` (the console's abort)."""
+        self._abort = reason or "aborted by the experimenter"
+        self.server.participant_actions.put({"type": "wake"})
+
+    def skip(self) -> None:
+        """The console's 'next': press the step's forward button for the participant."""
+        buttons = self._page.get("buttons", [])
+        for name in ("done", "approve"):
+            if name in buttons:
+                self.server.participant_actions.put(
+                    {"type": "action", "name": name, "seq": self._seq}
+                )
+                return
+
+    def finish(self, message: str = "Thank you! The session is over.") -> None:
+        self._publish("end", message=message)
+
+    def wait_page(self, message: str) -> None:
+        self._publish("wait", message=message)
+
+    @property
+    def page(self) -> dict[str, Any]:
+        return dict(self._page)
+
+    # ---------------------------------------------------------------- events
+    def _publish(self, page: str, **fields: Any) -> None:
+        with self._lock:
+            self._seq += 1
+            state = {
+                "page": page,
+                "seq": self._seq,
+                "buttons": [],
+                "condition": getattr(self._condition, "name", ""),
+                **fields,
+            }
+            state["step_label"] = STEP_LABELS.get(str(state.get("step", "")), "")
+            self._page = state
+        self.server.publish(state)
+
+    def _check(self, msg: dict[str, Any]) -> str | None:
+        """Server-side gate of a page message: stale pages and hidden buttons are refused."""
+        with self._lock:
+            page = self._page
+            spec = self._spec
+        if msg.get("seq") != page.get("seq"):
+            return "this page is out of date; it has been refreshed"
+        if msg.get("type") == "action" and msg.get("name") not in page.get("buttons", []):
+            return f"{msg.get('name')!r} is not available now"
+        if msg.get("type") == "submit":
+            if spec is None or msg.get("questionnaire") != spec["name"]:
+                return "no questionnaire is open"
+            try:
+                check_answers(spec, msg.get("answers"))
+            except AnswerError as exc:
+                return str(exc)
+        if msg.get("type") not in ("action", "submit"):
+            return "unknown message"
+        return None
+
+    def _next(self, *, poll_source: bool = False) -> dict[str, Any]:
+        while True:
+            if self._abort is not None:
+                reason, self._abort = self._abort, None
+                raise SessionAborted(reason)
+            if poll_source and self.contact_source is not None:
+                got = self._poll_source()
+                if got is not None:
+                    return {"type": "source", "input": got}
+            try:
+                return self.server.participant_actions.get(timeout=self.poll_s)
+            except queue.Empty:
+                continue
+
+    def _poll_source(self) -> ContactInput | Done | None:
+        src = self.contact_source
+        if isinstance(src, queue.Queue):
+            try:
+                return src.get_nowait()  # type: ignore[no-any-return]
+            except queue.Empty:
+                return None
+        assert src is not None
+        return src()
+
+    def _on_click(self, event: Any) -> None:
+        page = self._page
+        if page.get("step") != "contacts" or self._points is None or self._idx is None:
+            return
+        if getattr(self._condition, "input_device", None) != "tablet":
+            return
+        cam = event.client.camera
+        shown = self._points[self._idx] - self._centre
+        k = sc.pick_point(
+            shown,
+            event.ray_origin,
+            event.ray_direction,
+            fov_rad=float(cam.fov),
+            image_height=int(cam.image_height),
+            radius_px=self.pick_radius_px,
+        )
+        if k is None:
+            self._publish_message("No point there: tap on the surface.")
+            return
+        point = self._points[self._idx[k]].copy()
+        self.server.participant_actions.put(
+            {
+                "type": "tap",
+                "point": point,
+                "meta": {
+                    "screen_u": float(event.screen_pos[0]),
+                    "screen_v": float(event.screen_pos[1]),
+                },
+                "seq": page.get("seq"),
+            }
+        )
+
+    def _on_rect(self, event: Any) -> None:
+        page = self._page
+        if page.get("step") != "edit":
+            return
+        cam = event.client.camera
+        width, height = int(cam.image_width), int(cam.image_height)
+        camera = sc.client_camera(
+            np.asarray(cam.position) + self._centre, cam.wxyz, float(cam.fov), width, height
+        )
+        self.last_camera = camera
+        rect = sc.screen_rect_pixels(event.screen_min, event.screen_max, width, height)
+        if rect[2] - rect[0] < 1 or rect[3] - rect[1] < 1:
+            return
+        self.server.participant_actions.put(
+            {"type": "rect", "screen_rect": rect, "camera": camera, "seq": page.get("seq")}
+        )
+
+    def _publish_message(self, text: str) -> None:
+        state = dict(self._page)
+        state["message"] = text
+        self._page = state
+        self.server.publish(state)
+
+    # ---------------------------------------------------------------- drawing
+    def _draw(self, view: View) -> None:
+        scene = self.server.tablet.scene
+        if view.object_points is None:
+            for name in list(self._handles):
+                self._remove(name)
+            self._draw_projector(view)
+            return
+        if self._points is None or len(self._points) != len(view.object_points):
+            self._points = np.asarray(view.object_points, dtype=float)
+            self._idx = sc.downsample_indices(len(self._points), self.max_points, seed=self.seed)
+            self._centre = self._points.mean(axis=0)
+            self._remove("cloud")
+        assert self._idx is not None
+        mask = None if view.inlier_mask is None else np.asarray(view.inlier_mask)[self._idx]
+        colours = sc.point_colours(len(self._idx), mask)
+        if "cloud" not in self._handles:
+            self._handles["cloud"] = scene.add_point_cloud(
+                "/cloud",
+                (self._points[self._idx] - self._centre).astype(np.float32),
+                colours,
+                point_size=self.point_size_m,
+                precision="float32",
+                point_shape="circle",
+                point_shading="flat",
+            )
+            if view.camera is not None:
+                self._set_initial_camera(view.camera)
+        else:
+            self._handles["cloud"].colors = colours
+        contacts = np.asarray(view.contact_points, dtype=float).reshape(-1, 3)
+        self._remove("contacts")
+        if len(contacts):
+            self._handles["contacts"] = scene.add_point_cloud(
+                "/contacts",
+                (contacts - self._centre).astype(np.float32),
+                sc.CONTACT,
+                point_size=3 * self.point_size_m,
+                precision="float32",
+                point_shape="circle",
+                point_shading="flat",
+            )
+        self._remove("model")
+        if view.model_params is not None and mask is not None and mask.any():
+            shown = self._points[self._idx][mask]
+            projected, _ = view.model_params.project(shown)
+            self._handles["model"] = scene.add_point_cloud(
+                "/model",
+                (projected - self._centre).astype(np.float32),
+                (170, 60, 220),
+                point_size=0.5 * self.point_size_m,
+                precision="float32",
+                point_shading="flat",
+            )
+        self._remove("surface")
+        if view.surface is not None:
+            self._handles["surface"] = scene.add_mesh_simple(
+                "/surface",
+                (view.surface.vertices - self._centre).astype(np.float32),
+                view.surface.triangles.astype(np.uint32),
+                color=sc.SURFACE,
+                side="double",
+                flat_shading=False,
+            )
+        self._remove("path")
+        self._stop_animation()
+        if view.path is not None:
+            pos = np.asarray(view.path.positions, dtype=float) - self._centre
+            segments = np.stack([pos[:-1], pos[1:]], axis=1).astype(np.float32)
+            self._handles["path"] = scene.add_line_segments(
+                "/path", segments, sc.PATH, thickness=0.003
+            )
+            self._start_animation(pos)
+        self._draw_projector(view)
+
+    def _remove(self, name: str) -> None:
+        handle = self._handles.pop(name, None)
+        if handle is not None:
+            handle.remove()
+
+    def _set_initial_camera(self, camera: Any) -> None:
+        T = camera.T_world_camera
+        position = T[:3, 3] - self._centre
+        look = position + T[:3, 2]
+        up = -T[:3, 1]
+        iv = self.server.tablet.initial_camera
+        iv.position = tuple(position)
+        iv.look_at = tuple(look)
+        iv.up = tuple(up)
+        for client in self.server.tablet.get_clients().values():
+            client.camera.position = position
+            client.camera.look_at = look
+            client.camera.up_direction = up
+
+    def _start_animation(self, positions: NDArray[np.float64]) -> None:
+        stop = threading.Event()
+        self._animate = stop
+        marker = self.server.tablet.scene.add_icosphere(
+            "/tool", radius=0.02, color=(40, 40, 40), position=tuple(positions[0])
+        )
+        self._handles["tool"] = marker
+
+        def run() -> None:
+            i = 0
+            while not stop.wait(0.05):
+                i = (i + 1) % len(positions)
+                try:
+                    marker.position = tuple(positions[i])
+                except Exception:  # the marker was removed
+                    return
+
+        threading.Thread(target=run, daemon=True).start()
+
+    def _stop_animation(self) -> None:
+        if self._animate is not None:
+            self._animate.set()
+            self._animate = None
+        self._remove("tool")
+
+    def _draw_projector(self, view: View) -> None:
+        """Projector scene: contact points and inliers only, in the world frame (float32)."""
+        scene = self.server.projector.scene
+        for name in list(self._proj_handles):
+            self._proj_handles.pop(name).remove()
+        if view.object_points is None and len(view.contact_points) == 0:
+            return
+        contacts = np.asarray(view.contact_points, dtype=float).reshape(-1, 3)
+        if len(contacts):
+            self._proj_handles["contacts"] = scene.add_point_cloud(
+                "/contacts",
+                contacts.astype(np.float32),
+                sc.CONTACT,
+                point_size=4 * self.point_size_m,
+                precision="float32",
+                point_shading="flat",
+            )
+        if view.inlier_mask is not None and self._points is not None and self._idx is not None:
+            mask = np.asarray(view.inlier_mask)[self._idx]
+            if mask.any():
+                self._proj_handles["inliers"] = scene.add_point_cloud(
+                    "/inliers",
+                    self._points[self._idx][mask].astype(np.float32),
+                    sc.INLIER,
+                    point_size=self.point_size_m,
+                    precision="float32",
+                    point_shading="flat",
+                )
+
+    def _fix_projector_camera(self, client: Any) -> None:
+        if self.projector is None:
+            return
+        p = self.projector
+        client.camera.fov = p.fov_rad
+        client.camera.position = p.position
+        client.camera.wxyz = p.wxyz
