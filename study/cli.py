@@ -21,6 +21,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("study.demo", "run the built-in default job end to end"),
     "simulate": ("study.cli_simulate", "run a study end to end with simulated participants"),
     "resume": ("study.cli_resume", "continue a simulated study at its first unfinished session"),
+    "session": ("study.cli_session", "run one real participant's sessions in the browser"),
 }
 
 

@@ -10,7 +10,9 @@ the view in the browser and blocks until the page sends the input:
   fitted primitive drawn (purple: the cloud near the inliers projected onto it) only with a
   model overlay. Tablet input: a tap is picked server-side (`scene.pick_point`) and returned
   as one `ContactInput`; robot input: the contacts come from ``contact_source`` (the robot
-  driver), a tap is not accepted.
+  driver: a queue or a poll function giving `ContactInput` / `Done`), or, without a driver,
+  from ``demonstrate`` (a "Demonstrate" button running a simulated hand-guided stroke); a
+  tap is not accepted.
 - edit (S2): the yellow Poisson surface; a rectangle drag returns ``CropEdit(screen_rect=...,
   camera=...)`` with the client's camera at that moment.
 - plan_validate (S3): the path on the surface, a tool marker running along it, approve or
@@ -72,6 +74,7 @@ class BrowserParticipant:
         server: WebServer,
         *,
         contact_source: ContactSource | None = None,
+        demonstrate: Callable[[int], ContactInput] | None = None,
         projector: ProjectorConfig | None = None,
         max_points: int = 60_000,
         point_size_m: float = 0.003,
@@ -81,6 +84,8 @@ class BrowserParticipant:
     ) -> None:
         self.server = server
         self.contact_source = contact_source
+        self.demonstrate = demonstrate
+        self._demos = 0
         self.projector = projector
         self.max_points = max_points
         self.point_size_m = point_size_m
@@ -114,6 +119,8 @@ class BrowserParticipant:
         self._draw(view)
         tablet = view.condition.input_device == "tablet"
         buttons = []
+        if view.condition.input_device == "robot" and self.demonstrate is not None:
+            buttons.append("demonstrate")
         if len(view.contact_points):
             if _runner_action("UndoContacts") is not None:
                 buttons += ["undo", "clear"]
@@ -138,6 +145,9 @@ class BrowserParticipant:
             if kind == "action":
                 if msg["name"] == "done":
                     return Done()
+                if msg["name"] == "demonstrate" and self.demonstrate is not None:
+                    self._demos += 1
+                    return self.demonstrate(self._demos)
                 if msg["name"] == "undo":
                     return _runner_action("UndoContacts")()  # type: ignore[no-any-return]
                 if msg["name"] == "clear":

@@ -1,0 +1,192 @@
+"""``surfstudy session DIR --participant P07``: one real participant's sessions in the browser.
+
+The study runner (`study.runner.run_participant`) takes the participant through the unfinished
+sessions of the plan, in plan order, with `interfaces.web.BrowserParticipant` as the
+participant: the tablet page (scene, steps, questionnaires), the projector page and the
+experimenter console are served by one authenticated front (`interfaces.web.WebServer`, viser
+behind it on 127.0.0.1). The participant's and the console's URLs, each with its own random
+token, are printed, the participant's also as a QR code for the tablet. Each session starts
+when the experimenter presses Start (or at once with ``--autostart``); an abort marks the
+session aborted (its events stay) and Resume restarts it.
+
+Robot-input conditions take their contacts from the robot driver when one is connected; until
+then a "Demonstrate" button runs a simulated hand-guided stroke over the target on the MuJoCo
+cell (`demonstration_stroke`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from study.cli import CommandError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Define the options of ``surfstudy session``."""
+    parser.add_argument("study_dir", metavar="DIR", help="the study directory (surfstudy init)")
+    parser.add_argument(
+        "--participant", required=True, metavar="ID", help="participant id, e.g. P07"
+    )
+    parser.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to listen on (default 127.0.0.1; 0.0.0.0 for a tablet on the lab network)",
+    )
+    parser.add_argument("--port", type=int, default=8080, help="port (default 8080; 0 = any free)")
+    parser.add_argument(
+        "--projector",
+        metavar="FILE",
+        help="projector calibration (YAML/JSON: K, T_world_projector, width, height)",
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="master seed of the task core (default 0)"
+    )
+    parser.add_argument(
+        "--autostart", action="store_true", help="start each session without the console"
+    )
+    parser.add_argument("--no-qr", action="store_true", help="do not print the QR code")
+
+
+def demonstration_stroke(workpiece: Any, target: str, index: int, *, seed: int) -> Any:
+    """A simulated hand-guided stroke across the target (the stand-in for live hand-guiding):
+    contact points sampled in the target as a person would place them, ordered along the
+    target's long axis, pressed at 10 N."""
+    import robot
+
+    pts = workpiece.sample_contacts(target, 8, seed=seed + 1000 * index, outside_fraction=0.0)
+    centred = pts - pts.mean(axis=0)
+    axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+    order = np.argsort(centred @ axis)
+    return robot.Stroke(pts[order], speed_m_s=0.05, press_force_n=10.0)
+
+
+def _projector(path: str | None) -> Any:
+    if path is None:
+        return None
+    import yaml
+
+    from interfaces.web import ProjectorConfig
+
+    file = Path(path)
+    if not file.is_file():
+        raise CommandError(f"--projector {path}: no such file")
+    try:
+        data = yaml.safe_load(file.read_text())
+        return ProjectorConfig.from_mapping(data, where=f"{path}")
+    except (yaml.YAMLError, ValueError) as exc:
+        raise CommandError(f"--projector {path}: {exc}") from None
+
+
+def _print_access(server: Any, *, qr: bool) -> None:
+    url = server.url("participant")
+    if server.host in ("0.0.0.0", ""):
+        import socket
+
+        try:
+            lan = socket.gethostbyname(socket.gethostname())
+        except OSError:
+            lan = "127.0.0.1"
+        url = url.replace("127.0.0.1", lan, 1)
+    print(f"participant (tablet):  {url}")
+    print(f"projector (full screen): {url.replace('/?', '/projector/?', 1)}")
+    print(f"console (experimenter): {server.url('console')}")
+    if qr:
+        import segno
+
+        segno.make(url, error="m").terminal(out=sys.stdout, compact=True)
+    sys.stdout.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve the participant's sessions until they are all done."""
+    from interfaces.participant import ContactInput
+    from interfaces.web import BrowserParticipant, SessionAborted, Tokens, WebServer
+    from interfaces.web.console import SessionConsole
+    from study import Store
+    from study.runner import run_participant
+
+    directory = Path(args.study_dir)
+    store = Store.open(directory)
+    try:
+        pid = args.participant
+        plan = store.plan()
+        if pid not in set(plan["participant"]):
+            known = ", ".join(dict.fromkeys(plan["participant"])) or "none (write a plan first)"
+            raise CommandError(
+                f"participant {pid!r} is not in the plan of {directory}; planned: {known}"
+            )
+        if pid not in set(store.participants()["participant"]):
+            store.add_participant(pid, simulated=False)
+        protocol = store.protocol
+    finally:
+        store.close()
+    projector = _projector(args.projector)
+    import workpieces
+
+    wp = workpieces.get(protocol.workpiece)
+    target = protocol.target or wp.default_target
+
+    def demonstrate(index: int) -> ContactInput:
+        stroke = demonstration_stroke(wp, target, index, seed=args.seed)
+        return ContactInput("robot", strokes=(stroke,))
+
+    try:
+        server = WebServer(Tokens(pid), host=args.host, port=args.port)
+    except OSError as exc:
+        raise CommandError(f"cannot listen on {args.host}:{args.port}: {exc}") from None
+    browser = BrowserParticipant(
+        server, demonstrate=demonstrate, projector=projector, seed=args.seed
+    )
+    console = SessionConsole(
+        server, directory, pid, browser, open_store=lambda: Store.open(directory, read_only=True)
+    )
+    console.start()
+    _print_access(server, qr=not args.no_qr)
+
+    def factory(participant_id: str, condition: Any, position: int, seed: int, proto: Any) -> Any:
+        if args.autostart:
+            console.condition = condition.name
+            console.set_state("running")
+        else:
+            console.wait_start(condition.name)
+        return browser
+
+    try:
+        while True:
+            try:
+                run_participant(directory, pid, factory, args.seed)
+                break
+            except SessionAborted as exc:
+                _abort_running(directory, pid, str(exc))
+                console.set_state("aborted")
+                browser.wait_page("The session was stopped. Please wait for the experimenter.")
+        console.set_state("done")
+        browser.finish()
+        time.sleep(1.0)  # let the pages show the end
+    except KeyboardInterrupt:
+        _abort_running(directory, pid, "the session server was stopped (Ctrl-C)")
+        print("stopped; the running session is marked aborted (surfstudy session resumes it)")
+        return 130
+    finally:
+        console.stop()
+        server.stop()
+    print(f"{pid}: every planned session is done")
+    return 0
+
+
+def _abort_running(directory: Path, pid: str, reason: str) -> None:
+    from study import Store
+
+    store = Store.open(directory)
+    try:
+        s = store.sessions()
+        for sid in s[(s["participant"] == pid) & (s["state"] == "running")]["session_id"]:
+            store.abort_session(int(sid), reason)
+    finally:
+        store.close()
