@@ -108,7 +108,6 @@ class BrowserParticipant:
         self.last_camera: Any = None
         server.add_action_check(self._check)
         server.tablet.scene.on_click()(self._on_click)
-        server.tablet.scene.on_rect_select()(self._on_rect)
         server.projector.on_client_connect(self._fix_projector_camera)
         server.projector.scene.set_background_image(np.zeros((4, 4, 3), dtype=np.uint8))
         self._publish("wait", message="Please wait for the experimenter.")
@@ -160,15 +159,22 @@ class BrowserParticipant:
         if view.surface is not None and _runner_action("UndoCrop") is not None:
             buttons.insert(0, "undo_crop")
         self._publish("scene", step="edit", buttons=buttons, message=view.message)
-        while True:
-            msg = self._next()
-            if msg.get("type") == "rect":
-                return CropEdit(screen_rect=msg["screen_rect"], camera=msg["camera"])
-            if msg.get("type") == "action":
-                if msg["name"] == "done":
-                    return Done()
-                if msg["name"] == "undo_crop":
-                    return _runner_action("UndoCrop")()  # type: ignore[no-any-return]
+        # A plain left drag selects a rectangle only in this step (it would block orbiting
+        # the camera in the others).
+        scene = self.server.tablet.scene
+        scene.on_rect_select()(self._on_rect)
+        try:
+            while True:
+                msg = self._next()
+                if msg.get("type") == "rect":
+                    return CropEdit(screen_rect=msg["screen_rect"], camera=msg["camera"])
+                if msg.get("type") == "action":
+                    if msg["name"] == "done":
+                        return Done()
+                    if msg["name"] == "undo_crop":
+                        return _runner_action("UndoCrop")()  # type: ignore[no-any-return]
+        finally:
+            scene.remove_rect_select_callback(self._on_rect)
 
     def approve(self, view: View) -> bool:
         self._condition = view.condition
