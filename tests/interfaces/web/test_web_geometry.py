@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from interfaces.web import ProjectorConfig, client_camera, downsample_indices, pick_point
-from interfaces.web.scene import point_colours, quaternion_from_matrix, screen_rect_pixels
 from interfaces.web.projector import world_to_projector_pixels
+from interfaces.web.scene import point_colours, quaternion_from_matrix, screen_rect_pixels
 
 FOV = math.radians(60.0)
 H = 600

@@ -64,7 +64,7 @@ def test_incomplete_and_off_scale_submits_are_refused_by_name():
     assert check_answers(spec, full) == {k: 50.0 for k in full}
     with pytest.raises(AnswerError, match="1 unanswered: Effort"):
         check_answers(spec, {k: v for k, v in full.items() if k != "effort"})
-    with pytest.raises(AnswerError, match="off the scale 0..100 step 5: Mental demand=52"):
+    with pytest.raises(AnswerError, match=r"off the scale 0\.\.100 step 5: Mental demand=52"):
         check_answers(spec, {**full, "mental": 52})
     with pytest.raises(AnswerError, match="off the scale"):
         check_answers(spec, {**full, "mental": 105})
