@@ -109,7 +109,10 @@ class BrowserParticipant:
         server.add_action_check(self._check)
         server.tablet.scene.on_click()(self._on_click)
         server.projector.on_client_connect(self._fix_projector_camera)
-        server.projector.scene.set_background_image(np.zeros((4, 4, 3), dtype=np.uint8))
+        server.projector.scene.set_background_image(
+            np.zeros((16, 16, 3), dtype=np.uint8), format="png"
+        )
+        self._init_projector_camera()
         self._publish("wait", message="Please wait for the experimenter.")
 
     # ---------------------------------------------------------------- Participant interface
@@ -517,9 +520,37 @@ class BrowserParticipant:
                 )
 
     def _fix_projector_camera(self, client: Any) -> None:
+        """Pin a projector client's camera to the calibration (viser's camera state arrives
+        after the connect callback, so the initial camera carries it and this re-applies it)."""
+        if self.projector is None:
+            return
+
+        def apply() -> None:
+            for _ in range(100):  # wait for the client's first camera message (<= 10 s)
+                try:
+                    client.camera.position  # noqa: B018 - raises until the state arrived
+                    break
+                except AssertionError:
+                    time.sleep(0.1)
+            else:
+                return
+            p = self.projector
+            assert p is not None
+            R = p.T_world_projector[:3, :3]
+            client.camera.fov = p.fov_rad
+            client.camera.position = p.position
+            client.camera.look_at = p.position + R[:, 2]
+            client.camera.up_direction = -R[:, 1]
+
+        threading.Thread(target=apply, daemon=True).start()
+
+    def _init_projector_camera(self) -> None:
         if self.projector is None:
             return
         p = self.projector
-        client.camera.fov = p.fov_rad
-        client.camera.position = p.position
-        client.camera.wxyz = p.wxyz
+        R = p.T_world_projector[:3, :3]
+        iv = self.server.projector.initial_camera
+        iv.fov = p.fov_rad
+        iv.position = tuple(p.position)
+        iv.look_at = tuple(p.position + R[:, 2])
+        iv.up = tuple(-R[:, 1])

@@ -31,7 +31,7 @@ __all__ = [
 
 #: RGB colours of the tablet scene (uint8)
 CLOUD = (150, 150, 150)
-INLIER = (0, 170, 255)
+INLIER = (0, 225, 255)
 CONTACT = (255, 40, 40)
 SURFACE = (255, 220, 0)
 PATH = (20, 200, 60)

@@ -61,6 +61,15 @@ SOCKETS: dict[str, Role] = {
 }
 
 
+#: the scene pages show the scene only: viser's control panel (server address, developer
+#: settings) and notifications are hidden from the participant; the projector's page is black
+SCENE_CSS = (
+    b"<style>.mantine-Paper-root, .mantine-Notifications-root, .mantine-Notification-root,"
+    b" .mantine-ActionIcon-root { display: none !important; }</style>"
+)
+PROJECTOR_CSS = SCENE_CSS + b"<style>body { background: #000; }</style>"
+
+
 def _response(status: http.HTTPStatus, body: bytes, headers: dict[str, str]) -> Response:
     h = Headers(**{"Content-Length": str(len(body)), "Cache-Control": "no-store", **headers})
     return Response(status.value, status.phrase, h, body)
@@ -92,6 +101,8 @@ class WebServer:
         self._validators: list[Callable[[dict[str, Any]], str | None]] = []
         self.rejected = 0  # requests refused for a missing or wrong token
         self._pages = {path: file.read_bytes() for path, (_, file) in PAGES.items()}
+        for page, css in (("/scene/", SCENE_CSS), ("/projector/", PROJECTOR_CSS)):
+            self._pages[page] = self._pages[page].replace(b"</head>", css + b"</head>", 1)
         self._loop = asyncio.new_event_loop()
         self._ready = threading.Event()
         self._stop: asyncio.Event | None = None
