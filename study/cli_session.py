@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -105,16 +106,40 @@ def _print_access(server: Any, *, qr: bool) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Serve the participant's sessions until they are all done."""
+    return serve(
+        Path(args.study_dir),
+        args.participant,
+        host=args.host,
+        port=args.port,
+        projector=_projector(args.projector),
+        seed=args.seed,
+        autostart=args.autostart,
+        on_ready=lambda server: _print_access(server, qr=not args.no_qr),
+    )
+
+
+def serve(
+    directory: Path,
+    pid: str,
+    *,
+    host: str = "127.0.0.1",
+    port: int = 8080,
+    projector: Any = None,
+    seed: int = 0,
+    autostart: bool = False,
+    on_ready: Callable[[Any], None] | None = None,
+) -> int:
+    """Run participant ``pid``'s unfinished sessions of the study in ``directory`` in the
+    browser; ``on_ready(server)`` is called once the pages are served. Returns 0 when every
+    planned session is done."""
     from interfaces.participant import ContactInput
     from interfaces.web import BrowserParticipant, SessionAborted, Tokens, WebServer
     from interfaces.web.console import SessionConsole
     from study import Store
     from study.runner import run_participant
 
-    directory = Path(args.study_dir)
     store = Store.open(directory)
     try:
-        pid = args.participant
         plan = store.plan()
         if pid not in set(plan["participant"]):
             known = ", ".join(dict.fromkeys(plan["participant"])) or "none (write a plan first)"
@@ -126,31 +151,29 @@ def run(args: argparse.Namespace) -> int:
         protocol = store.protocol
     finally:
         store.close()
-    projector = _projector(args.projector)
     import workpieces
 
     wp = workpieces.get(protocol.workpiece)
     target = protocol.target or wp.default_target
 
     def demonstrate(index: int) -> ContactInput:
-        stroke = demonstration_stroke(wp, target, index, seed=args.seed)
+        stroke = demonstration_stroke(wp, target, index, seed=seed)
         return ContactInput("robot", strokes=(stroke,))
 
     try:
-        server = WebServer(Tokens(pid), host=args.host, port=args.port)
+        server = WebServer(Tokens(pid), host=host, port=port)
     except OSError as exc:
-        raise CommandError(f"cannot listen on {args.host}:{args.port}: {exc}") from None
-    browser = BrowserParticipant(
-        server, demonstrate=demonstrate, projector=projector, seed=args.seed
-    )
+        raise CommandError(f"cannot listen on {host}:{port}: {exc}") from None
+    browser = BrowserParticipant(server, demonstrate=demonstrate, projector=projector, seed=seed)
     console = SessionConsole(
         server, directory, pid, browser, open_store=lambda: Store.open(directory, read_only=True)
     )
     console.start()
-    _print_access(server, qr=not args.no_qr)
+    if on_ready is not None:
+        on_ready(server)
 
-    def factory(participant_id: str, condition: Any, position: int, seed: int, proto: Any) -> Any:
-        if args.autostart:
+    def factory(participant_id: str, condition: Any, position: int, s: int, proto: Any) -> Any:
+        if autostart:
             console.condition = condition.name
             console.set_state("running")
         else:
@@ -160,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         while True:
             try:
-                run_participant(directory, pid, factory, args.seed)
+                run_participant(directory, pid, factory, seed)
                 break
             except SessionAborted as exc:
                 _abort_running(directory, pid, str(exc))
