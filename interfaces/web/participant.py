@@ -402,12 +402,18 @@ class BrowserParticipant:
         else:
             self._handles["cloud"].colors = colours
         contacts = np.asarray(view.contact_points, dtype=float).reshape(-1, 3)
-        self._remove("contacts")
-        if len(contacts):
+        if not len(contacts):
+            self._remove("contacts")
+        elif "contacts" in self._handles:  # update in place: a new node costs the browser more
+            handle = self._handles["contacts"]
+            with self.server.tablet.atomic():
+                handle.points = (contacts - self._centre).astype(np.float32)
+                handle.colors = np.tile(np.array(sc.CONTACT, dtype=np.uint8), (len(contacts), 1))
+        else:
             self._handles["contacts"] = scene.add_point_cloud(
                 "/contacts",
                 (contacts - self._centre).astype(np.float32),
-                sc.CONTACT,
+                np.tile(np.array(sc.CONTACT, dtype=np.uint8), (len(contacts), 1)),
                 point_size=3 * self.point_size_m,
                 precision="float32",
                 point_shape="circle",

@@ -1,0 +1,229 @@
+"""Tap -> updated highlight visible in the browser, at 100k points (issue 9 section 9).
+
+Measured in headless Chromium (software WebGL: SwiftShader on this machine's shared cores),
+against a server on a free port, all through the authenticated front:
+
+* **tap chain**: the browser's pointer-down in the scene -> viser click -> server-side pick in
+  the 100k displayed points -> `BrowserParticipant.contacts` returns -> the benchmark's stand-in
+  runner computes the new inlier mask (points within 5-7 cm of the contacts: constant work, so
+  the front-end is measured, not RANSAC; segmentation speed is benchmarks/bench_segmentation.py)
+  -> the next `contacts(view)` recolours the cloud (100k colours) and redraws the contacts ->
+  the colour message arrives in the browser -> the first animation frame after it (the frame
+  that draws it);
+* **viser alone**: the server sets the same cloud's colours (`handle.colors = ...`, the same
+  100k-colour update) directly, timed from that call to the same visible frame.
+
+Times are wall-clock (browser `performance.timeOrigin + performance.now()`, Python
+`time.time()`, one machine). "Visible" = the second animation frame after the colour message
+arrived (rAF callbacks run before the frame is painted, so the second one marks the painted
+frame). Targets: tap chain median <= 100 ms and <= 1.5 x viser alone (same run).
+
+Run: .venv/bin/python benchmarks/bench_web.py [--points 100000] [--repeat 15]
+"""
+
+from __future__ import annotations
+
+import argparse
+import queue
+import statistics
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from interfaces import get_condition  # noqa: E402
+from interfaces.participant import ContactInput, Done, View, look_at_camera  # noqa: E402
+from interfaces.web import BrowserParticipant, Tokens, WebServer  # noqa: E402
+from interfaces.web.scene import client_camera, point_colours  # noqa: E402
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = [
+    "--headless=new",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+BIG = 150_000  # bytes: a message this large is the colour update (100k x 3 bytes)
+INIT = """
+(() => {
+  // viser receives its websocket in a Web Worker, which posts each decoded batch to the page;
+  // the batch's typed arrays view the websocket message's buffer, whose size we read.
+  window.__big = [];
+  const now = () => performance.timeOrigin + performance.now();
+  const size = (v, depth) => {
+    if (!v || typeof v !== "object" || depth > 4) return 0;
+    if (ArrayBuffer.isView(v)) return v.buffer.byteLength;
+    let n = 0;
+    for (const k in v) n = Math.max(n, size(v[k], depth + 1));
+    return n;
+  };
+  const Orig = window.Worker;
+  class Timed extends Orig {
+    constructor(...a) {
+      super(...a);
+      this.addEventListener("message", (ev) => {
+        const d = ev.data;
+        if (!d || d.type !== "message_batch") return;
+        const n = size(d.messages, 0);
+        if (n < __BIG__) return;
+        const t = now();
+        requestAnimationFrame(() => requestAnimationFrame(() => window.__big.push([t, now(), n])));
+      });
+    }
+  }
+  window.Worker = Timed;
+  window.addEventListener("pointerdown", () => { window.__tap = now(); }, true);
+})();
+""".replace("__BIG__", str(BIG))
+
+
+def _cloud(n: int) -> np.ndarray:
+    side = int(np.ceil(np.sqrt(n)))
+    g = np.mgrid[-0.15 : 0.15 : side * 1j, -0.15 : 0.15 : side * 1j].reshape(2, -1).T[:n]
+    return np.c_[g, np.zeros(len(g))]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=100_000)
+    ap.add_argument("--repeat", type=int, default=15)
+    args = ap.parse_args()
+    from playwright.sync_api import sync_playwright
+
+    pts = _cloud(args.points)
+    cond = get_condition("T-T")
+    cam = look_at_camera((0.0, -0.3, 0.4), (0.0, 0.0, 0.0), fov_deg=(69.0, 54.0), width=640)
+    server = WebServer(Tokens("BENCH"))
+    bp = BrowserParticipant(server, max_points=args.points, point_size_m=0.002, seed=0)
+    contacts: list[np.ndarray] = []
+    stamps: dict[str, list[float]] = {"click": [], "drawn": []}
+    on_click, draw = bp._on_click, bp._draw
+
+    def timed_click(event):  # server-side stamps: where the time of the tap chain goes
+        stamps["click"].append(time.time() * 1000.0)
+        on_click(event)
+
+    def timed_draw(view):
+        draw(view)
+        stamps["drawn"].append(time.time() * 1000.0)
+
+    bp._draw = timed_draw  # type: ignore[method-assign]
+    server.tablet.scene.remove_click_callback(on_click)
+    server.tablet.scene.on_click()(timed_click)
+    stop = threading.Event()
+    returned: queue.Queue[float] = queue.Queue()
+
+    def runner() -> None:
+        k = 0
+        mask = None
+        while not stop.is_set():
+            view = View(
+                "contacts",
+                cond,
+                np.array(contacts).reshape(-1, 3),
+                object_points=pts,
+                inlier_mask=mask,
+                camera=cam,
+            )
+            act = bp.contacts(view)
+            if isinstance(act, Done):
+                return
+            assert isinstance(act, ContactInput) and act.points is not None
+            returned.put(time.time())
+            contacts.append(act.points[0])
+            k += 1
+            c = np.array(contacts)
+            d = np.min(np.linalg.norm(pts[:, None, :2] - c[None, :, :2], axis=2), axis=1)
+            mask = d < 0.05 + 0.01 * (k % 3)
+
+    thread = threading.Thread(target=runner, daemon=True)
+    thread.start()
+    taps: list[float] = []
+    split: list[tuple[float, float]] = []
+    alone: list[float] = []
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        ctx = browser.new_context(viewport={"width": 900, "height": 700})
+        ctx.add_init_script(INIT)
+        page = ctx.new_page()
+        page.goto(server.url())
+        page.wait_for_function("document.body.dataset.step === 'contacts'", timeout=60_000)
+        frame = None
+        t0 = time.monotonic()
+        while frame is None and time.monotonic() - t0 < 60:
+            frame = next((f for f in page.frames if "/scene/" in f.url), None)
+            time.sleep(0.1)
+        assert frame is not None, "no scene frame"
+        # wait for the first cloud (its colours are one big message) and its camera
+        frame.wait_for_function("window.__big && window.__big.length >= 1", timeout=120_000)
+        page.wait_for_timeout(2000)
+        client = next(iter(server.tablet.get_clients().values()))
+        rng = np.random.default_rng(0)
+        box = page.locator("#scene").bounding_box()
+        for _ in range(args.repeat):
+            c = client.camera
+            camera = client_camera(
+                np.asarray(c.position) + bp._centre, c.wxyz, c.fov, c.image_width, c.image_height
+            )
+            p = pts[rng.integers(len(pts))]
+            while abs(p[0]) > 0.1 or abs(p[1]) > 0.1:
+                p = pts[rng.integers(len(pts))]
+            uv, _ = camera.project(p[None, :])
+            n_before = frame.evaluate("window.__big.length")
+            page.mouse.click(
+                box["x"] + uv[0, 0] * box["width"] / c.image_width,
+                box["y"] + uv[0, 1] * box["height"] / c.image_height,
+            )
+            frame.wait_for_function(f"window.__big.length > {n_before}", timeout=30_000)
+            t_tap = frame.evaluate("window.__tap")
+            _, visible, _ = frame.evaluate("window.__big[window.__big.length - 1]")
+            taps.append(visible - t_tap)
+            split.append((stamps["click"][-1] - t_tap, stamps["drawn"][-1] - t_tap))
+            page.wait_for_timeout(300)
+        # viser alone: the same 100k-colour update pushed straight from the server
+        handle = bp._handles["cloud"]
+        for i in range(args.repeat):
+            mask = np.zeros(len(pts), dtype=bool)
+            mask[rng.integers(len(pts), size=20_000 + 1000 * i)] = True
+            colours = point_colours(len(pts), mask)
+            n_before = frame.evaluate("window.__big.length")
+            t_push = time.time() * 1000.0
+            handle.colors = colours
+            frame.wait_for_function(f"window.__big.length > {n_before}", timeout=30_000)
+            _, visible, _ = frame.evaluate("window.__big[window.__big.length - 1]")
+            alone.append(visible - t_push)
+            page.wait_for_timeout(300)
+        browser.close()
+    stop.set()
+    server.participant_actions.put({"type": "action", "name": "done", "seq": bp.page["seq"]})
+    server.stop()
+    med_tap, med_alone = statistics.median(taps), statistics.median(alone)
+    print(f"points: {args.points}, repeats: {args.repeat}")
+    print(
+        f"tap -> highlight visible   median {med_tap:7.1f} ms  (min {min(taps):.1f}, max {max(taps):.1f})"
+    )
+    print(
+        f"viser push alone -> visible median {med_alone:7.1f} ms  (min {min(alone):.1f}, max {max(alone):.1f})"
+    )
+    print(
+        "  of which: tap -> server click callback median "
+        f"{statistics.median(a for a, _ in split):.1f} ms, -> recoloured and pushed "
+        f"{statistics.median(b for _, b in split):.1f} ms"
+    )
+    ratio = med_tap / med_alone
+    print(
+        f"ratio {ratio:.2f} (target <= 1.5); tap median {'<=' if med_tap <= 100 else '>'} 100 ms target"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
