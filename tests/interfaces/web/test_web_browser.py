@@ -131,7 +131,7 @@ def _client(server, timeout=30.0):
 def _canvas_pixel(page, server, world: np.ndarray) -> tuple[float, float]:
     """Page coordinates where a world point appears in the scene iframe (client's camera)."""
     cam = _client(server).camera
-    bp_centre = server._test_centre  # set by the tests: the participant's centred frame
+    bp_centre = GRID.mean(axis=0)  # the participant frames the scene on the cloud's mean
     camera = client_camera(
         np.asarray(cam.position) + bp_centre, cam.wxyz, cam.fov, cam.image_width, cam.image_height
     )
@@ -167,7 +167,6 @@ def test_taps_add_the_tapped_points_and_the_highlight_follows(page, session, scr
     view = View("contacts", TT, np.empty((0, 3)), object_points=GRID, camera=CAMERA)
     fut = pool.submit(bp.contacts, view)
     _wait_page(page, "document.body.dataset.step === 'contacts'")
-    server._test_centre = GRID.mean(axis=0)
     _client(server)
     page.wait_for_timeout(1500)  # first frames through SwiftShader
     before = _shot(page, screens, "s1_cloud")
