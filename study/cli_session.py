@@ -89,10 +89,13 @@ def _print_access(server: Any, *, qr: bool) -> None:
     if server.host in ("0.0.0.0", ""):
         import socket
 
-        try:
-            lan = socket.gethostbyname(socket.gethostname())
+        lan = "127.0.0.1"
+        try:  # the address of the interface that routes outwards (no packet is sent)
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+                probe.connect(("10.255.255.255", 1))
+                lan = probe.getsockname()[0]
         except OSError:
-            lan = "127.0.0.1"
+            pass
         url = url.replace("127.0.0.1", lan, 1)
     print(f"participant (tablet):  {url}")
     print(f"projector (full screen): {url.replace('/?', '/projector/?', 1)}")
