@@ -119,7 +119,8 @@ class BrowserParticipant:
     def contacts(self, view: View) -> ContactInput | Done:
         self._condition = view.condition
         self._draw(view)
-        tablet = view.condition.input_device == "tablet"
+        device = view.condition.input_device
+        tablet = self._taps_accepted(device)
         buttons = []
         if view.condition.input_device == "robot" and self.demonstrate is not None:
             buttons.append("demonstrate")
@@ -127,15 +128,13 @@ class BrowserParticipant:
             if _runner_action("UndoContacts") is not None:
                 buttons += ["undo", "clear"]
             buttons.append("done")
-        hint = (
-            "Tap the surface to add contact points."
+        hint = {
+            "tablet": "Tap the surface to add contact points.",
+            "robot": "Guide the robot onto the surface.",
+            "hmd": "HMD emulation: tap where you would air-tap."
             if tablet
-            else (
-                "Guide the robot onto the surface."
-                if view.condition.input_device == "robot"
-                else "Select points in the headset."
-            )
-        )
+            else "Select points in the headset.",
+        }[device]
         self._publish("scene", step="contacts", buttons=buttons, message=view.message or hint)
         while True:
             msg = self._next(poll_source=not tablet)
@@ -143,7 +142,7 @@ class BrowserParticipant:
             if kind == "source":
                 return msg["input"]
             if kind == "tap" and tablet:
-                return ContactInput("tablet", points=msg["point"][None, :], meta=msg["meta"])
+                return ContactInput(device, points=msg["point"][None, :], meta=msg["meta"])
             if kind == "action":
                 if msg["name"] == "done":
                     return Done()
@@ -316,11 +315,16 @@ class BrowserParticipant:
         assert src is not None
         return src()
 
+    def _taps_accepted(self, device: str | None) -> bool:
+        """Taps on the page are input with tablet input, and stand in for air taps with HMD
+        input while no HMD client (``contact_source``) is connected; never with robot input."""
+        return device == "tablet" or (device == "hmd" and self.contact_source is None)
+
     def _on_click(self, event: Any) -> None:
         page = self._page
         if page.get("step") != "contacts" or self._points is None or self._idx is None:
             return
-        if getattr(self._condition, "input_device", None) != "tablet":
+        if not self._taps_accepted(getattr(self._condition, "input_device", None)):
             return
         cam = event.client.camera
         shown = self._points[self._idx] - self._centre

@@ -124,3 +124,26 @@ def test_session_command_refuses_a_participant_outside_the_plan(tmp_path):
         _projector(str(bad))
     with pytest.raises(CommandError, match="no such file"):
         _projector(str(tmp_path / "none.yaml"))
+
+
+def test_hmd_input_takes_page_taps_only_without_an_hmd_client(setup):
+    server, bp, pool, source = setup
+    view = View("contacts", get_condition("H-H"), np.empty((0, 3)), object_points=GRID)
+    fut = pool.submit(bp.contacts, view)  # an HMD client is connected (contact_source)
+    _wait_step(bp, "contacts")
+    bp._on_click(_click(GRID[60]))
+    time.sleep(0.2)
+    assert not fut.done()
+    source.put(ContactInput("hmd", points=GRID[5:6]))
+    assert fut.result(5).source == "hmd"
+    emulated = BrowserParticipant(server, poll_s=0.02)  # no HMD client: page taps stand in
+    fut = pool.submit(emulated.contacts, view)
+    t0 = time.monotonic()
+    while emulated.page.get("step") != "contacts":
+        assert time.monotonic() - t0 < 5
+        time.sleep(0.01)
+    assert "HMD emulation" in emulated.page["message"]
+    emulated._on_click(_click(GRID[60]))
+    got = fut.result(5)
+    assert got.source == "hmd"
+    np.testing.assert_allclose(got.points, GRID[None, 60])
