@@ -148,6 +148,7 @@ def main() -> int:
     thread.start()
     taps: list[float] = []
     split: list[tuple[float, float]] = []
+    arrivals: dict[str, list[float]] = {"tap": [], "alone": []}
     alone: list[float] = []
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
@@ -184,8 +185,9 @@ def main() -> int:
             )
             frame.wait_for_function(f"window.__big.length > {n_before}", timeout=30_000)
             t_tap = frame.evaluate("window.__tap")
-            _, visible, _ = frame.evaluate("window.__big[window.__big.length - 1]")
+            arrived, visible, _ = frame.evaluate("window.__big[window.__big.length - 1]")
             taps.append(visible - t_tap)
+            arrivals["tap"].append(arrived - t_tap)
             split.append((stamps["click"][-1] - t_tap, stamps["drawn"][-1] - t_tap))
             page.wait_for_timeout(300)
         # viser alone: the same 100k-colour update pushed straight from the server
@@ -198,8 +200,9 @@ def main() -> int:
             t_push = time.time() * 1000.0
             handle.colors = colours
             frame.wait_for_function(f"window.__big.length > {n_before}", timeout=30_000)
-            _, visible, _ = frame.evaluate("window.__big[window.__big.length - 1]")
+            arrived, visible, _ = frame.evaluate("window.__big[window.__big.length - 1]")
             alone.append(visible - t_push)
+            arrivals["alone"].append(arrived - t_push)
             page.wait_for_timeout(300)
         browser.close()
     stop.set()
@@ -217,6 +220,11 @@ def main() -> int:
         "  of which: tap -> server click callback median "
         f"{statistics.median(a for a, _ in split):.1f} ms, -> recoloured and pushed "
         f"{statistics.median(b for _, b in split):.1f} ms"
+    )
+    print(
+        "  colour batch handed to the page after: tap "
+        f"{statistics.median(arrivals['tap']):.1f} ms, push alone "
+        f"{statistics.median(arrivals['alone']):.1f} ms"
     )
     ratio = med_tap / med_alone
     print(

@@ -455,6 +455,8 @@ class BrowserParticipant:
             )
             self._start_animation(pos)
         self._draw_projector(view)
+        self.server.tablet.flush()  # send now, not at the end of viser's message window
+        self.server.projector.flush()
 
     def _remove(self, name: str) -> None:
         handle = self._handles.pop(name, None)
