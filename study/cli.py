@@ -30,6 +30,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "continue a simulated study at its first unfinished session",
     ),
     "power": ("study.cli_power", "estimate the power of a protocol's hypotheses by simulation"),
+    "session": ("study.cli_session", "run one real participant's sessions in the browser"),
 }
 
 
