@@ -43,8 +43,9 @@ def draw_bars(
     ci_high) and a bracket over every post-hoc pair (``pairs``: A, B, p_adj) with p < alpha."""
     d = desc.set_index("condition").reindex(list(conditions))
     mean = d["mean"].to_numpy(dtype=float)
-    lo = mean - d["ci_low"].to_numpy(dtype=float)
-    hi = d["ci_high"].to_numpy(dtype=float) - mean
+    # an undefined CI (one value) or a missing condition draws no error bar, not a NaN limit
+    lo = np.nan_to_num(mean - d["ci_low"].to_numpy(dtype=float))
+    hi = np.nan_to_num(d["ci_high"].to_numpy(dtype=float) - mean)
     x = np.arange(len(conditions))
     ax.bar(
         x,
@@ -59,8 +60,9 @@ def draw_bars(
     # an explicit y switches off matplotlib's costly automatic title placement
     ax.set_title(title, fontsize=9, y=1.0, pad=4)
     ax.yaxis.set_major_locator(MaxNLocator(nbins=4))
-    top = np.nanmax(mean + hi) if len(mean) else 1.0
-    bottom = min(0.0, float(np.nanmin(mean - lo))) if len(mean) else 0.0
+    shown = np.isfinite(mean)
+    top = float(np.max((mean + hi)[shown])) if shown.any() else 1.0
+    bottom = min(0.0, float(np.min((mean - lo)[shown]))) if shown.any() else 0.0
     span = max(top - bottom, 1e-9)
     sig = pairs.loc[pairs["p_adj"] < alpha] if len(pairs) else pairs
     pos = {c: i for i, c in enumerate(conditions)}

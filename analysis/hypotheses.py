@@ -201,10 +201,13 @@ def evaluate_hypothesis(
     anova_p: float | None,
     alpha: float = 0.05,
     padjust: str = "bonf",
+    unavailable: str = "",
 ) -> Verdict:
     """Decide `h` from the condition means of its measure, its post-hoc table (columns A, B,
-    p_adj) and the omnibus corrected p (None when no ANOVA was possible). `padjust` names the
-    adjustment the post-hoc p values carry (``bonf``, ``holm``, ``none``), for the wording."""
+    p_adj; empty or without columns when there was none) and the omnibus corrected p (None
+    when no ANOVA was possible; `unavailable` then says why, e.g. too few participants).
+    `padjust` names the adjustment the post-hoc p values carry (``bonf``, ``holm``, ``none``),
+    for the wording."""
     if padjust not in ADJUST_NAMES:
         raise HypothesisError(
             f"padjust must be one of {', '.join(map(repr, ADJUST_NAMES))}; got {padjust!r}"
@@ -221,9 +224,12 @@ def evaluate_hypothesis(
     higher = h.claim in ("highest", "higher_than")
     tests: list[str] = []
     ok = True
+    why = f" ({unavailable})" if unavailable else ""
+    if not {"A", "B", "p_adj"} <= set(posthoc.columns):
+        posthoc = pd.DataFrame({"A": [], "B": [], "p_adj": []})
     if h.significant:
         if anova_p is None:
-            tests.append("omnibus ANOVA: not available")
+            tests.append(f"omnibus ANOVA: not available{why}")
             ok = False
         else:
             tests.append(f"omnibus ANOVA: {format_p(anova_p, alpha=alpha)}")

@@ -121,7 +121,9 @@ def analyze(
         result_kwargs["ueq_alpha"] = ueq_alpha(clean, registry=reg)
         result_kwargs["ueq_benchmark"] = ueq_benchmark(all_scores, benchmark=benchmark)
     verdicts = [
-        _verdict(h, catalog, all_scores, desc, anova, post, alpha=alpha, padjust=padjust)
+        _verdict(
+            h, catalog, all_scores, desc, anova, post, rows.skipped, alpha=alpha, padjust=padjust
+        )
         for h in hypotheses
     ]
     titles = {d.name: d.title for d in reg}
@@ -364,11 +366,13 @@ def _verdict(
     desc: pd.DataFrame,
     anova: pd.DataFrame,
     post: pd.DataFrame,
+    skipped: Sequence[dict[str, object]],
     *,
     alpha: float,
     padjust: str,
 ) -> Verdict:
-    """The verdict on `h`; from the raw means when its measure has no ANOVA."""
+    """The verdict on `h`; from the raw means when its measure has no ANOVA (the reason from
+    `skipped` then goes into the verdict's tests)."""
     if h.measure not in set(catalog["measure"]):
         raise HypothesisError(
             f"hypothesis {h.id!r}: unknown measure {h.measure!r}; known: "
@@ -379,7 +383,9 @@ def _verdict(
         grouped = all_scores.loc[all_scores["measure"] == h.measure].groupby("condition")
         means = {str(k): float(v) for k, v in grouped["value"].mean().items()}
         a_p = None
+        why = [str(r["reason"]) for r in skipped if r["measure"] == h.measure]
     else:
+        why = []
         means = {str(k): float(v) for k, v in zip(m_desc["condition"], m_desc["mean"])}
         a_p = float(anova.loc[anova["measure"] == h.measure, "p_corr"].iloc[0])
     return evaluate_hypothesis(
@@ -389,6 +395,7 @@ def _verdict(
         anova_p=a_p,
         alpha=alpha,
         padjust=padjust,
+        unavailable="; ".join(why),
     )
 
 

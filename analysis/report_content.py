@@ -8,6 +8,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import cast
 
+import numpy as np
 import pandas as pd
 
 from analysis.apa import (
@@ -87,6 +88,16 @@ def _introduction(result: AnalysisResult, source: str) -> list[Block]:
     blocks.append(("p", method + _undefined_mauchly(result)))
     for note in result.notes:
         blocks.append(("p", f"Note: {note}"))
+    if result.anova.empty and not result.skipped.empty:
+        blocks.append(
+            (
+                "p",
+                f"Note: no measure could be tested ({n_part} participant"
+                f"{'s' if n_part != 1 else ''}, {len(result.conditions)} condition"
+                f"{'s' if len(result.conditions) != 1 else ''}); the reasons are listed under "
+                "'Participants left out', and each section gives the observed means only.",
+            )
+        )
     return blocks
 
 
@@ -153,8 +164,7 @@ def _group_section(
     analysed = [m for m in measures if m in anova.index]
     blocks: list[Block] = [("h2", title)]
     if not analysed:
-        blocks.append(("p", "No measure of this group could be analysed."))
-        return blocks
+        return blocks + _unanalysed_group(result, measures)
     labels = dict(zip(result.catalog["measure"], result.catalog["label"]))
     panels = [
         (
@@ -171,6 +181,44 @@ def _group_section(
     blocks.append(("table", _mean_sd_table(result, analysed)))
     blocks.append(("ul", [_measure_sentence(result, anova, m) for m in analysed]))
     return blocks
+
+
+def _unanalysed_group(result: AnalysisResult, measures: Sequence[str]) -> list[Block]:
+    """A group none of whose measures has an ANOVA: why (the distinct reasons), and the
+    observed means per condition, so the data are still reported."""
+    sk = result.skipped.loc[result.skipped["measure"].isin(measures)]
+    reasons = list(dict.fromkeys(sk["reason"].astype(str)))
+    why = f": {'; '.join(reasons)}" if reasons else ""
+    blocks: list[Block] = [
+        (
+            "p",
+            "No measure of this group could be tested (no ANOVA, post-hoc tests or figure)"
+            f"{why}. Observed mean (SD) per condition (SD needs at least 2 values):",
+        )
+    ]
+    blocks.append(("table", _observed_table(result, measures)))
+    return blocks
+
+
+def _observed_table(result: AnalysisResult, measures: Sequence[str]) -> pd.DataFrame:
+    """measure, label, observed ``mean (SD)`` per condition (the mean alone with one value),
+    n (participants with a value) — from the scores, without the listwise completeness."""
+    labels = dict(zip(result.catalog["measure"], result.catalog["label"]))
+    s = result.scores
+    rows = []
+    for m in measures:
+        sub = s.loc[s["measure"] == m]
+        stats = sub.groupby(sub["condition"].astype(str))["value"].agg(["mean", "std", "count"])
+        row: dict[str, object] = {"measure": m, "label": labels.get(m, m)}
+        for c in result.conditions:
+            if c not in stats.index:
+                row[c] = ""
+                continue
+            mean, sd = stats.loc[c, ["mean", "std"]].to_numpy(dtype=float)
+            row[c] = f"{mean:.2f}" + ("" if np.isnan(sd) else f" ({sd:.2f})")
+        row["n"] = int(sub["participant"].nunique())
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def _measure_sentence(result: AnalysisResult, anova: pd.DataFrame, m: str) -> str:
@@ -255,6 +303,7 @@ def _ueq_sections(
             columns=[c for c in result.conditions if c in alpha_t.columns],
         )
         blocks.append(("table", alpha_t.reset_index()))
+        blocks += _alpha_notes(result.ueq_alpha)
     if result.ueq_flags is not None:
         flagged = result.ueq_flags.loc[result.ueq_flags["flagged"]]
         blocks.append(("h3", "UEQ inconsistent or careless answers"))
@@ -265,6 +314,33 @@ def _ueq_sections(
                 ("p", "Flagged respondents (kept in the analysis; decide whether to exclude them):")
             )
             blocks.append(("table", flagged[_FLAG_COLUMNS]))
+    return blocks
+
+
+def _alpha_notes(alpha: pd.DataFrame) -> list[Block]:
+    """Why some α are missing (one paragraph per reason, with the cells it applies to), and
+    a caution when a condition has only two respondents (every correlation is then ±1)."""
+    blocks: list[Block] = []
+    if "note" not in alpha:
+        return blocks
+    missing = alpha.loc[alpha["note"].astype(str) != ""]
+    for reason, g in missing.groupby("note", sort=False):
+        if len(g) == len(alpha):
+            where = "every scale" + (" in every condition" if "condition" in g else "")
+        elif "condition" in g:
+            where = ", ".join(f"{c}/{sc}" for c, sc in zip(g["condition"], g["scale"]))
+        else:
+            where = ", ".join(g["scale"])
+        blocks.append(("p", f"α not computed for {len(g)} scale(s) ({reason}): {where}."))
+    if "condition" in alpha and (alpha["n"] == 2).any():
+        two = list(dict.fromkeys(alpha.loc[alpha["n"] == 2, "condition"].astype(str)))
+        blocks.append(
+            (
+                "p",
+                f"Only 2 respondents in {', '.join(two)}: every inter-item correlation is ±1 "
+                "there, so α says little about consistency.",
+            )
+        )
     return blocks
 
 

@@ -140,7 +140,7 @@ def ueq_inconsistency(
 
 def standardized_alpha(items: np.ndarray) -> tuple[float, float]:
     """(mean inter-item correlation r̄, standardised α = k r̄ / (1 + (k − 1) r̄)) of an
-    (n, k) matrix; NaN when an item has no variance or n < 2 (correlation undefined)."""
+    (n, k) matrix; NaN where α is undefined (`alpha_undefined_reason` says why)."""
     a = np.asarray(items, dtype=float)
     n, k = a.shape
     if k < 2:
@@ -149,7 +149,24 @@ def standardized_alpha(items: np.ndarray) -> tuple[float, float]:
         return float("nan"), float("nan")
     r = np.corrcoef(a, rowvar=False)
     rbar = float(r[np.triu_indices(k, 1)].mean())
-    return rbar, k * rbar / (1 + (k - 1) * rbar)
+    denom = 1 + (k - 1) * rbar
+    if abs(denom) < 1e-12:  # r̄ = −1/(k − 1): α is a division by zero
+        return rbar, float("nan")
+    return rbar, k * rbar / denom
+
+
+def alpha_undefined_reason(items: np.ndarray) -> str:
+    """Why `standardized_alpha` of the (n, k) matrix is NaN, in words; "" when α is defined."""
+    a = np.asarray(items, dtype=float)
+    n = a.shape[0]
+    if n < 2:
+        return f"{n} respondent{'s' if n != 1 else ''}: correlations need at least 2"
+    if np.any(a.std(axis=0) == 0):
+        return "an item has no variance (all respondents gave the same answer)"
+    rbar, alpha = standardized_alpha(a)
+    if np.isnan(alpha):
+        return f"mean inter-item r = {rbar:.2f} = −1/(k − 1): α is undefined (division by zero)"
+    return ""
 
 
 def ueq_alpha(
@@ -161,7 +178,8 @@ def ueq_alpha(
 ) -> pd.DataFrame:
     """Standardised Cronbach's α per scale (handbook: from the mean inter-item correlation of
     the recoded items), per `by` group (each condition is one product evaluation) or over all
-    respondents (``by=None``). Columns: [condition,] scale, k, n, mean_r, alpha."""
+    respondents (``by=None``). Columns: [condition,] scale, k, n, mean_r, alpha, note (why α
+    is NaN, e.g. a single respondent; "" where it is defined)."""
     if by not in (None, "condition", "participant"):
         raise AnalysisError(f"by must be None, 'condition' or 'participant'; got {by!r}")
     d, keys, _raw, x = _ueq(responses, registry, questionnaire)
@@ -174,9 +192,11 @@ def ueq_alpha(
     for g, mask in groups:
         for s in d.subscales:
             idx = [d.items.index(i) for i in s.items]
-            rbar, alpha = standardized_alpha(x[mask][:, idx])
+            sub = x[mask][:, idx]
+            rbar, alpha = standardized_alpha(sub)
             row = {} if by is None else {by: g}
             row.update(scale=s.name, k=len(idx), n=int(mask.sum()), mean_r=rbar, alpha=alpha)
+            row["note"] = alpha_undefined_reason(sub) if np.isnan(alpha) else ""
             rows.append(row)
     return pd.DataFrame(rows)
 
@@ -216,6 +236,7 @@ __all__ = [
     "CATEGORIES",
     "DEFAULT_BENCHMARK",
     "BenchmarkTable",
+    "alpha_undefined_reason",
     "get_benchmark",
     "standardized_alpha",
     "ueq_alpha",
