@@ -23,6 +23,7 @@ __all__ = ["EXPORT_FILES", "FLOAT_FORMAT", "export_study", "write_csv"]
 #: states hypotheses; psychds/ holds the Psych-DS dataset)
 EXPORT_FILES = (
     "responses.csv",
+    "final_responses.csv",
     "outcomes.csv",
     "participants.csv",
     "wide.csv",
@@ -46,25 +47,33 @@ def _flag(df: pd.DataFrame, simulated: dict[str, bool]) -> pd.DataFrame:
 
 
 def tables(store: Store) -> dict[str, pd.DataFrame]:
-    """The exported tables by file stem: responses, outcomes, participants, wide."""
+    """The exported tables by file stem: responses, final_responses (participant,
+    questionnaire, item, value: the questionnaires asked once after all conditions; only the
+    header when there are none), outcomes, participants, wide."""
     people = store.participants()
     simulated = dict(zip(people["participant"], people["simulated"]))
     responses = _flag(store.responses_table(), simulated)
+    final = _flag(store.final_responses_table(), simulated)
     outcomes = _flag(store.outcomes_table(), simulated)
     return {
         "responses": responses,
+        "final_responses": final,
         "outcomes": outcomes,
         "participants": people,
-        "wide": _wide(store, people, responses, outcomes),
+        "wide": _wide(store, people, responses, outcomes, final),
     }
 
 
 def _wide(
-    store: Store, people: pd.DataFrame, responses: pd.DataFrame, outcomes: pd.DataFrame
+    store: Store,
+    people: pd.DataFrame,
+    responses: pd.DataFrame,
+    outcomes: pd.DataFrame,
+    final: pd.DataFrame,
 ) -> pd.DataFrame:
     """One row per participant: demographics, then per condition (protocol order) its
     position, answers (``<condition>.<questionnaire>.<item>``) and outcomes
-    (``<condition>.outcome.<measure>``)."""
+    (``<condition>.outcome.<measure>``), then the final answers (``final.<questionnaire>.<item>``)."""
     plan = store.plan()
     cells: dict[str, dict[str, object]] = {p: {} for p in people["participant"]}
     columns: list[str] = []
@@ -89,6 +98,8 @@ def _wide(
     outs = outcomes.assign(_c=outcomes["condition"].map(order))
     for o in outs.sort_values(["_c"], kind="stable").itertuples(index=False):
         put(str(o.participant), f"{o.condition}.outcome.{o.measure}", o.value)
+    for f in final.itertuples(index=False):
+        put(str(f.participant), f"final.{f.questionnaire}.{f.item}", f.value)
     extra = pd.DataFrame(
         [[cells[p].get(c) for c in columns] for p in people["participant"]], columns=columns
     )

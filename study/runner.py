@@ -557,6 +557,59 @@ def _todo(store: Any) -> dict[str, list[tuple[int, str]]]:
     return {p: todo[p] for p in order if p in todo}
 
 
+def _final_todo(store: Any) -> list[str]:
+    """Participants (plan order) who finished every planned condition but not yet every one of
+    the protocol's final questionnaires."""
+    final = tuple(store.protocol.questionnaires.final)
+    if not final:
+        return []
+    plan, sessions = store.plan(), store.sessions()
+    done = sessions.loc[sessions["state"] == "done"]
+    done_pairs = set(zip(done["participant"], done["condition"], strict=True))
+    answered = store.final_responses_table()
+    have = set(zip(answered["participant"], answered["questionnaire"], strict=True))
+    out = []
+    for pid, rows in plan.groupby("participant", sort=False):
+        finished = all((pid, c) in done_pairs for c in rows["condition"])
+        if finished and any((pid, q) not in have for q in final):
+            out.append(str(pid))
+    return out
+
+
+def ask_final(
+    store: Any, participant_id: str, make_participant: MakeParticipant, seed: int
+) -> list[str]:
+    """Ask the protocol's final questionnaires (``questionnaires.final``) not yet answered by
+    `participant_id`, once, after all conditions; returns the names asked. The participant is
+    built for the last condition of their order with a seed of its own (master seed,
+    participant, "final"), so a resumed study answers as an uninterrupted one."""
+    from analysis.questionnaires import builtin_registry
+
+    protocol = store.protocol
+    answered = store.final_responses_table()
+    have = set(answered.loc[answered["participant"] == participant_id, "questionnaire"])
+    todo = [q for q in protocol.questionnaires.final if q not in have]
+    if not todo:
+        return []
+    plan = store.plan()
+    mine = plan.loc[plan["participant"] == participant_id].sort_values("position")
+    if mine.empty:
+        raise RunnerError(f"participant {participant_id!r} is not in the plan")
+    last = mine.iloc[-1]
+    condition = _conditions(protocol)[str(last["condition"])]
+    participant = make_participant(
+        participant_id,
+        condition,
+        int(last["position"]),
+        derive_seed(seed, participant_id, "final"),
+        protocol,
+    )
+    registry = builtin_registry()
+    for q in todo:
+        store.add_final_responses(participant_id, q, participant.answer(q, registry.get(q).items))
+    return todo
+
+
 def _conditions(protocol: Any) -> dict[str, Condition]:
     return {c.name: c for c in protocol.conditions}
 
@@ -564,7 +617,8 @@ def _conditions(protocol: Any) -> dict[str, Condition]:
 def run_participant(
     study_dir: str | Path, participant_id: str, make_participant: MakeParticipant, seed: int
 ) -> int:
-    """Run the participant's unfinished sessions in plan order; returns how many ran."""
+    """Run the participant's unfinished sessions in plan order, then (all done) the final
+    questionnaires they have not answered (`ask_final`); returns how many sessions ran."""
     from study.store import Store
 
     store = Store.open(study_dir)
@@ -581,6 +635,8 @@ def run_participant(
             run_session(
                 store, participant_id, conditions[name], participant, seed=session_seed, env=env
             )
+        if participant_id in _final_todo(store):
+            ask_final(store, participant_id, make_participant, seed)
         return len(todo)
     finally:
         close = getattr(store, "close", None)
@@ -612,6 +668,10 @@ def run_study(
     store = Store.open(study_dir)
     try:
         todo = _todo(store)
+        for pid in _final_todo(store):  # every session done, final questionnaires missing
+            todo.setdefault(pid, [])
+        order = list(dict.fromkeys(str(p) for p in store.plan()["participant"]))
+        todo = {p: todo[p] for p in order if p in todo}
     finally:
         close = getattr(store, "close", None)
         if close is not None:

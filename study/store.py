@@ -38,7 +38,9 @@ __all__ = [
 DB_NAME = "study.sqlite"
 PROTOCOL_NAME = "protocol.yaml"
 HASH_NAME = "protocol.sha256"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+"""2: adds ``final_responses`` (the questionnaires asked once after all conditions); a
+version-1 store is migrated when opened for writing, and read as having none when read-only."""
 SESSION_STATES = ("planned", "running", "done", "aborted")
 #: optional demographics of a participant
 DEMOGRAPHICS = ("age", "gender", "robotics_experience", "sanding_experience")
@@ -84,6 +86,14 @@ CREATE TRIGGER events_keep BEFORE DELETE ON events
 WHEN EXISTS (SELECT 1 FROM sessions WHERE session_id = OLD.session_id)
 BEGIN SELECT RAISE(ABORT, 'events are append-only'); END;
 """
+#: version 2: the answers to the protocol's final questionnaires, one set per participant
+_FINAL_SCHEMA = """
+CREATE TABLE final_responses (
+    participant TEXT NOT NULL, questionnaire TEXT NOT NULL, item TEXT NOT NULL,
+    value REAL NOT NULL, answered TEXT NOT NULL,
+    PRIMARY KEY (participant, questionnaire, item)
+);
+"""
 _TABLES = ("meta", "participants", "plan", "sessions", "events", "responses", "outcomes")
 
 
@@ -126,6 +136,7 @@ class Store:
         self.directory = directory
         self._conn = conn
         self._protocol = protocol
+        self._has_final = True  # False: a version-1 store opened read-only
 
     # --- creating and opening ----------------------------------------------------------------
 
@@ -150,7 +161,7 @@ class Store:
             (d / HASH_NAME).write_text(f"{protocol.sha256}  {PROTOCOL_NAME}\n", encoding="utf-8")
             conn = cls._connect(d / DB_NAME)
             with conn:
-                conn.executescript("BEGIN;" + _SCHEMA + "COMMIT;")
+                conn.executescript("BEGIN;" + _SCHEMA + _FINAL_SCHEMA + "COMMIT;")
                 conn.executemany(
                     "INSERT INTO meta (key, value) VALUES (?, ?)",
                     [
@@ -183,11 +194,21 @@ class Store:
             }
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{db} is not a readable study store: {exc}") from None
-        if version != SCHEMA_VERSION:
+        if version == 1 and not read_only:  # version 2 only adds final_responses
+            try:
+                conn.executescript(
+                    f"BEGIN;{_FINAL_SCHEMA}PRAGMA user_version = {SCHEMA_VERSION};COMMIT;"
+                )
+            except sqlite3.Error as exc:
+                raise StoreError(f"cannot migrate {db} to schema version 2: {exc}") from None
+            version, tables = SCHEMA_VERSION, tables | {"final_responses"}
+        if version not in (1, SCHEMA_VERSION):
             raise StoreError(
-                f"{db} has schema version {version}; this surfstudy reads version {SCHEMA_VERSION}"
+                f"{db} has schema version {version}; this surfstudy reads versions 1 and "
+                f"{SCHEMA_VERSION}"
             )
-        missing = [t for t in _TABLES if t not in tables]
+        required = _TABLES + (("final_responses",) if version == SCHEMA_VERSION else ())
+        missing = [t for t in required if t not in tables]
         if missing:
             raise StoreError(f"{db} lacks the tables {', '.join(missing)}: not a surfstudy store")
         snapshot = d / PROTOCOL_NAME
@@ -198,7 +219,9 @@ class Store:
                 f"{snapshot} does not match the protocol the study was created with (sha256 "
                 f"{row[0] if row else 'missing'}, file {protocol.sha256}); restore the snapshot"
             )
-        return cls(d, conn, protocol)
+        store = cls(d, conn, protocol)
+        store._has_final = "final_responses" in tables
+        return store
 
     @staticmethod
     def _connect(db: Path, *, read_only: bool = False) -> sqlite3.Connection:
@@ -360,6 +383,7 @@ class Store:
         conn.execute(f"DELETE FROM sessions WHERE session_id IN ({marks})", ids)
         for table in ("events", "responses", "outcomes"):
             conn.execute(f"DELETE FROM {table} WHERE session_id IN ({marks})", ids)
+        conn.execute("DELETE FROM final_responses WHERE participant = ?", (participant,))
         self._plan_sessions(conn, [participant])
 
     def participants(self) -> pd.DataFrame:
@@ -620,6 +644,82 @@ class Store:
                     f"session {session_id} has one of {sorted(outcomes)} already"
                 ) from None
             raise
+
+    def add_final_responses(
+        self, participant: str, questionnaire: str, answers: Mapping[str, Any]
+    ) -> None:
+        """Store one final questionnaire's answers (item -> value) of `participant`: one of the
+        protocol's ``questionnaires.final``, asked once after every planned condition is done."""
+        self._check_id(participant)
+        final = self._protocol.questionnaires.final
+        if questionnaire not in final:
+            raise StoreError(
+                f"{questionnaire!r} is not a final questionnaire of the protocol; final: "
+                f"{', '.join(final) or 'none'}"
+            )
+        if not answers:
+            raise StoreError(f"final questionnaire {questionnaire!r}: no answers given")
+        todo = self._conn.execute(
+            "SELECT p.condition FROM plan p WHERE p.participant = ? AND NOT EXISTS (SELECT 1 "
+            "FROM sessions s WHERE s.participant = p.participant AND s.condition = p.condition "
+            "AND s.state = 'done') ORDER BY p.position",
+            (participant,),
+        ).fetchall()
+        planned = self._conn.execute(
+            "SELECT 1 FROM plan WHERE participant = ?", (participant,)
+        ).fetchone()
+        if planned is None or todo:
+            left = ", ".join(r[0] for r in todo) if todo else "no plan"
+            raise StoreError(
+                f"participant {participant!r} has not finished every condition ({left}); final "
+                "questionnaires are asked after all of them"
+            )
+        when = _now()
+        rows = [
+            (
+                participant,
+                questionnaire,
+                str(item),
+                _finite(v, f"final {questionnaire} item {item!r}"),
+                when,
+            )
+            for item, v in answers.items()
+        ]
+        try:
+            with self._write(f"store the final {questionnaire} answers") as conn:
+                conn.executemany("INSERT INTO final_responses VALUES (?, ?, ?, ?, ?)", rows)
+        except StoreError as exc:
+            if "UNIQUE" in str(exc):
+                raise StoreError(
+                    f"participant {participant!r} has final {questionnaire!r} answers already; "
+                    "each item is answered once"
+                ) from None
+            raise
+
+    def final_responses_table(self) -> pd.DataFrame:
+        """participant, questionnaire, item, value of the final questionnaires, in plan order
+        (the questionnaires in the protocol's order)."""
+        columns = ["participant", "questionnaire", "item", "value"]
+        if not self._has_final:
+            return pd.DataFrame(
+                {c: pd.Series(dtype=float if c == "value" else object) for c in columns}
+            )
+        df = pd.read_sql_query(
+            "SELECT f.participant, f.questionnaire, f.item, f.value FROM final_responses f "
+            "LEFT JOIN (SELECT participant, MIN(rank) AS r FROM plan GROUP BY participant) "
+            "USING (participant) ORDER BY r IS NULL, r, f.participant, "
+            "f.item GLOB '*[^0-9]*', CAST(f.item AS INTEGER), f.item",
+            self._conn,
+        )
+        order = {q: i for i, q in enumerate(self._protocol.questionnaires.final)}
+        df = df.assign(_q=df["questionnaire"].map(order).fillna(len(order)))
+        ranks = {p: i for i, p in enumerate(dict.fromkeys(df["participant"]))}
+        df = df.assign(_p=df["participant"].map(ranks))
+        return (
+            df.sort_values(["_p", "_q"], kind="stable")
+            .drop(columns=["_p", "_q"])
+            .reset_index(drop=True)[columns]
+        )
 
     # --- tidy tables of done sessions -----------------------------------------------------------
 

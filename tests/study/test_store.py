@@ -82,7 +82,9 @@ def test_open_refuses_what_is_not_a_study(tmp_path: Path) -> None:
 def test_open_refuses_another_schema_version(store: Store) -> None:
     store._conn.execute("PRAGMA user_version = 99")
     store.close()
-    with pytest.raises(StoreError, match="schema version 99; this surfstudy reads version 1"):
+    with pytest.raises(
+        StoreError, match="schema version 99; this surfstudy reads versions 1 and 2"
+    ):
         Store.open(store.directory)
 
 
