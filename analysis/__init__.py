@@ -21,6 +21,7 @@ from analysis.batch_hypotheses import (
 from analysis.batch_posthoc import BatchPosthoc, batch_adjust_p, batch_posthoc
 from analysis.descriptives import DESCRIPTIVE_COLUMNS, descriptives
 from analysis.errors import AnalysisError, DataError, QuestionnaireError
+from analysis.final import FINAL_COLUMNS, final_summary
 from analysis.hypotheses import (
     Hypothesis,
     HypothesisError,
@@ -95,6 +96,7 @@ __all__ = [
     "CATEGORIES",
     "DEFAULT_BENCHMARK",
     "DESCRIPTIVE_COLUMNS",
+    "FINAL_COLUMNS",
     "FRIEDMAN_COLUMNS",
     "PARTICIPANT_COLUMNS",
     "POSTHOC_COLUMNS",
@@ -139,6 +141,7 @@ __all__ = [
     "descriptives",
     "dropped_participants",
     "evaluate_hypothesis",
+    "final_summary",
     "format_df",
     "format_p",
     "friedman",

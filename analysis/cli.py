@@ -2,7 +2,7 @@
 
 INPUT is a tidy responses CSV, or a directory holding ``responses.csv`` (and optionally
 ``outcomes.csv`` and ``participants.csv``, used unless ``--outcomes`` / ``--participants`` is
-given). Id columns are read as text, so ``NA`` or ``None`` is an id, not a missing value.
+given, and ``final_responses.csv``: the questionnaires asked once after all conditions). Id columns are read as text, so ``NA`` or ``None`` is an id, not a missing value.
 """
 
 from __future__ import annotations
@@ -133,6 +133,10 @@ def run(args: argparse.Namespace) -> int:
         responses["order_position"] = pd.to_numeric(responses["order_position"], errors="coerce")
     outcomes = None if outcomes_path is None else read_table(outcomes_path, "outcomes")
     people = None if participants_path is None else read_table(participants_path, "participants")
+    final_path = Path(args.input) / "final_responses.csv"
+    final = read_table(final_path, "final_responses") if final_path.is_file() else None
+    if final is not None and final.empty:
+        final = None  # the study asked no final questionnaires
     hypotheses = () if args.hypotheses is None else load_hypotheses(args.hypotheses)
     conditions = None if not args.conditions else [c.strip() for c in args.conditions.split(",")]
     result = analyze(
@@ -148,8 +152,10 @@ def run(args: argparse.Namespace) -> int:
         ueq_threshold=args.ueq_threshold,
         mixed=args.mixed,
         participants=people,
+        final_responses=final,
     )
-    sources = [str(responses_path)] + [str(q) for q in (outcomes_path, participants_path) if q]
+    extra = (outcomes_path, participants_path, final_path if final is not None else None)
+    sources = [str(responses_path)] + [str(q) for q in extra if q]
     paths = write_report(result, args.out, source=" + ".join(sources))
     print(
         f"analysed {len(result.catalog)} measures of "

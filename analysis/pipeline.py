@@ -15,6 +15,7 @@ from analysis.anova import rm_anova
 from analysis.conditions import order_conditions
 from analysis.descriptives import descriptives
 from analysis.errors import AnalysisError, DataError
+from analysis.final import final_summary
 from analysis.hypotheses import Hypothesis, HypothesisError, Verdict, evaluate_hypothesis
 from analysis.nonparametric import friedman
 from analysis.outcomes import validate_outcomes
@@ -62,6 +63,7 @@ def analyze(
     ueq_threshold: int = 3,
     mixed: bool = False,
     participants: pd.DataFrame | None = None,
+    final_responses: pd.DataFrame | None = None,
 ) -> AnalysisResult:
     """Score `responses`, add `outcomes` as further measures, and run per measure the
     descriptives (95 % CI), `rm_anova` (the paper's Mauchly → HF/GG rule at `alpha`) and the
@@ -71,7 +73,9 @@ def analyze(
     random-intercept linear mixed model that keeps them (off by default: statsmodels' fit takes
     about a second per measure). `participants` (columns of
     `analysis.participants.PARTICIPANT_COLUMNS`, all but ``participant`` optional) feeds the
-    report's participants paragraph and its simulated-data notice.
+    report's participants paragraph and its simulated-data notice. `final_responses`
+    (participant, questionnaire, item, value: asked once after all conditions) are summarised
+    per measure in ``result.final`` (`analysis.final.final_summary`), without tests.
 
     Participants without a value of a measure in every condition are listed in
     ``result.dropped`` with the reason, also those with no value of it at all (e.g. no
@@ -116,6 +120,10 @@ def analyze(
         result_kwargs["friedman"] = _stack(rows.friedman)
     if rows.mixed:
         result_kwargs["mixed"] = pd.DataFrame(rows.mixed)
+    if final_responses is not None:
+        result_kwargs["final"], result_kwargs["final_notes"] = final_summary(
+            final_responses, registry=reg
+        )
     if clean is not None and (clean["questionnaire"] == "ueq").any() and "ueq" in reg:
         result_kwargs["ueq_flags"] = ueq_inconsistency(clean, threshold=ueq_threshold, registry=reg)
         result_kwargs["ueq_alpha"] = ueq_alpha(clean, registry=reg)

@@ -54,6 +54,7 @@ def _tables(result: AnalysisResult) -> dict[str, pd.DataFrame | None]:
         "ueq_benchmark": result.ueq_benchmark,
         "mixed": result.mixed,
         "friedman": result.friedman,
+        "final": result.final,
     }
     if result.verdicts:
         tables["hypotheses"] = pd.DataFrame(

@@ -54,6 +54,7 @@ def report_blocks(
     for group, title in result.group_titles.items():
         blocks += _group_section(result, anova, group, title, figures, dpi=dpi)
     blocks += _ueq_sections(result, table, figures, dpi=dpi)
+    blocks += _final_section(result)
     blocks += _hypotheses_section(result)
     return blocks, figures
 
@@ -341,6 +342,20 @@ def _alpha_notes(alpha: pd.DataFrame) -> list[Block]:
                 "there, so α says little about consistency.",
             )
         )
+    return blocks
+
+
+def _final_section(result: AnalysisResult) -> list[Block]:
+    """The questionnaires asked once after all conditions: mean (SD) and n per measure, no
+    test (there is no condition to compare); none given: no section."""
+    if result.final is None:
+        return []
+    blocks: list[Block] = [("h2", "Final questionnaires (asked once after all conditions)")]
+    if result.final.empty:
+        blocks.append(("p", "No final answers could be scored."))
+    else:
+        blocks.append(("table", result.final[["measure", "label", "n", "mean", "sd"]]))
+    blocks += [("p", f"Note: {note}") for note in result.final_notes]
     return blocks
 
 

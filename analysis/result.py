@@ -42,6 +42,10 @@ class AnalysisResult:
     friedman: pd.DataFrame | None = None
     """measure + Friedman test (Kendall's W): the non-parametric check, reported in words for
     single-item (ordinal) measures."""
+    final: pd.DataFrame | None = None
+    """measure, questionnaire, label, n, mean, sd of the questionnaires asked once after all
+    conditions (`analysis.final.final_summary`), when given."""
+    final_notes: tuple[str, ...] = ()
     verdicts: tuple[Verdict, ...] = ()
     notes: tuple[str, ...] = ()
     group_titles: dict[str, str] = field(default_factory=dict)

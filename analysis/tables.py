@@ -21,6 +21,7 @@ ID_COLUMNS: dict[str, tuple[str, ...]] = {
     "responses": ("participant", "condition", "questionnaire", "item"),
     "outcomes": ("participant", "condition", "measure"),
     "participants": ("participant",),
+    "final_responses": ("participant", "questionnaire", "item"),
 }
 
 

@@ -240,3 +240,29 @@ def test_cli_on_one_participant_exits_0_and_writes_the_report(tmp_path: Path, ca
     assert analysis_cli.run(args) == 0
     assert "of 1 participants" in capsys.readouterr().out
     assert (tmp_path / "report" / "report.html").is_file()
+
+
+def test_final_answers_are_summarised_per_measure_and_weights_are_noted(tmp_path: Path):
+    final = responses(2, conds=("final",), names=("tlx",)).drop(columns="condition")
+    weights = pd.DataFrame(
+        {
+            "participant": "P1",
+            "questionnaire": "tlx_weights",
+            "item": ["mental", "physical", "temporal", "performance", "effort", "frustration"],
+            "value": ["5", "4", "3", "2", "1", "0"],
+        }
+    )
+    result = analyze(responses(1, names=("tlx",)), final_responses=pd.concat([final, weights]))
+    row = result.final.set_index("measure").loc["tlx_mental"]
+    mental = final.loc[final["item"] == "mental", "value"].astype(float)
+    assert (row["n"], row["mean"], row["sd"]) == (2, mental.mean(), pytest.approx(mental.std()))
+    assert "tlx_weighted" not in set(result.final["measure"])
+    assert "tlx_weights answered once at the end: not scored" in result.final_notes[0]
+    write_report(result, tmp_path)
+    md = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert "## Final questionnaires (asked once after all conditions)" in md
+    assert (tmp_path / "final.csv").is_file()
+    one = analyze(
+        responses(1, names=("tlx",)), final_responses=final.loc[final["participant"] == "P1"]
+    )
+    assert one.final["sd"].isna().all() and (one.final["n"] == 1).all()

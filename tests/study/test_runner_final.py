@@ -164,3 +164,16 @@ def test_without_final_questionnaires_the_export_has_only_the_header(tmp_path: P
         export_study(store, tmp_path / "out")
     text = (tmp_path / "out" / "final_responses.csv").read_text()
     assert text == "participant,questionnaire,item,value,simulated\n"
+
+
+def test_surfstudy_analyze_reports_the_final_questionnaires(finished: Path, tmp_path: Path):
+    from study.cli import main
+
+    out = tmp_path / "report"
+    assert main(["analyze", str(finished), "--out", str(out)]) == 0
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert "## Final questionnaires (asked once after all conditions)" in md
+    assert "| ueq_efficiency |" in md  # one respondent: mean, no SD
+    assert "tlx_weights answered once at the end: not scored" in md
+    final = pd.read_csv(out / "final.csv")
+    assert (final["n"] == 1).all() and final["sd"].isna().all()
