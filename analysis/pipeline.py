@@ -15,6 +15,7 @@ from analysis.anova import rm_anova
 from analysis.conditions import order_conditions
 from analysis.descriptives import descriptives
 from analysis.errors import AnalysisError, DataError
+from analysis.final import final_summary
 from analysis.hypotheses import Hypothesis, HypothesisError, Verdict, evaluate_hypothesis
 from analysis.nonparametric import friedman
 from analysis.outcomes import validate_outcomes
@@ -62,6 +63,7 @@ def analyze(
     ueq_threshold: int = 3,
     mixed: bool = False,
     participants: pd.DataFrame | None = None,
+    final_responses: pd.DataFrame | None = None,
 ) -> AnalysisResult:
     """Score `responses`, add `outcomes` as further measures, and run per measure the
     descriptives (95 % CI), `rm_anova` (the paper's Mauchly → HF/GG rule at `alpha`) and the
@@ -71,7 +73,9 @@ def analyze(
     random-intercept linear mixed model that keeps them (off by default: statsmodels' fit takes
     about a second per measure). `participants` (columns of
     `analysis.participants.PARTICIPANT_COLUMNS`, all but ``participant`` optional) feeds the
-    report's participants paragraph and its simulated-data notice.
+    report's participants paragraph and its simulated-data notice. `final_responses`
+    (participant, questionnaire, item, value: asked once after all conditions) are summarised
+    per measure in ``result.final`` (`analysis.final.final_summary`), without tests.
 
     Participants without a value of a measure in every condition are listed in
     ``result.dropped`` with the reason, also those with no value of it at all (e.g. no
@@ -116,12 +120,18 @@ def analyze(
         result_kwargs["friedman"] = _stack(rows.friedman)
     if rows.mixed:
         result_kwargs["mixed"] = pd.DataFrame(rows.mixed)
+    if final_responses is not None:
+        result_kwargs["final"], result_kwargs["final_notes"] = final_summary(
+            final_responses, registry=reg
+        )
     if clean is not None and (clean["questionnaire"] == "ueq").any() and "ueq" in reg:
         result_kwargs["ueq_flags"] = ueq_inconsistency(clean, threshold=ueq_threshold, registry=reg)
         result_kwargs["ueq_alpha"] = ueq_alpha(clean, registry=reg)
         result_kwargs["ueq_benchmark"] = ueq_benchmark(all_scores, benchmark=benchmark)
     verdicts = [
-        _verdict(h, catalog, all_scores, desc, anova, post, alpha=alpha, padjust=padjust)
+        _verdict(
+            h, catalog, all_scores, desc, anova, post, rows.skipped, alpha=alpha, padjust=padjust
+        )
         for h in hypotheses
     ]
     titles = {d.name: d.title for d in reg}
@@ -364,11 +374,13 @@ def _verdict(
     desc: pd.DataFrame,
     anova: pd.DataFrame,
     post: pd.DataFrame,
+    skipped: Sequence[dict[str, object]],
     *,
     alpha: float,
     padjust: str,
 ) -> Verdict:
-    """The verdict on `h`; from the raw means when its measure has no ANOVA."""
+    """The verdict on `h`; from the raw means when its measure has no ANOVA (the reason from
+    `skipped` then goes into the verdict's tests)."""
     if h.measure not in set(catalog["measure"]):
         raise HypothesisError(
             f"hypothesis {h.id!r}: unknown measure {h.measure!r}; known: "
@@ -379,7 +391,9 @@ def _verdict(
         grouped = all_scores.loc[all_scores["measure"] == h.measure].groupby("condition")
         means = {str(k): float(v) for k, v in grouped["value"].mean().items()}
         a_p = None
+        why = [str(r["reason"]) for r in skipped if r["measure"] == h.measure]
     else:
+        why = []
         means = {str(k): float(v) for k, v in zip(m_desc["condition"], m_desc["mean"])}
         a_p = float(anova.loc[anova["measure"] == h.measure, "p_corr"].iloc[0])
     return evaluate_hypothesis(
@@ -389,6 +403,7 @@ def _verdict(
         anova_p=a_p,
         alpha=alpha,
         padjust=padjust,
+        unavailable="; ".join(why),
     )
 
 
