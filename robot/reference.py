@@ -28,18 +28,73 @@ class Reference:
     force_mode: np.ndarray  # (n,) bool: press along the normal (else position mode)
     dwell: np.ndarray  # (n,) bool: dwelling on a touch-down pose
     ramp: np.ndarray  # (n,) fraction of the commanded force (ramps up while dwelling)
+    durations: np.ndarray  # (K-1,) moving time of each path segment (dwells excluded)
+    feed_durations: np.ndarray  # (K-1,) the same at the feed alone (before any slow-down)
 
     @property
     def n_tick(self) -> int:
         return len(self.tt)
 
 
-def timeline(p: np.ndarray, ic: np.ndarray, feed: float, dwell_s: float) -> np.ndarray:
-    """Arrival time at each pose: feed along the polyline, plus a dwell after each touch-down."""
-    seg = np.linalg.norm(np.diff(p, axis=0), axis=1) / feed
+def segment_durations(
+    p: np.ndarray,
+    feed: float,
+    q: np.ndarray | None = None,
+    joint_speed_max: np.ndarray | None = None,
+    joint_accel_max: np.ndarray | None = None,
+) -> np.ndarray:
+    """Time of each segment: its length at ``feed``, stretched where a joint would otherwise
+    turn faster than ``joint_speed_max`` (per column of ``q``; inf: no limit), or change its
+    speed between two segments faster than ``joint_accel_max`` allows over their mean time.
+
+    The reference is linear in joint space per segment, so at a pose the joint speed steps
+    from one segment's to the next's; a step the controller cannot follow (a wrist swinging
+    back and forth over a bumpy surface) overshoots the reference's speed. Both segments of
+    a too-large step are slowed by the same factor f: the step shrinks by f and the time to
+    make it grows by f, so f = sqrt(step / allowed) meets the bound; repeated until none is left.
+    """
+    dur = np.linalg.norm(np.diff(p, axis=0), axis=1) / feed
+    if q is None or joint_speed_max is None or len(p) < 2:
+        return dur
+    dq = np.diff(np.asarray(q, dtype=float), axis=0)
+    vmax = np.asarray(joint_speed_max, dtype=float)
+    dur = np.maximum(dur, (np.abs(dq) / vmax).max(axis=1))
+    if joint_accel_max is None or len(dur) < 2:
+        return dur
+    amax = np.asarray(joint_accel_max, dtype=float)
+    for _ in range(50):
+        v = dq / np.maximum(dur, 1e-12)[:, None]
+        step = np.abs(np.diff(v, axis=0))  # (S-1, nq) at the interior poses
+        allowed = amax * 0.5 * (dur[:-1] + dur[1:])[:, None]
+        ratio = (step / allowed).max(axis=1)
+        if not (ratio > 1.0 + 1e-6).any():
+            break
+        f = np.ones(len(dur))
+        r = np.sqrt(np.maximum(ratio, 1.0))
+        np.maximum.at(f, np.arange(len(r)), r)
+        np.maximum.at(f, np.arange(len(r)) + 1, r)
+        dur = dur * f
+    return dur
+
+
+def timeline(
+    p: np.ndarray,
+    ic: np.ndarray,
+    feed: float,
+    dwell_s: float,
+    q: np.ndarray | None = None,
+    joint_speed_max: np.ndarray | None = None,
+    joint_accel_max: np.ndarray | None = None,
+) -> np.ndarray:
+    """Arrival time at each pose: feed along the polyline (slower where the joints need it,
+    see `segment_durations`), plus a dwell after each touch-down."""
+    return _arrivals(segment_durations(p, feed, q, joint_speed_max, joint_accel_max), ic, dwell_s)
+
+
+def _arrivals(seg: np.ndarray, ic: np.ndarray, dwell_s: float) -> np.ndarray:
     touch = ic & np.r_[True, ~ic[:-1]]
-    t = np.zeros(len(p))
-    if len(p) > 1:
+    t = np.zeros(len(ic))
+    if len(ic) > 1:
         t[1:] = np.cumsum(seg + dwell_s * touch[:-1])
     return t
 
@@ -54,8 +109,13 @@ def reference(
     dwell_s: float,
     control_hz: float,
     dt_sim: float,
+    joint_speed_max: np.ndarray | None = None,
+    joint_accel_max: np.ndarray | None = None,
 ) -> Reference:
     """The reference of poses ``P``/``N`` (K, 3), contact flags ``IC`` and IK joints ``Q``.
+
+    Each segment takes its length at ``feed``, or longer where the joints need it (see
+    `segment_durations`: ``joint_speed_max`` / ``joint_accel_max`` per column of ``Q``).
 
     Force mode on a segment whose both ends touch the surface (and while dwelling on a
     touch-down pose); position mode on approach, lifts and retract. The control period is the
@@ -63,7 +123,8 @@ def reference(
     the last pose.
     """
     K = len(P)
-    T = timeline(P, IC, feed, dwell_s)
+    dur = segment_durations(P, feed, Q, joint_speed_max, joint_accel_max)
+    T = _arrivals(dur, IC, dwell_s)
     nstep = max(1, round(1.0 / (control_hz * dt_sim)))
     dt_c = nstep * dt_sim
     t_end = float(T[-1]) + 0.2
@@ -99,4 +160,6 @@ def reference(
         force_mode=mode,
         dwell=dwell,
         ramp=ramp,
+        durations=dur,
+        feed_durations=segment_durations(P, feed),
     )

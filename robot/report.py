@@ -67,6 +67,22 @@ class ValidationReport:
     path_length_m: float
     sim_time_s: float
     wall_time_s: float
+    # When and where the joint-speed maximum occurred: time in the run, the path segment
+    # (from this pose to the next; -1 unknown) and its move kind ("pass", "lift", ...).
+    joint_speed_worst_time_s: float = float("nan")
+    joint_speed_worst_pose: int = -1
+    joint_speed_worst_move: str = ""
+    # The reference is slowed where a joint would exceed joint_speed_limit_fraction of its
+    # datasheet speed (or change speed too abruptly): the feed achieved on the in-contact
+    # segments (their length over their time) and how many segments were slowed.
+    joint_speed_limit_fraction: float = float("nan")  # NaN: timing from the feed alone
+    feed_achieved_m_s: float = float("nan")
+    slowed_segments: int = 0
+
+    @property
+    def feed_reduced(self) -> bool:
+        """The in-contact feed achieved is more than 1 % below the commanded feed."""
+        return bool(self.feed_achieved_m_s < 0.99 * self.feed_m_s)
 
     @property
     def failed_checks(self) -> tuple[str, ...]:
@@ -110,9 +126,15 @@ class ValidationReport:
                 where = f": {first.what} at pose {first.pose_index}" if first else ""
                 out.append(f"excluded_region: the pad touched an excluded region{where}")
             else:
+                when = (
+                    f" at t = {self.joint_speed_worst_time_s:.2f} s (pose {self.joint_speed_worst_pose}, "
+                    f"{self.joint_speed_worst_move or 'unknown'} move)"
+                    if math.isfinite(self.joint_speed_worst_time_s)
+                    else ""
+                )
                 out.append(
                     f"joint_speed: joint A{self.joint_speed_worst_joint} moved "
-                    f"{self.joint_speed_max_fraction:.1f} x its datasheet speed limit at the feed "
+                    f"{self.joint_speed_max_fraction:.2f} x its datasheet speed limit{when} at the feed "
                     f"{self.feed_m_s:g} m/s; lower the feed"
                 )
         return tuple(out)
@@ -138,4 +160,5 @@ class ValidationReport:
         out["ok"] = self.ok
         out["failed_checks"] = list(self.failed_checks)
         out["failure_reasons"] = list(self.failure_reasons)
+        out["feed_reduced"] = self.feed_reduced
         return out

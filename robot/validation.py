@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robot.arm import IIWA14
+from robot.arm import ARM_DOF, IIWA14
 from robot.controllers import ForceGains, ImpedanceGains
 from robot.errors import RobotError
 from robot.execution import ExecutionLog, execute
@@ -31,6 +31,22 @@ from workpieces import SurfaceSample
 __all__ = ["CHECKS", "Collision", "ValidationReport", "executed_coverage", "validate"]
 
 MAX_EVENTS = 50
+#: The reference keeps every joint below this share of its datasheet speed ...
+JOINT_SPEED_FRACTION = 0.8
+#: ... and changes a joint's speed by at most that speed per this time.
+JOINT_ACCEL_TIME_S = 0.3
+
+
+def _move_kind(path: object, seg: int) -> str:
+    """The move kind (planning.MOVE_KINDS) of the segment's end pose, "" when unknown."""
+    mv = getattr(path, "move", None)
+    if mv is None:
+        return ""
+    from planning import MOVE_KINDS  # robot → planning is allowed
+
+    mv = np.asarray(mv)
+    i = min(seg + 1, len(mv) - 1)
+    return str(MOVE_KINDS[int(mv[i])]) if 0 <= int(mv[i]) < len(MOVE_KINDS) else ""
 
 
 def _xyz(p: np.ndarray) -> tuple[float, float, float]:
@@ -125,6 +141,8 @@ def _options(
     dwell_s: float,
     sample_spacing_m: float,
     scan_every: int,
+    joint_speed_fraction: float | None,
+    joint_accel_time_s: float,
 ) -> _Options:
     """The checked options; a RobotError naming the first bad one and what is accepted."""
     force_n = float(force_n)
@@ -149,6 +167,15 @@ def _options(
             raise RobotError(f"{name} must be > {lo}; got {value}")
     if not (math.isfinite(dwell_s) and dwell_s >= 0.0):
         raise RobotError(f"dwell_s must be >= 0 s; got {dwell_s}")
+    if joint_speed_fraction is not None and not (
+        math.isfinite(joint_speed_fraction) and 0.0 < joint_speed_fraction <= 1.0
+    ):
+        raise RobotError(
+            f"joint_speed_fraction must be in (0, 1] (a share of the datasheet speeds) or None; "
+            f"got {joint_speed_fraction}"
+        )
+    if not (math.isfinite(joint_accel_time_s) and joint_accel_time_s > 0.0):
+        raise RobotError(f"joint_accel_time_s must be > 0 s; got {joint_accel_time_s}")
     if not (isinstance(scan_every, int) and scan_every >= 1):
         raise RobotError(f"scan_every must be an integer >= 1; got {scan_every!r}")
     wp = cell.workpiece
@@ -247,12 +274,34 @@ def _tracking_and_force(
     )
 
 
-def _joint_speed(log: ExecutionLog) -> tuple[float, int]:
-    """Max over time and joints of |q̇| / the datasheet limit, and its joint (1..7)."""
+def _joint_speed(log: ExecutionLog) -> tuple[float, int, int]:
+    """Max over time and joints of |q̇| / the datasheet limit, its joint (1..7) and tick."""
     frac = np.abs(log.joint_velocity) / np.asarray(IIWA14.joint_velocity_rad_s)
-    worst = np.max(frac, axis=0)
-    j = int(np.argmax(worst))
-    return float(worst[j]), j + 1
+    k, j = np.unravel_index(int(np.argmax(frac)), frac.shape)
+    return float(frac[k, j]), int(j) + 1, int(k)
+
+
+def _speed_limits(
+    nq: int, fraction: float | None, accel_time_s: float
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Per joint column of the IK solutions (a linear track first: unlimited): the reference's
+    speed limit (``fraction`` of the datasheet's) and acceleration limit (that speed in
+    ``accel_time_s``); (None, None) for timing from the feed alone."""
+    if fraction is None:
+        return None, None
+    v = np.r_[np.full(nq - ARM_DOF, np.inf), fraction * np.asarray(IIWA14.joint_velocity_rad_s)]
+    return v, v / accel_time_s
+
+
+def _feed_achieved(P: np.ndarray, IC: np.ndarray, ref: Reference) -> tuple[float, int]:
+    """In-contact length over in-contact moving time; the number of slowed segments."""
+    if len(P) < 2:
+        return float("nan"), 0
+    length = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    on = IC[:-1] & IC[1:] & (length > 0)
+    slowed = int((ref.durations > ref.feed_durations * (1 + 1e-6) + 1e-9).sum())
+    t = float(ref.durations[on].sum())
+    return (float(length[on].sum()) / t if t > 0 else float("nan")), slowed
 
 
 def _coverage(
@@ -290,6 +339,8 @@ def validate(
     scan_every: int = 2,
     impedance: ImpedanceGains | None = None,
     force_gains: ForceGains | None = None,
+    joint_speed_fraction: float | None = JOINT_SPEED_FRACTION,
+    joint_accel_time_s: float = JOINT_ACCEL_TIME_S,
 ) -> ValidationReport:
     """Execute ``path`` (a planning.ToolPath) with ``force_n`` along the normal and report.
 
@@ -300,6 +351,12 @@ def validate(
     Contacts are recorded every ``scan_every`` control periods (2: every 36 ms, 1.8 mm of
     travel at 50 mm/s) and classified after the run. Unreachable poses, collisions and joint
     speeds over the datasheet's are reported (``report.failed_checks``), never raised.
+
+    The reference is slowed, segment by segment, where a joint would turn faster than
+    ``joint_speed_fraction`` of its datasheet speed or change its speed faster than that speed
+    per ``joint_accel_time_s`` (a wrist rocking over a bumpy surface); the report gives the
+    feed achieved in contact and the slowed segments. ``joint_speed_fraction=None`` times the
+    path from the feed alone. The joint_speed check is on the simulated joint speeds.
     """
     wall0 = time.perf_counter()
     opt = _options(
@@ -313,11 +370,14 @@ def validate(
         dwell_s,
         sample_spacing_m,
         scan_every,
+        joint_speed_fraction,
+        joint_accel_time_s,
     )
     P, N, IC = _path_arrays(path)
     K = len(P)
     ik = reach_poses(cell, P, N, q0=cell.q_home)
     bad = np.flatnonzero(~ik.reachable)
+    vmax, amax = _speed_limits(ik.q.shape[1], joint_speed_fraction, joint_accel_time_s)
     ref = reference(
         P,
         N,
@@ -327,6 +387,8 @@ def validate(
         dwell_s=dwell_s,
         control_hz=control_hz,
         dt_sim=float(cell.model.opt.timestep),
+        joint_speed_max=vmax,
+        joint_accel_max=amax,
     )
     log = execute(
         cell,
@@ -340,7 +402,9 @@ def validate(
     col_events, n_col = _collision_events(log, ref)
     excl_events = _excluded_events(cell, log, ref)
     fig = _tracking_and_force(log, ref, dwell_s, contact_threshold_n)
-    speed_frac, speed_joint = _joint_speed(log)
+    speed_frac, speed_joint, speed_tick = _joint_speed(log)
+    worst_seg = int(ref.seg[speed_tick])
+    feed_done, n_slowed = _feed_achieved(P, IC, ref)
     cov_f, off = _coverage(
         cell, log, ref, fig.in_touch & ref.force_mode, opt.target, opt.feed, sample_spacing_m
     )
@@ -374,4 +438,12 @@ def validate(
         path_length_m=seglen,
         sim_time_s=log.sim_time_s,
         wall_time_s=float(time.perf_counter() - wall0),
+        joint_speed_worst_time_s=float(ref.tt[speed_tick] + ref.dt_c),
+        joint_speed_worst_pose=worst_seg,
+        joint_speed_worst_move=_move_kind(path, worst_seg),
+        joint_speed_limit_fraction=float("nan")
+        if joint_speed_fraction is None
+        else float(joint_speed_fraction),
+        feed_achieved_m_s=feed_done,
+        slowed_segments=n_slowed,
     )
