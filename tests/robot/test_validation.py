@@ -103,19 +103,79 @@ def test_a_path_over_a_protector_is_reported_with_where(box_cell):
 
 
 def test_a_feed_too_fast_for_the_joints_fails_the_joint_speed_check(chair_cell, chair_path):
-    # 10 m/s along the seat raster: the joints would have to turn several times faster than
-    # the iiwa's datasheet speeds (75-135 deg/s), so the report is not ok and names the check.
+    # 10 m/s along the seat raster, timed from the feed alone: the joints would have to turn
+    # several times faster than the iiwa's datasheet speeds (75-135 deg/s), so the report is
+    # not ok and names the check, the joint, when and where.
     piece = _sub(chair_path, slice(0, 40))
-    r = robot.validate(chair_cell, piece, feed_m_s=10.0)
+    r = robot.validate(chair_cell, piece, feed_m_s=10.0, joint_speed_fraction=None)
     assert r.joint_speed_max_fraction > 1.0 and 1 <= r.joint_speed_worst_joint <= 7
     assert not r.ok and "joint_speed" in r.failed_checks
     assert set(r.failed_checks) <= set(robot.CHECKS)
+    assert 0 <= r.joint_speed_worst_pose < r.n_poses - 1
+    assert r.joint_speed_worst_move in planning.MOVE_KINDS
+    assert 0.0 < r.joint_speed_worst_time_s <= r.sim_time_s
+    assert r.slowed_segments == 0 and r.feed_achieved_m_s == pytest.approx(10.0)
     reason = r.failure_reasons[r.failed_checks.index("joint_speed")]
     assert f"joint A{r.joint_speed_worst_joint} moved" in reason and "lower the feed" in reason
+    assert f"pose {r.joint_speed_worst_pose}" in reason
     d = json.loads(json.dumps(r.to_dict()))
     assert d["ok"] is False and "joint_speed" in d["failed_checks"]
     # the same piece at the path's own feed (50 mm/s) passes every check
     assert robot.validate(chair_cell, piece).failed_checks == ()
+
+
+def test_a_feed_too_fast_is_slowed_to_the_joint_limits_and_reported(chair_cell, chair_path):
+    # With the default timing the reference is stretched wherever a joint would pass 0.8 of
+    # its limit: the run stays within the limits, and the report says the feed achieved in
+    # contact is far below the commanded 10 m/s. Independent bound: no joint of any slowed
+    # segment is faster than 0.8 x its limit in the reference, so the feed achieved is at most
+    # the in-contact length over the time the largest joint move needs.
+    piece = _sub(chair_path, slice(0, 40))
+    r = robot.validate(chair_cell, piece, feed_m_s=10.0)
+    assert r.joint_speed_max_fraction <= 1.0 and r.ok
+    assert r.feed_reduced and r.feed_achieved_m_s < 1.0 and r.slowed_segments > 0
+    from robot.arm import IIWA14
+    from robot.ik import reach_poses
+
+    q = reach_poses(chair_cell, piece.positions, piece.normals, q0=chair_cell.q_home).q[:, -7:]
+    need = (np.abs(np.diff(q, axis=0)) / (0.8 * np.array(IIWA14.joint_velocity_rad_s))).max(1)
+    on = piece.in_contact[:-1] & piece.in_contact[1:]
+    length = np.linalg.norm(np.diff(piece.positions, axis=0), axis=1)
+    assert r.feed_achieved_m_s <= length[on].sum() / need[on].sum() * (1 + 1e-6)
+    assert r.joint_speed_limit_fraction == 0.8
+    assert r.to_dict()["feed_reduced"] is True
+
+
+def _pass_speed_ok(report):
+    assert report.reachable and not report.collision
+    assert report.joint_speed_max_fraction <= 1.0, report.failure_reasons
+    assert report.ok, report.failure_reasons
+
+
+def test_the_chair_seat_path_at_the_default_feed_keeps_the_joints_within_limits(
+    chair_cell, chair_path
+):
+    r = robot.validate(chair_cell, chair_path)
+    _pass_speed_ok(r)
+    # the planned seat is smooth: the feed is kept (within 10 %) on the passes
+    assert r.feed_achieved_m_s == pytest.approx(chair_path.feed_m_s, rel=0.1)
+
+
+def test_a_strip_of_the_box_top_at_the_default_feed_keeps_the_joints_within_limits(box_cell):
+    wp = workpieces.get("box")
+    s = _samples(wp)
+    x = s.points[:, 0]
+    region = s.masks["top"] & (x > 0.25) & (x < 0.45)
+    path = planning.raster_path(s.points[region])
+    r = robot.validate(box_cell, path)
+    _pass_speed_ok(r)
+
+
+def test_the_speed_options_are_checked(chair_cell, chair_path):
+    with pytest.raises(robot.RobotError, match="joint_speed_fraction must be in"):
+        robot.validate(chair_cell, chair_path, joint_speed_fraction=1.5)
+    with pytest.raises(robot.RobotError, match="joint_accel_time_s must be > 0"):
+        robot.validate(chair_cell, chair_path, joint_accel_time_s=0.0)
 
 
 def _sub(path, sl):
