@@ -13,14 +13,19 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CHECKS", "Collision", "ValidationReport"]
+__all__ = ["CHECKS", "FEED_KEPT_FRACTION", "Collision", "ValidationReport"]
+
+#: The joint_speed check also fails when, to keep the joints within their limits, the feed
+#: achieved in contact drops below this share of the commanded feed (e.g. --feed 10 m/s).
+FEED_KEPT_FRACTION = 0.8
 
 #: The checks `ValidationReport.ok` is made of: name -> what passing means.
 CHECKS: dict[str, str] = {
     "reach": "every pose of the path is reachable within the joint limits",
     "collision": "no robot link, sensor, sander or pad edge touches the table or the workpiece",
     "excluded_region": "the pad never touches an excluded region (e.g. the box's protectors)",
-    "joint_speed": "no joint moves faster than its datasheet speed limit",
+    "joint_speed": "no joint moves faster than its datasheet speed limit, and the joints allow at "
+    f"least {FEED_KEPT_FRACTION:.0%} of the commanded feed in contact",
 }
 
 
@@ -91,7 +96,8 @@ class ValidationReport:
             "reach": not self.reachable,
             "collision": self.collision,
             "excluded_region": self.excluded_contact,
-            "joint_speed": not self.joint_speed_max_fraction <= 1.0,  # NaN fails too
+            "joint_speed": not self.joint_speed_max_fraction <= 1.0  # NaN fails too
+            or self.feed_achieved_m_s < FEED_KEPT_FRACTION * self.feed_m_s,
         }
         return tuple(name for name in CHECKS if failed[name])
 
@@ -132,6 +138,16 @@ class ValidationReport:
                     if math.isfinite(self.joint_speed_worst_time_s)
                     else ""
                 )
+                if not self.joint_speed_max_fraction > 1.0 and self.feed_achieved_m_s < (
+                    FEED_KEPT_FRACTION * self.feed_m_s
+                ):
+                    out.append(
+                        f"joint_speed: to keep the joints within {self.joint_speed_limit_fraction:g} "
+                        f"of their datasheet speeds the feed in contact drops to "
+                        f"{self.feed_achieved_m_s:.3g} m/s of the commanded {self.feed_m_s:g} m/s "
+                        f"({self.slowed_segments} segments slowed); lower the feed"
+                    )
+                    continue
                 out.append(
                     f"joint_speed: joint A{self.joint_speed_worst_joint} moved "
                     f"{self.joint_speed_max_fraction:.2f} x its datasheet speed limit{when} at the feed "

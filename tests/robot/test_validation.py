@@ -126,13 +126,16 @@ def test_a_feed_too_fast_for_the_joints_fails_the_joint_speed_check(chair_cell, 
 
 def test_a_feed_too_fast_is_slowed_to_the_joint_limits_and_reported(chair_cell, chair_path):
     # With the default timing the reference is stretched wherever a joint would pass 0.8 of
-    # its limit: the run stays within the limits, and the report says the feed achieved in
-    # contact is far below the commanded 10 m/s. Independent bound: no joint of any slowed
+    # its limit: the run stays within the limits, the report says the feed achieved in
+    # contact is far below the commanded 10 m/s, and joint_speed fails for that. Independent bound: no joint of any slowed
     # segment is faster than 0.8 x its limit in the reference, so the feed achieved is at most
     # the in-contact length over the time the largest joint move needs.
     piece = _sub(chair_path, slice(0, 40))
     r = robot.validate(chair_cell, piece, feed_m_s=10.0)
-    assert r.joint_speed_max_fraction <= 1.0 and r.ok
+    assert r.joint_speed_max_fraction <= 1.0
+    assert r.failed_checks == ("joint_speed",)
+    (reason,) = r.failure_reasons
+    assert "the feed in contact drops to" in reason and "lower the feed" in reason
     assert r.feed_reduced and r.feed_achieved_m_s < 1.0 and r.slowed_segments > 0
     from robot.arm import IIWA14
     from robot.ik import reach_poses
