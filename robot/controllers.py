@@ -151,7 +151,15 @@ class ImpedanceGains:
     stiffness_n_m: float = 2500.0
     damping_ns_m: float = 120.0
     rot_stiffness_nm_rad: float = 60.0
-    rot_damping_nms_rad: float = 1.5
+    # 4 N·m·s/rad: at 1.5 the pad's tilt rang in contact wherever the path's normal turned
+    # (a reconstructed seat: 10-25 deg between poses 12 mm apart), and the arm joints
+    # overshot the reference's speeds by 1.6x and more (A4/A5 past their datasheet limits;
+    # `surfstudy pipeline` chair paths, seeds 0-3, slowed reference: max |q̇|/limit
+    # 0.88-1.02 -> 0.62-0.71). The explicit damping is held over a control period: 9 chatters.
+    rot_damping_nms_rad: float = 4.0
+    # About the tool axis (no stiffness there: a round pad is symmetric), the former 1.5: 4
+    # made A7 chatter at 4x its speed limit when the sander body caught a protector's edge.
+    axial_damping_nms_rad: float = 1.5
     posture_stiffness_nm_rad: float = 30.0
     posture_damping_nms_rad: float = 4.0
 
@@ -305,15 +313,18 @@ class CartesianForceController:
             fx, fy, fz = k * ex - c * vx, k * ey - c * vy, k * ez - c * vz
         _, _, zx, _, _, zy, _, _, zz = self._xmat.tolist()
         # tilt = z × (−n): rotation that brings the tool axis onto the inward normal.
+        # Damping: the tilt rate (ω off the tool axis) with rot_damping, the spin about the
+        # axis (ω·z) with the smaller axial damping (little inertia turns there: A7 and the tool).
         kr, cr = imp.rot_stiffness_nm_rad, imp.rot_damping_nms_rad
+        spin = (cr - imp.axial_damping_nms_rad) * (wx * zx + wy * zy + wz * zz)
         wr = self._wrench
         wr[:] = (
             fx,
             fy,
             fz,
-            kr * (zz * ny - zy * nz) - cr * wx,
-            kr * (zx * nz - zz * nx) - cr * wy,
-            kr * (zy * nx - zx * ny) - cr * wz,
+            kr * (zz * ny - zy * nz) - cr * wx + spin * zx,
+            kr * (zx * nz - zz * nx) - cr * wy + spin * zy,
+            kr * (zy * nx - zx * ny) - cr * wz + spin * zz,
         )
         if self._jview:
             J, q, qd, bias = self._jdof, self._qpos, self._qvel, self._bias
