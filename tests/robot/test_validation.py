@@ -174,6 +174,39 @@ def test_a_strip_of_the_box_top_at_the_default_feed_keeps_the_joints_within_limi
     _pass_speed_ok(r)
 
 
+def _rough_normals(path, deg, seed):
+    """The path with its contact normals tilted along the feed by N(0, deg) degrees: the
+    pose-to-pose normal noise of a seat reconstructed from a scan (10-25 deg in places)."""
+    rng = np.random.default_rng(seed)
+    n, t = np.asarray(path.normals, float), np.asarray(path.tangents, float)
+    a = np.deg2rad(deg) * rng.standard_normal(len(n)) * np.asarray(path.in_contact)
+    n2 = np.cos(a)[:, None] * n + np.sin(a)[:, None] * t
+    return dataclasses.replace(path, normals=n2 / np.linalg.norm(n2, axis=1, keepdims=True))
+
+
+def test_rough_normals_no_longer_drive_the_joints_past_their_limits(chair_cell, chair_path):
+    # Before: a tilt damping of 1.5 N·m·s/rad and timing from the feed alone let the pad's
+    # tilt ring in contact, and the joints overshot (0.95-1.6 x their limits on these paths).
+    # Now every run is within the limits, the median well inside, each below the old figure.
+    from robot.controllers import ImpedanceGains
+
+    old_gains = ImpedanceGains(rot_damping_nms_rad=1.5)
+    new, old = [], []
+    for seed in (0, 1, 2):
+        p = _rough_normals(chair_path, 6.0, seed)
+        r = robot.validate(chair_cell, p)
+        new.append(r.joint_speed_max_fraction)
+        old.append(
+            robot.validate(
+                chair_cell, p, joint_speed_fraction=None, impedance=old_gains
+            ).joint_speed_max_fraction
+        )
+        assert r.ok, r.failure_reasons
+        assert r.feed_achieved_m_s == pytest.approx(p.feed_m_s, rel=0.1)
+    assert np.median(new) < 0.8
+    assert all(a < b for a, b in zip(new, old, strict=True)), (new, old)
+
+
 def test_the_speed_options_are_checked(chair_cell, chair_path):
     with pytest.raises(robot.RobotError, match="joint_speed_fraction must be in"):
         robot.validate(chair_cell, chair_path, joint_speed_fraction=1.5)
