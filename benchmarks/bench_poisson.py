@@ -1,20 +1,22 @@
-"""Speed and deviation of `reconstruct_surface` with voxel thinning (the default) against the
-unthinned path (``downsample=False``, the implementation before thinning), in the same run.
-Thinning applies only where normals are estimated; the "normals given" cases show that both
-paths are then the same (and what Poisson's solve alone costs).
+"""Speed and deviation of `reconstruct_surface` at the task's cell (`segmentation.task_cell_m`)
+against the fixed depth 8 it used before, in the same run.
 
-Run on demand: ``.venv/bin/python benchmarks/bench_poisson.py [--repeats R]``.
+Run on demand: ``.venv/bin/python benchmarks/bench_poisson.py [--repeats R] [--case NAME]
+[--coverage SEEDS]``.
 
-Inputs: the box top (analytic: the plane z = 0.43 m, 0.68 m²) from stacked ``rgbd`` scans
-(seeds 0, 1, 2), cut to 100k and 200k points; normals either given (+z, as the pipeline passes
-the model's normals) or estimated and oriented; and one ``hmd`` scan of the box top (10 mm
-noise) and a synthetic 0.4 x 0.4 m plane z = 0.43 m of 100k points with 1 mm noise (a dense
-scan whose noise is comparable to the octree cell); and the pipeline's case: the chair
-`seat_area` inliers of one segmentation (rgbd scan, 10 contacts, seed 0) with the model's
-normals, as `interfaces.TaskModel.surface` passes them. Per case: wall and CPU (process) time, median over the repeats, old and new
-interleaved; the deviation between the two surfaces (symmetric point-to-mesh distances of
-area-uniform samples: mean, 99th percentile, Hausdorff), the area ratio, and each surface's
-distance to the analytic plane.
+Inputs, each with the normals the pipeline passes (those of the fitted or true surface):
+the box top (the plane z = 0.43 m) from stacked ``rgbd`` scans (seeds 0, 1, 2) cut to 100k
+and 200k points, one ``hmd`` scan of it; the chair `seat_area` inliers of one segmentation
+(rgbd, 10 contacts, seed 0) with the model's normals; the ``test_object`` regions (rgbd,
+true normals). The cell is `task_cell_m(sensor noise, pad radius of the workpiece's default
+tool)`; "tool/4" is the same rule with a quarter of the pad radius, for comparison.
+Per case and cell: wall and CPU (process) time, median over the repeats, interleaved with
+depth 8; the deviation from the depth-8 surface (symmetric point-to-mesh distances of
+area-uniform samples: mean, 99th percentile, maximum) and the area ratio; the distance of
+the surface to the true workpiece surface (mean, p99; the rim past the data counts).
+``--coverage S`` then runs `interfaces.run_pipeline` (render=False) on the chair seat and the
+box top for seeds 0..S-1 at depth 8 and at the automatic cell and prints the coverage of the
+planned path and the Poisson time.
 """
 
 from __future__ import annotations
@@ -31,19 +33,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import workpieces  # noqa: E402
-from segmentation import SurfaceMesh, reconstruct_surface  # noqa: E402
+from segmentation import SurfaceMesh, reconstruct_surface, task_cell_m  # noqa: E402
+from segmentation.surface_reconstruct import CELL_MAX_M, CELL_MIN_M  # noqa: E402
 
-TOP_Z = 0.43  # box.HEIGHT_M - protector height
-TOP_AREA = 0.68
-
-
-def box_top(sensor: str, seeds: tuple[int, ...]) -> np.ndarray:
-    wp = workpieces.get("box")
-    parts = []
-    for s in seeds:
-        scan = wp.scan(sensor, seed=s)
-        parts.append(scan.points[scan.mask("top")])
-    return np.vstack(parts)
+ONLY = ""
 
 
 def samples(mesh: SurfaceMesh, n: int = 200_000) -> np.ndarray:
@@ -56,119 +49,97 @@ def samples(mesh: SurfaceMesh, n: int = 200_000) -> np.ndarray:
     return np.asarray(m.sample_points_uniformly(n).points)
 
 
-def distance_to(mesh: SurfaceMesh, points: np.ndarray) -> np.ndarray:
+def scene_of(vertices: np.ndarray, triangles: np.ndarray) -> o3d.t.geometry.RaycastingScene:
     scene = o3d.t.geometry.RaycastingScene()
     scene.add_triangles(
-        o3d.core.Tensor(mesh.vertices.astype(np.float32)),
-        o3d.core.Tensor(mesh.triangles.astype(np.uint32)),
+        o3d.core.Tensor(vertices.astype(np.float32)),
+        o3d.core.Tensor(triangles.astype(np.uint32)),
     )
+    return scene
+
+
+def distance_to(scene: o3d.t.geometry.RaycastingScene, points: np.ndarray) -> np.ndarray:
     return scene.compute_distance(o3d.core.Tensor(points.astype(np.float32))).numpy()
 
 
 def deviation(a: SurfaceMesh, b: SurfaceMesh) -> dict[str, float]:
-    ab = distance_to(b, samples(a))
-    ba = distance_to(a, samples(b))
+    ab = distance_to(scene_of(b.vertices, b.triangles), samples(a))
+    ba = distance_to(scene_of(a.vertices, a.triangles), samples(b))
     both = np.concatenate([ab, ba])
     return {
         "mean_mm": 1e3 * float(both.mean()),
         "p99_mm": 1e3 * float(np.quantile(both, 0.99)),
-        "hausdorff_mm": 1e3 * float(both.max()),
+        "max_mm": 1e3 * float(both.max()),
         "area_ratio": b.area_m2 / a.area_m2,
     }
 
 
-def timed(points: np.ndarray, normals: np.ndarray | None, downsample: bool):
+def to_truth(mesh: SurfaceMesh, truth: o3d.t.geometry.RaycastingScene) -> str:
+    d = distance_to(truth, samples(mesh, 50_000))
+    return f"{1e3 * d.mean():.2f} / {1e3 * np.quantile(d, 0.99):.1f}"
+
+
+def timed(points: np.ndarray, normals: np.ndarray, grid: dict[str, float]):
     wall, cpu = time.perf_counter(), time.process_time()
-    mesh = reconstruct_surface(points, normals=normals, downsample=downsample)
+    mesh = reconstruct_surface(points, normals=normals, **grid)  # type: ignore[arg-type]
     return mesh, time.perf_counter() - wall, time.process_time() - cpu
-
-
-ONLY = ""
 
 
 def case(
     name: str,
     points: np.ndarray,
-    normals: np.ndarray | None,
+    normals: np.ndarray,
+    wp: workpieces.Workpiece,
+    noise_m: float,
     repeats: int,
-    area: float | None = TOP_AREA,
-    plane_z: float | None = TOP_Z,
+    region: str,
 ) -> None:
     if ONLY not in name:
         return
-    times: dict[bool, list[tuple[float, float]]] = {False: [], True: []}
-    meshes: dict[bool, SurfaceMesh] = {}
+    radius = workpieces.get_tool(wp.default_tool).pad_radius_m
+    variants: dict[str, dict[str, float]] = {
+        "depth 8": {"depth": 8},
+        "auto": {"cell_m": task_cell_m(noise_m, radius)},
+        "tool/4": {"cell_m": float(np.clip(max(2 * noise_m, radius / 4), CELL_MIN_M, CELL_MAX_M))},
+    }
+    times: dict[str, list[tuple[float, float]]] = {k: [] for k in variants}
+    meshes: dict[str, SurfaceMesh] = {}
     for _ in range(repeats):
-        for ds in (False, True):
-            mesh, wall, cpu = timed(points, normals, ds)
-            meshes[ds] = mesh
-            times[ds].append((wall, cpu))
-    med = {ds: np.median(np.array(t), axis=0) for ds, t in times.items()}
-    dev = deviation(meshes[False], meshes[True])
-    if plane_z is None:
-        to_plane = "n/a"
-    else:
-        off = [
-            float(np.mean(np.abs(samples(meshes[ds], 50_000)[:, 2] - plane_z)))
-            for ds in (False, True)
-        ]
-        to_plane = f"{1e3 * off[0]:.2f} / {1e3 * off[1]:.2f}"
-    to_area = (
-        "n/a"
-        if area is None
-        else f"{meshes[False].area_m2 / area:.3f} / {meshes[True].area_m2 / area:.3f}"
-    )
-    print(
-        f"| {name} | {len(points)} | {med[False][0]:.2f} / {med[False][1]:.2f} | "
-        f"{med[True][0]:.2f} / {med[True][1]:.2f} | {med[False][1] / med[True][1]:.1f} | "
-        f"{dev['mean_mm']:.2f} | {dev['p99_mm']:.2f} | {dev['hausdorff_mm']:.1f} | "
-        f"{dev['area_ratio']:.4f} | {to_plane} | {to_area} |",
-        flush=True,
-    )
-
-
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--case", default="", help="run only the cases whose name contains this")
-    args = parser.parse_args()
-    global ONLY
-    ONLY = args.case
-    print(f"# bench_poisson (open3d {o3d.__version__}, depth 8, median of {args.repeats})\n")
-    print(
-        "| case | points | old s wall / cpu | new s wall / cpu | cpu ratio | mean mm | "
-        "p99 mm | Hausdorff mm | area new/old | mean abs(z - top) mm old / new | "
-        "area / analytic old / new |"
-    )
-    print("|---" * 11 + "|")
-    rgbd = box_top("rgbd", (0, 1, 2))
-    hmd = box_top("hmd", (0,))
-    for n in (100_000, 200_000):
-        pts = rgbd[:n]
-        up = np.tile([0.0, 0.0, 1.0], (n, 1))
-        case("box top rgbd x3, normals given", pts, up, args.repeats)
-        case("box top rgbd x3, normals estimated", pts, None, args.repeats)
-    case("box top hmd, normals estimated", hmd, None, args.repeats)
-    rng = np.random.default_rng(0)
-    n = 100_000
-    plane = np.c_[rng.uniform(0, 0.4, (n, 2)), TOP_Z + rng.normal(0, 0.001, n)]
-    case(
-        "synthetic plane 0.4 m, 1 mm noise, normals given",
-        plane,
-        np.tile([0.0, 0, 1], (n, 1)),
-        args.repeats,
-        area=0.16,
-    )
-    if ONLY in "chair seat_area inliers, model normals":
-        inliers, normals = chair_inliers()
-        case(
-            "chair seat_area inliers, model normals",
-            inliers,
-            normals,
-            args.repeats,
-            area=None,
-            plane_z=None,
+        for key, grid in variants.items():
+            mesh, wall, cpu = timed(points, normals, grid)
+            meshes[key] = mesh
+            times[key].append((wall, cpu))
+    v, t, _ = wp.mesh()
+    truth = scene_of(v, t)
+    extent = float(np.ptp(points, axis=0).max())
+    old = np.median(np.array(times["depth 8"]), axis=0)
+    for key, grid in variants.items():
+        med = np.median(np.array(times[key]), axis=0)
+        cell = grid.get("cell_m", 1.1 * extent / 2**8)
+        dev = deviation(meshes["depth 8"], meshes[key])
+        print(
+            f"| {name} | {len(points)} | {key} | {1e3 * cell:.1f} | {med[0]:.2f} / {med[1]:.2f} "
+            f"| {old[1] / med[1]:.1f} | {dev['mean_mm']:.2f} | {dev['p99_mm']:.2f} | "
+            f"{dev['max_mm']:.1f} | {dev['area_ratio']:.4f} | "
+            f"{meshes[key].area_m2 / wp.region_area_m2(region):.3f} | {to_truth(meshes[key], truth)} |",
+            flush=True,
         )
+
+
+def region_points(
+    wp: workpieces.Workpiece, region: str, sensor: str, seeds: tuple[int, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Scan points of a ground-truth region and the true surface normals at them."""
+    parts = []
+    for s in seeds:
+        scan = wp.scan(sensor, seed=s)
+        parts.append(scan.points[scan.mask(region)])
+    pts = np.vstack(parts)
+    sample = wp.sample_surface(0.002, seed=0)
+    from scipy.spatial import cKDTree
+
+    _, idx = cKDTree(sample.points).query(pts)
+    return pts, sample.normals[idx]
 
 
 def chair_inliers() -> tuple[np.ndarray, np.ndarray]:
@@ -183,6 +154,67 @@ def chair_inliers() -> tuple[np.ndarray, np.ndarray]:
     inliers = scan.points[result.object_inliers]
     _, normals = result.params.project(inliers)
     return inliers, normals
+
+
+def coverage(seeds: int) -> None:
+    """Coverage of the planned path and the Poisson time, depth 8 against the automatic cell."""
+    from interfaces import TaskConfig, run_pipeline
+
+    print(
+        "\n| workpiece | seed | depth 8: coverage / Poisson cpu s | auto: coverage / Poisson cpu s |"
+    )
+    print("|---|---|---|---|")
+    for name in ("chair", "box"):
+        wp = workpieces.get(name)
+        for seed in range(seeds):
+            cells = []
+            for depth in (8, None):
+                config = TaskConfig(tool=wp.default_tool, seed=seed, poisson_depth=depth)
+                result = run_pipeline(workpiece=name, config=config, render=False)
+                task = result.task
+                task._cache.values.pop("surface", None)  # time the surface alone, again
+                cpu = time.process_time()
+                _ = task.surface
+                cpu = time.process_time() - cpu
+                cov = result.summary.coverage
+                cells.append(f"{'n/a' if cov is None else f'{cov:.3f}'} / {cpu:.2f}")
+            print(f"| {name} | {seed} | {cells[0]} | {cells[1]} |", flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--case", default="", help="run only the cases whose name contains this")
+    parser.add_argument("--coverage", type=int, default=0, help="pipeline seeds (0: skip)")
+    parser.add_argument("--no-surfaces", action="store_true", help="only the coverage table")
+    args = parser.parse_args()
+    global ONLY
+    ONLY = args.case
+    print(f"# bench_poisson (open3d {o3d.__version__}, n_threads=1, median of {args.repeats})\n")
+    rgbd = workpieces.SENSORS["rgbd"].noise_sigma_m
+    if not args.no_surfaces:
+        print(
+            "| case | points | cell rule | cell mm | wall / cpu s | cpu ratio vs depth 8 | "
+            "mean mm | p99 mm | max mm | area / depth 8 | area / region | to truth mean / p99 mm |"
+        )
+        print("|---" * 12 + "|")
+        box = workpieces.get("box")
+        top, top_n = region_points(box, "top", "rgbd", (0, 1, 2))
+        for n in (100_000, 200_000):
+            case("box top rgbd x3", top[:n], top_n[:n], box, rgbd, args.repeats, "top")
+        hmd, hmd_n = region_points(box, "top", "hmd", (0,))
+        hmd_noise = workpieces.SENSORS["hmd"].noise_sigma_m
+        case("box top hmd", hmd, hmd_n, box, hmd_noise, args.repeats, "top")
+        if ONLY in "chair seat_area inliers":
+            inliers, normals = chair_inliers()
+            chair = workpieces.get("chair")
+            case("chair seat_area inliers", inliers, normals, chair, rgbd, 2, "seat_area")
+        test = workpieces.get("test_object")
+        for region in ("flat_top", "slope", "sphere_cap", "freeform"):
+            pts, nrm = region_points(test, region, "rgbd", (0,))
+            case(f"test_object {region} rgbd", pts, nrm, test, rgbd, args.repeats, region)
+    if args.coverage:
+        coverage(args.coverage)
 
 
 if __name__ == "__main__":

@@ -50,7 +50,11 @@ class TaskConfig:
     as published; 3 (LO-RANSAC-style local optimisation) lets a surface fitted on a small
     target area extend over the whole smooth surface (docs/perf/segmentation.md)."""
     seed: int = 0
-    poisson_depth: int = 8
+    poisson_depth: int | None = None
+    """Poisson octree depth, an explicit choice (open3d's cube of 1.1 × the inliers' extent);
+    None (with `poisson_cell_m` None) picks the cell the task needs, see `TaskModel.surface`."""
+    poisson_cell_m: float | None = None
+    """The finest Poisson cell (metres), an explicit choice; at most one of the two is set."""
     density_quantile: float = 0.05
     tool: str = workpieces.DEFAULT_TOOL
     """Name of the finishing tool (`workpieces.TOOLS`): its pad radius sets the raster and
@@ -74,6 +78,17 @@ class TaskConfig:
             raise TaskError(f"overlap must be in [0, 1); got {self.overlap!r}")
         if self.refit_rounds < 1:
             raise TaskError(f"refit_rounds must be >= 1; got {self.refit_rounds!r}")
+        if self.poisson_depth is not None and self.poisson_cell_m is not None:
+            raise TaskError(
+                "set at most one of poisson_depth and poisson_cell_m (both None: automatic); "
+                f"got poisson_depth={self.poisson_depth!r}, poisson_cell_m={self.poisson_cell_m!r}"
+            )
+        if self.poisson_depth is not None and not 1 <= self.poisson_depth <= 14:
+            raise TaskError(f"poisson_depth must be in 1..14 or None; got {self.poisson_depth!r}")
+        if self.poisson_cell_m is not None and not 0 < self.poisson_cell_m <= 1.0:
+            raise TaskError(
+                f"poisson_cell_m must be in (0, 1] metres or None; got {self.poisson_cell_m!r}"
+            )
         try:
             tool = workpieces.get_tool(self.tool)
         except workpieces.ToolError as err:
@@ -231,15 +246,30 @@ class TaskModel:
     # -- S2: surface, crop, boundary -----------------------------------------------------------
     @property
     def surface(self) -> SurfaceMesh:
-        """Poisson surface of the current object inliers (before the user's edits)."""
+        """Poisson surface of the current object inliers (before the user's edits).
+
+        Its finest cell is the configured `poisson_depth` or `poisson_cell_m`, else the one
+        the task needs (`segmentation.task_cell_m`): from the tool's pad radius and the noise,
+        estimated as 1.4826 × the median distance of the inliers from the fitted primitive
+        (the sigma of Gaussian noise along the normal). docs/perf/poisson.md measures it.
+        """
         if "surface" not in self._cache.values:
             inliers = self.inlier_points
-            _, normals = self.model.project(inliers)
+            on_model, normals = self.model.project(inliers)
+            config = self.config
+            grid: dict[str, Any] = {}
+            if config.poisson_depth is not None:
+                grid["depth"] = config.poisson_depth
+            elif config.poisson_cell_m is not None:
+                grid["cell_m"] = config.poisson_cell_m
+            else:
+                noise = 1.4826 * float(np.median(np.linalg.norm(inliers - on_model, axis=1)))
+                grid["cell_m"] = segmentation.task_cell_m(noise, config.tool_radius_m)
             self._cache.values["surface"] = segmentation.reconstruct_surface(
                 inliers,
                 normals=normals,
-                depth=self.config.poisson_depth,
-                density_quantile=self.config.density_quantile,
+                density_quantile=config.density_quantile,
+                **grid,
             )
         return self._cache.values["surface"]
 

@@ -31,7 +31,9 @@ from segmentation.surface_crop import Box3D, PinholeCamera, crop, submesh
 from segmentation.surface_reconstruct import (
     MIN_SURFACE_POINTS,
     default_trim_distance,
+    poisson_grid,
     reconstruct_surface,
+    task_cell_m,
 )
 from segmentation.units import (
     TABLE_TOP_EXTENT_M,
@@ -83,9 +85,11 @@ __all__ = [
     "extent_m",
     "get_primitive",
     "load_point_cloud",
+    "poisson_grid",
     "reconstruct_surface",
     "remove_outliers",
     "submesh",
+    "task_cell_m",
     "unit_scale",
     "validate_points",
 ]

@@ -36,10 +36,16 @@ if TYPE_CHECKING:
     from scipy.spatial import cKDTree
 
 __all__ = [
+    "CELL_MAX_M",
+    "CELL_MIN_M",
+    "CELL_NOISE_FACTOR",
+    "CELL_TOOL_FRACTION",
     "MIN_SURFACE_POINTS",
     "VOXEL_CELL_FACTOR",
     "default_trim_distance",
+    "poisson_grid",
     "reconstruct_surface",
+    "task_cell_m",
 ]
 
 MIN_SURFACE_POINTS = 30
@@ -86,6 +92,57 @@ def _validate_normals(normals: npt.ArrayLike, n_points: int) -> np.ndarray:
             f"normals must be non-zero; row {int(np.flatnonzero(lengths < 1e-12)[0])} is zero"
         )
     return arr / lengths[:, None]
+
+
+CELL_NOISE_FACTOR = 2.0
+"""The task's Poisson cell is at least this many sensor noise sigmas: finer cells fit noise."""
+CELL_TOOL_FRACTION = 0.125
+"""... and at least this fraction of the tool's pad radius: a pad does not follow detail much
+smaller than itself (docs/perf/poisson.md measures the deviation and the coverage)."""
+CELL_MIN_M = 0.001
+CELL_MAX_M = 0.02
+"""Bounds of the task's Poisson cell (metres)."""
+
+_MAX_DEPTH = 14
+
+
+def task_cell_m(noise_sigma_m: float, tool_radius_m: float) -> float:
+    """The finest Poisson cell a finishing task needs (metres).
+
+    ``clip(max(CELL_NOISE_FACTOR × noise, CELL_TOOL_FRACTION × pad radius), CELL_MIN_M,
+    CELL_MAX_M)``: detail below the sensor noise is not in the data, detail far below the pad
+    is not followed by it; finer cells only cost time (the solve grows with area / cell²).
+    """
+    for name, value in (("noise_sigma_m", noise_sigma_m), ("tool_radius_m", tool_radius_m)):
+        if not (np.isfinite(value) and value >= 0.0):
+            raise SegmentationError(f"{name} must be a finite length >= 0 metres; got {value!r}")
+    wanted = max(CELL_NOISE_FACTOR * noise_sigma_m, CELL_TOOL_FRACTION * tool_radius_m)
+    return float(np.clip(wanted, CELL_MIN_M, CELL_MAX_M))
+
+
+def poisson_grid(points: npt.ArrayLike, cell_m: float, *, scale: float = 1.1) -> tuple[int, float]:
+    """(depth, scale) whose finest Poisson cell is exactly `cell_m` for these points.
+
+    depth = ceil(log2(scale × extent / cell_m)), the least octree depth reaching the cell;
+    the cube is then widened (scale >= the given one) so that cube / 2**depth = cell_m. A
+    wider cube only adds empty cells, which the adaptive octree does not refine, so the time
+    follows the cell size continuously instead of in factors of 4 from one depth to the next.
+    """
+    pts = _validate_cloud(points)
+    if not (np.isfinite(cell_m) and cell_m > 0.0):
+        raise SegmentationError(f"cell_m must be a finite length > 0 metres; got {cell_m!r}")
+    if not scale >= 1.0:
+        raise SegmentationError(f"scale must be >= 1 (cube / data extent); got {scale}")
+    extent = float(np.max(pts.max(axis=0) - pts.min(axis=0)))
+    if extent <= 0.0:
+        raise PointCloudError(f"all {len(pts)} points coincide; a surface needs spread points")
+    depth = max(1, int(np.ceil(np.log2(scale * extent / cell_m) - 1e-9)))
+    if depth > _MAX_DEPTH:
+        raise SegmentationError(
+            f"cell_m = {cell_m:.4g} m is too fine for an extent of {extent:.4g} m: it needs "
+            f"octree depth {depth}, at most {_MAX_DEPTH} is accepted; use a larger cell"
+        )
+    return depth, cell_m * 2.0**depth / extent
 
 
 def _poisson_cell_m(points: np.ndarray, depth: int, scale: float) -> float:
@@ -216,6 +273,7 @@ def reconstruct_surface(
     *,
     normals: npt.ArrayLike | None = None,
     depth: int = 8,
+    cell_m: float | None = None,
     density_quantile: float = 0.05,
     orient_towards: npt.ArrayLike | None = None,
     scale: float = 1.1,
@@ -234,6 +292,8 @@ def reconstruct_surface(
         else away from the centroid (`segmentation.surface_normals`). A flipped patch would
         make Poisson bend the surface through the data.
     depth, scale: Poisson octree depth and bounding-cube ratio (open3d's meaning).
+    cell_m: the finest Poisson cell (metres); when given it replaces `depth`, which is chosen
+        with a widened cube to give exactly this cell (`poisson_grid`; e.g. `task_cell_m`).
     density_quantile: vertices whose Poisson density is below this quantile are removed.
     max_distance_m: the surface is cut where it gets farther than this from every input
         point (smoothly, along the interpolated distance, not vertex by vertex); None means
@@ -274,6 +334,8 @@ def reconstruct_surface(
             )
     if np.ptp(pts, axis=0).max() <= 0.0:
         raise PointCloudError(f"all {len(pts)} points coincide; a surface needs spread points")
+    if cell_m is not None:
+        depth, scale = poisson_grid(pts, cell_m, scale=scale)
     tree = cKDTree(pts)
     spacing = _median_spacing(pts, tree)
     cell = _poisson_cell_m(pts, depth, scale)
