@@ -144,3 +144,59 @@ def test_something_standing_proud_next_to_the_region_is_kept_out_of_the_pad_foot
 
 def test_noise_alone_makes_no_obstacle(task: TaskModel) -> None:
     assert len(task.obstacles) == 0
+
+
+# -- the Poisson cell: explicit depth or cell, else the one the task needs ---------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"poisson_depth": 8, "poisson_cell_m": 0.005}, "set at most one of poisson_depth and"),
+        ({"poisson_depth": 0}, r"poisson_depth must be in 1..14 or None; got 0"),
+        ({"poisson_depth": 15}, r"poisson_depth must be in 1..14 or None; got 15"),
+        ({"poisson_cell_m": 0.0}, r"poisson_cell_m must be in \(0, 1\] metres or None; got 0.0"),
+        ({"poisson_cell_m": float("nan")}, r"poisson_cell_m must be in \(0, 1\] metres"),
+    ],
+)
+def test_bad_poisson_resolution_is_refused(kwargs: dict[str, float], message: str) -> None:
+    with pytest.raises(TaskError, match=message):
+        TaskConfig(**kwargs)  # type: ignore[arg-type]
+
+
+def _grid_asked(config: TaskConfig, noise_m: float, monkeypatch: pytest.MonkeyPatch) -> dict:
+    """The depth / cell `TaskModel.surface` asks `reconstruct_surface` for, on a plane patch
+    (0.4 x 0.3 m) with Gaussian noise of `noise_m` along z."""
+    rng = np.random.default_rng(3)
+    pts = np.c_[rng.uniform(-0.2, 0.2, 6000), rng.uniform(-0.15, 0.15, 6000), np.full(6000, 0.1)]
+    pts[:, 2] += rng.normal(0.0, noise_m, len(pts))
+    asked: dict = {}
+    real = segmentation.reconstruct_surface
+
+    def spy(points, **kwargs):  # type: ignore[no-untyped-def]
+        asked.update({k: kwargs[k] for k in ("depth", "cell_m") if k in kwargs})
+        return real(points, **kwargs)
+
+    monkeypatch.setattr(segmentation, "reconstruct_surface", spy)
+    t = TaskModel(pts, config)
+    t.add_contact_points(CONTACTS)
+    assert t.surface.area_m2 == pytest.approx(0.12, rel=0.1)
+    return asked
+
+
+def test_automatic_cell_follows_the_noise_and_the_pad(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Noise 6 mm (tau 25 mm keeps all of it): 2 sigma = 12 mm beats the Ø50 mm pad's detail.
+    noisy = TaskConfig(tau=0.025, tool="detail50", iterations_per_update=30, seed=1)
+    cell = _grid_asked(noisy, 0.006, monkeypatch)["cell_m"]
+    assert cell == pytest.approx(0.012, rel=0.1)
+    # Quiet scan: the pad decides, exactly.
+    quiet = TaskConfig(tool="detail50", iterations_per_update=30, seed=1)
+    cell = _grid_asked(quiet, 0.0005, monkeypatch)["cell_m"]
+    assert cell == segmentation.task_cell_m(0.0, 0.025)
+
+
+def test_explicit_depth_or_cell_is_passed_on(monkeypatch: pytest.MonkeyPatch) -> None:
+    config = TaskConfig(iterations_per_update=30, seed=1, poisson_depth=6)
+    assert _grid_asked(config, 0.0005, monkeypatch) == {"depth": 6}
+    config = TaskConfig(iterations_per_update=30, seed=1, poisson_cell_m=0.01)
+    assert _grid_asked(config, 0.0005, monkeypatch) == {"cell_m": 0.01}

@@ -10,9 +10,13 @@ from scipy.spatial import cKDTree
 from segmentation.errors import PointCloudError, SegmentationError
 from segmentation.surface_boundary import boundary_contours, boundary_loops
 from segmentation.surface_reconstruct import (
+    CELL_MAX_M,
+    CELL_MIN_M,
     MIN_SURFACE_POINTS,
     default_trim_distance,
+    poisson_grid,
     reconstruct_surface,
+    task_cell_m,
 )
 
 DEPTH = 7  # fine enough for these 0.2-0.4 m patches (~2-3 mm cells), fast in tests
@@ -418,3 +422,71 @@ def test_a_cloud_in_millimetres_gives_the_same_surface_scaled() -> None:
     millimetres = reconstruct_surface(points * 1000.0, depth=6)
     assert millimetres.area_m2 == pytest.approx(metres.area_m2 * 1e6, rel=1e-3)
     assert len(millimetres.triangles) == pytest.approx(len(metres.triangles), rel=0.01)
+
+
+# -- the task's cell: depth and cube from a target cell size ------------------------------------
+
+
+@pytest.mark.parametrize("cell", [0.0031, 0.0078, 0.02])
+def test_poisson_grid_gives_exactly_the_asked_cell_at_the_least_depth(cell: float) -> None:
+    points = _plane_patch(500)
+    extent = float(np.ptp(points, axis=0).max())
+    depth, scale = poisson_grid(points, cell)
+    assert depth == int(np.ceil(np.log2(1.1 * extent / cell)))
+    assert scale * extent / 2**depth == pytest.approx(cell, rel=1e-12)
+    assert 1.1 <= scale < 2.2  # one depth less would need a cube below 1.1 x the extent
+
+
+@pytest.mark.parametrize(
+    ("noise", "radius", "expected"),
+    [
+        (0.0015, 0.0625, 0.0625 / 8),  # rgbd, Ø125 mm pad: the pad decides
+        (0.0015, 0.025, 0.003125),  # rgbd, Ø50 mm pad
+        (0.006, 0.025, 0.012),  # noisy scan: twice the noise decides
+        (0.01, 0.0625, 0.02),  # hmd: capped at CELL_MAX_M
+        (0.0, 0.004, 0.001),  # floored at CELL_MIN_M
+    ],
+)
+def test_task_cell_is_the_coarser_of_noise_and_pad_detail_within_bounds(
+    noise: float, radius: float, expected: float
+) -> None:
+    assert task_cell_m(noise, radius) == pytest.approx(expected)
+    assert CELL_MIN_M <= expected <= CELL_MAX_M
+
+
+def test_surface_at_a_given_cell_follows_the_plane_and_its_mesh_scales_with_the_cell() -> None:
+    points = _plane_patch()
+    edges = {}
+    for cell in (0.004, 0.008):
+        mesh = reconstruct_surface(
+            points, normals=np.tile([0.0, 0, 1], (len(points), 1)), cell_m=cell
+        )
+        assert np.mean(np.abs(mesh.vertices[:, 2])) < 1e-4
+        assert mesh.area_m2 == pytest.approx(0.12, rel=0.05)
+        tri = mesh.triangles
+        e = np.linalg.norm(mesh.vertices[tri[:, 1]] - mesh.vertices[tri[:, 0]], axis=1)
+        edges[cell] = float(np.median(e))
+        # Marching cubes on the finest cells: a plane parallel to the grid gets edges of one cell.
+        assert edges[cell] == pytest.approx(cell, rel=0.25)
+    assert edges[0.008] / edges[0.004] == pytest.approx(2.0, rel=0.2)
+
+
+@pytest.mark.parametrize(
+    ("cell", "message"),
+    [
+        (0.0, "cell_m must be a finite length > 0 metres; got 0.0"),
+        (-0.01, "cell_m must be a finite length > 0 metres"),
+        (float("nan"), "cell_m must be a finite length > 0 metres; got nan"),
+        (1e-6, r"cell_m = 1e-06 m is too fine for an extent of 0.39.. m: it needs octree depth 19"),
+    ],
+)
+def test_a_bad_cell_is_refused(cell: float, message: str) -> None:
+    with pytest.raises(SegmentationError, match=message):
+        reconstruct_surface(_plane_patch(500), cell_m=cell)
+
+
+def test_bad_noise_or_radius_for_the_task_cell_is_refused() -> None:
+    with pytest.raises(SegmentationError, match="noise_sigma_m must be a finite length >= 0"):
+        task_cell_m(-0.001, 0.06)
+    with pytest.raises(SegmentationError, match="tool_radius_m must be a finite length >= 0"):
+        task_cell_m(0.001, float("inf"))
