@@ -156,20 +156,26 @@ def chair_inliers() -> tuple[np.ndarray, np.ndarray]:
     return inliers, normals
 
 
-def coverage(seeds: int) -> None:
-    """Coverage of the planned path and the Poisson time, depth 8 against the automatic cell."""
+def coverage(seeds: int, names: tuple[str, ...] = ("chair", "box")) -> None:
+    """Coverage of the planned path and the Poisson time at depth 8, at the automatic cell
+    and at cells of an eighth and a quarter of the pad radius (explicit `poisson_cell_m`)."""
     from interfaces import TaskConfig, run_pipeline
 
-    print(
-        "\n| workpiece | seed | depth 8: coverage / Poisson cpu s | auto: coverage / Poisson cpu s |"
-    )
-    print("|---|---|---|---|")
-    for name in ("chair", "box"):
+    print("\n| workpiece | seed | depth 8 | auto | pad r/8 | pad r/4 |  (coverage / Poisson cpu s)")
+    print("|---|---|---|---|---|---|")
+    for name in names:
         wp = workpieces.get(name)
+        radius = workpieces.get_tool(wp.default_tool).pad_radius_m
+        grids: list[dict[str, float | None]] = [
+            {"poisson_depth": 8},
+            {},
+            {"poisson_cell_m": radius / 8},
+            {"poisson_cell_m": radius / 4},
+        ]
         for seed in range(seeds):
             cells = []
-            for depth in (8, None):
-                config = TaskConfig(tool=wp.default_tool, seed=seed, poisson_depth=depth)
+            for grid in grids:
+                config = TaskConfig(tool=wp.default_tool, seed=seed, **grid)  # type: ignore[arg-type]
                 result = run_pipeline(workpiece=name, config=config, render=False)
                 task = result.task
                 task._cache.values.pop("surface", None)  # time the surface alone, again
@@ -178,7 +184,7 @@ def coverage(seeds: int) -> None:
                 cpu = time.process_time() - cpu
                 cov = result.summary.coverage
                 cells.append(f"{'n/a' if cov is None else f'{cov:.3f}'} / {cpu:.2f}")
-            print(f"| {name} | {seed} | {cells[0]} | {cells[1]} |", flush=True)
+            print(f"| {name} | {seed} | {' | '.join(cells)} |", flush=True)
 
 
 def main() -> None:
@@ -186,6 +192,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--case", default="", help="run only the cases whose name contains this")
     parser.add_argument("--coverage", type=int, default=0, help="pipeline seeds (0: skip)")
+    parser.add_argument("--coverage-on", default="chair,box", help="workpieces, comma-separated")
     parser.add_argument("--no-surfaces", action="store_true", help="only the coverage table")
     args = parser.parse_args()
     global ONLY
@@ -214,7 +221,7 @@ def main() -> None:
             pts, nrm = region_points(test, region, "rgbd", (0,))
             case(f"test_object {region} rgbd", pts, nrm, test, rgbd, args.repeats, region)
     if args.coverage:
-        coverage(args.coverage)
+        coverage(args.coverage, tuple(args.coverage_on.split(",")))
 
 
 if __name__ == "__main__":

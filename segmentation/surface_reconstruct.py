@@ -17,6 +17,12 @@ full data. With given normals (the pipeline passes the model's) nothing is thinn
 solve, whose cost is set by the number of cells the surface crosses, not by the number of
 points, is then most of the time, and thinning saved at most 1.2x. docs/perf/poisson.md
 measures the speed-up and the deviation from the unthinned surface (``downsample=False``).
+
+Resolution: Poisson's solve costs about area / cell², so the cell is the lever. `cell_m` asks
+for the finest cell directly (`poisson_grid` picks the least depth reaching it and widens the
+cube to hit it exactly); `task_cell_m` is the cell a finishing task needs, set by the sensor
+noise and the tool's pad, which does not follow detail much smaller than itself.
+docs/perf/poisson.md measures time, deviation from the depth-8 surface and path coverage.
 """
 
 from __future__ import annotations
