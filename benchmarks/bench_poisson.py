@@ -9,7 +9,7 @@ the box top (the plane z = 0.43 m) from stacked ``rgbd`` scans (seeds 0, 1, 2) c
 and 200k points, one ``hmd`` scan of it; the chair `seat_area` inliers of one segmentation
 (rgbd, 10 contacts, seed 0) with the model's normals; the ``test_object`` regions (rgbd,
 true normals). The cell is `task_cell_m(sensor noise, pad radius of the workpiece's default
-tool)`; "tool/4" is the same rule with a quarter of the pad radius, for comparison.
+tool)`; "pad r/8" is the same rule with an eighth of the pad radius, for comparison.
 Per case and cell: wall and CPU (process) time, median over the repeats, interleaved with
 depth 8; the deviation from the depth-8 surface (symmetric point-to-mesh distances of
 area-uniform samples: mean, 99th percentile, maximum) and the area ratio; the distance of
@@ -100,7 +100,7 @@ def case(
     variants: dict[str, dict[str, float]] = {
         "depth 8": {"depth": 8},
         "auto": {"cell_m": task_cell_m(noise_m, radius)},
-        "tool/4": {"cell_m": float(np.clip(max(2 * noise_m, radius / 4), CELL_MIN_M, CELL_MAX_M))},
+        "pad r/8": {"cell_m": float(np.clip(max(2 * noise_m, radius / 8), CELL_MIN_M, CELL_MAX_M))},
     }
     times: dict[str, list[tuple[float, float]]] = {k: [] for k in variants}
     meshes: dict[str, SurfaceMesh] = {}
@@ -160,6 +160,7 @@ def coverage(seeds: int, names: tuple[str, ...] = ("chair", "box")) -> None:
     """Coverage of the planned path and the Poisson time at depth 8, at the automatic cell
     and at cells of an eighth and a quarter of the pad radius (explicit `poisson_cell_m`)."""
     from interfaces import TaskConfig, run_pipeline
+    from planning import PlanningError
 
     print("\n| workpiece | seed | depth 8 | auto | pad r/8 | pad r/4 |  (coverage / Poisson cpu s)")
     print("|---|---|---|---|---|---|")
@@ -176,7 +177,11 @@ def coverage(seeds: int, names: tuple[str, ...] = ("chair", "box")) -> None:
             cells = []
             for grid in grids:
                 config = TaskConfig(tool=wp.default_tool, seed=seed, **grid)  # type: ignore[arg-type]
-                result = run_pipeline(workpiece=name, config=config, render=False)
+                try:
+                    result = run_pipeline(workpiece=name, config=config, render=False)
+                except PlanningError as err:  # counted, not dropped: the table says which failed
+                    cells.append(f"PlanningError: {str(err)[:40]}")
+                    continue
                 task = result.task
                 task._cache.values.pop("surface", None)  # time the surface alone, again
                 cpu = time.process_time()

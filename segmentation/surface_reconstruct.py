@@ -102,9 +102,11 @@ def _validate_normals(normals: npt.ArrayLike, n_points: int) -> np.ndarray:
 
 CELL_NOISE_FACTOR = 2.0
 """The task's Poisson cell is at least this many sensor noise sigmas: finer cells fit noise."""
-CELL_TOOL_FRACTION = 0.125
+CELL_TOOL_FRACTION = 0.25
 """... and at least this fraction of the tool's pad radius: a pad does not follow detail much
-smaller than itself (docs/perf/poisson.md measures the deviation and the coverage)."""
+smaller than itself. A quarter (15.6 mm for the Ø125 mm pad) brings the box top and the chair
+seat under 1 s; an eighth leaves the box top at ~1.5 s CPU (docs/perf/poisson.md: time,
+deviation from depth 8, and path coverage, which drops 3.6 points on the chair seat)."""
 CELL_MIN_M = 0.001
 CELL_MAX_M = 0.02
 """Bounds of the task's Poisson cell (metres)."""
