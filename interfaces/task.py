@@ -55,6 +55,9 @@ class TaskConfig:
     None (with `poisson_cell_m` None) picks the cell the task needs, see `TaskModel.surface`."""
     poisson_cell_m: float | None = None
     """The finest Poisson cell (metres), an explicit choice; at most one of the two is set."""
+    poisson_subdivisions: int | None = None
+    """Midpoint subdivisions of the surface, so a crop stays fine on a coarse cell; None: 2
+    with a cell (automatic or `poisson_cell_m`), 0 with `poisson_depth`."""
     density_quantile: float = 0.05
     tool: str = workpieces.DEFAULT_TOOL
     """Name of the finishing tool (`workpieces.TOOLS`): its pad radius sets the raster and
@@ -85,6 +88,10 @@ class TaskConfig:
             )
         if self.poisson_depth is not None and not 1 <= self.poisson_depth <= 14:
             raise TaskError(f"poisson_depth must be in 1..14 or None; got {self.poisson_depth!r}")
+        if self.poisson_subdivisions is not None and not 0 <= self.poisson_subdivisions <= 4:
+            raise TaskError(
+                f"poisson_subdivisions must be in 0..4 or None; got {self.poisson_subdivisions!r}"
+            )
         if self.poisson_cell_m is not None and not 0 < self.poisson_cell_m <= 1.0:
             raise TaskError(
                 f"poisson_cell_m must be in (0, 1] metres or None; got {self.poisson_cell_m!r}"
@@ -251,7 +258,9 @@ class TaskModel:
         Its finest cell is the configured `poisson_depth` or `poisson_cell_m`, else the one
         the task needs (`segmentation.task_cell_m`): from the tool's pad radius and the noise,
         estimated as 1.4826 × the median distance of the inliers from the fitted primitive
-        (the sigma of Gaussian noise along the normal). docs/perf/poisson.md measures it.
+        (the sigma of Gaussian noise along the normal); with a cell it is subdivided twice
+        (`poisson_subdivisions`) so a vertex crop follows the target edge as closely as at
+        depth 8. docs/perf/poisson.md measures it.
         """
         if "surface" not in self._cache.values:
             inliers = self.inlier_points
@@ -265,10 +274,14 @@ class TaskModel:
             else:
                 noise = 1.4826 * float(np.median(np.linalg.norm(inliers - on_model, axis=1)))
                 grid["cell_m"] = segmentation.task_cell_m(noise, config.tool_radius_m)
+            subdivisions = config.poisson_subdivisions
+            if subdivisions is None:
+                subdivisions = 0 if config.poisson_depth is not None else 2
             self._cache.values["surface"] = segmentation.reconstruct_surface(
                 inliers,
                 normals=normals,
                 density_quantile=config.density_quantile,
+                subdivisions=subdivisions,
                 **grid,
             )
         return self._cache.values["surface"]

@@ -289,6 +289,7 @@ def reconstruct_surface(
     rim_offset_m: float | None = None,
     min_component_fraction: float = 0.02,
     downsample: bool = True,
+    subdivisions: int = 0,
 ) -> SurfaceMesh:
     """Screened Poisson surface of object points, trimmed to where the data is.
 
@@ -317,6 +318,10 @@ def reconstruct_surface(
         `VOXEL_CELL_FACTOR` × the finest Poisson cell first (only when that keeps at most half
         the points; see the module docstring). False estimates normals and solves on every
         point (the implementation before thinning). Given normals are always used as they are.
+    subdivisions: midpoint subdivisions of the result (each halves the edges, 4x triangles; the
+        surface stays the same, new vertices lie on its triangles). A vertex crop removes whole
+        vertices, so a coarse cell makes a coarse crop edge: subdividing keeps the crop fine
+        without a finer (slower) solve (docs/perf/poisson.md).
     """
     import open3d as o3d
     from scipy.spatial import cKDTree
@@ -329,6 +334,12 @@ def reconstruct_surface(
         raise SegmentationError(f"density_quantile must be in [0, 1); got {density_quantile}")
     if not scale >= 1.0:
         raise SegmentationError(f"scale must be >= 1 (cube / data extent); got {scale}")
+    if (
+        isinstance(subdivisions, bool)
+        or not isinstance(subdivisions, int)
+        or not 0 <= subdivisions <= 4
+    ):
+        raise SegmentationError(f"subdivisions must be an integer in 0..4; got {subdivisions!r}")
     if not 0.0 <= min_component_fraction < 1.0:
         raise SegmentationError(
             f"min_component_fraction must be in [0, 1); got {min_component_fraction}"
@@ -411,4 +422,11 @@ def reconstruct_surface(
             f"nothing of the Poisson surface is left after trimming at {max_distance_m:.4g} m "
             f"and density quantile {density_quantile}; increase max_distance_m or lower depth"
         )
+    if subdivisions:
+        fine = o3d.geometry.TriangleMesh(
+            o3d.utility.Vector3dVector(vertices),
+            o3d.utility.Vector3iVector(triangles.astype(np.int32)),
+        ).subdivide_midpoint(subdivisions)
+        vertices = np.asarray(fine.vertices)
+        triangles = np.asarray(fine.triangles, dtype=np.int64)
     return SurfaceMesh.from_arrays(vertices, triangles)

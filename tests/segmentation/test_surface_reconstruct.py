@@ -490,3 +490,27 @@ def test_bad_noise_or_radius_for_the_task_cell_is_refused() -> None:
         task_cell_m(-0.001, 0.06)
     with pytest.raises(SegmentationError, match="tool_radius_m must be a finite length >= 0"):
         task_cell_m(0.001, float("inf"))
+
+
+def test_subdivisions_halve_the_edges_and_keep_the_surface() -> None:
+    points = _plane_patch()
+    normals = np.tile([0.0, 0, 1], (len(points), 1))
+    coarse = reconstruct_surface(points, normals=normals, cell_m=0.008)
+    fine = reconstruct_surface(points, normals=normals, cell_m=0.008, subdivisions=2)
+
+    def median_edge(mesh) -> float:  # type: ignore[no-untyped-def]
+        t = mesh.triangles
+        return float(
+            np.median(np.linalg.norm(mesh.vertices[t[:, 1]] - mesh.vertices[t[:, 0]], axis=1))
+        )
+
+    assert len(fine.triangles) == 16 * len(coarse.triangles)
+    assert median_edge(fine) == pytest.approx(median_edge(coarse) / 4, rel=0.1)
+    assert fine.area_m2 == pytest.approx(coarse.area_m2, rel=1e-9)  # same triangles, split
+    assert np.max(np.abs(fine.vertices[:, 2])) <= np.max(np.abs(coarse.vertices[:, 2])) + 1e-12
+
+
+@pytest.mark.parametrize("bad", [-1, 5, 1.5, True])
+def test_bad_subdivisions_are_refused(bad: object) -> None:
+    with pytest.raises(SegmentationError, match=r"subdivisions must be an integer in 0\.\.4"):
+        reconstruct_surface(_plane_patch(500), subdivisions=bad)  # type: ignore[arg-type]
