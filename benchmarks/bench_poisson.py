@@ -158,13 +158,13 @@ def chair_inliers() -> tuple[np.ndarray, np.ndarray]:
 
 def coverage(seeds: int, names: tuple[str, ...] = ("chair", "box")) -> None:
     """Coverage of the planned path and the Poisson time at depth 8, at the automatic cell
-    (a quarter of the pad radius, 2 subdivisions), at that cell with 0 and 1 subdivisions,
+    (a quarter of the pad radius, no subdivision), at that cell with 1 and 2 subdivisions,
     and at an eighth of the pad radius without subdivision."""
     from interfaces import TaskConfig, run_pipeline
     from planning import PlanningError
 
     print(
-        "\n| workpiece | seed | depth 8 | auto (r/4, 2 subdiv.) | r/4, 0 subdiv. | r/4, 1 subdiv. "
+        "\n| workpiece | seed | depth 8 | auto (r/4, 0 subdiv.) | r/4, 1 subdiv. | r/4, 2 subdiv. "
         "| r/8, 0 subdiv. |  (coverage / Poisson cpu s)"
     )
     print("|---|---|---|---|---|---|---|")
@@ -174,8 +174,8 @@ def coverage(seeds: int, names: tuple[str, ...] = ("chair", "box")) -> None:
         grids: list[dict[str, float | None]] = [
             {"poisson_depth": 8},
             {},
-            {"poisson_cell_m": radius / 4, "poisson_subdivisions": 0},
             {"poisson_cell_m": radius / 4, "poisson_subdivisions": 1},
+            {"poisson_cell_m": radius / 4, "poisson_subdivisions": 2},
             {"poisson_cell_m": radius / 8, "poisson_subdivisions": 0},
         ]
         for seed in range(seeds):

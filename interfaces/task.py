@@ -55,9 +55,10 @@ class TaskConfig:
     None (with `poisson_cell_m` None) picks the cell the task needs, see `TaskModel.surface`."""
     poisson_cell_m: float | None = None
     """The finest Poisson cell (metres), an explicit choice; at most one of the two is set."""
-    poisson_subdivisions: int | None = None
-    """Midpoint subdivisions of the surface, so a crop stays fine on a coarse cell; None: 2
-    with a cell (automatic or `poisson_cell_m`), 0 with `poisson_depth`."""
+    poisson_subdivisions: int = 0
+    """Midpoint subdivisions of the surface (0..4), so a vertex crop stays fine on a coarse
+    cell: 2 recovers most of the chair's coverage, but today makes the planner fail on more box
+    seeds (crop fragments, issue 7 §1; docs/perf/poisson.md), hence 0 by default."""
     density_quantile: float = 0.05
     tool: str = workpieces.DEFAULT_TOOL
     """Name of the finishing tool (`workpieces.TOOLS`): its pad radius sets the raster and
@@ -88,9 +89,9 @@ class TaskConfig:
             )
         if self.poisson_depth is not None and not 1 <= self.poisson_depth <= 14:
             raise TaskError(f"poisson_depth must be in 1..14 or None; got {self.poisson_depth!r}")
-        if self.poisson_subdivisions is not None and not 0 <= self.poisson_subdivisions <= 4:
+        if not 0 <= self.poisson_subdivisions <= 4:
             raise TaskError(
-                f"poisson_subdivisions must be in 0..4 or None; got {self.poisson_subdivisions!r}"
+                f"poisson_subdivisions must be in 0..4; got {self.poisson_subdivisions!r}"
             )
         if self.poisson_cell_m is not None and not 0 < self.poisson_cell_m <= 1.0:
             raise TaskError(
@@ -258,9 +259,8 @@ class TaskModel:
         Its finest cell is the configured `poisson_depth` or `poisson_cell_m`, else the one
         the task needs (`segmentation.task_cell_m`): from the tool's pad radius and the noise,
         estimated as 1.4826 × the median distance of the inliers from the fitted primitive
-        (the sigma of Gaussian noise along the normal); with a cell it is subdivided twice
-        (`poisson_subdivisions`) so a vertex crop follows the target edge as closely as at
-        depth 8. docs/perf/poisson.md measures it.
+        (the sigma of Gaussian noise along the normal), then subdivided `poisson_subdivisions`
+        times. docs/perf/poisson.md measures it.
         """
         if "surface" not in self._cache.values:
             inliers = self.inlier_points
@@ -274,14 +274,11 @@ class TaskModel:
             else:
                 noise = 1.4826 * float(np.median(np.linalg.norm(inliers - on_model, axis=1)))
                 grid["cell_m"] = segmentation.task_cell_m(noise, config.tool_radius_m)
-            subdivisions = config.poisson_subdivisions
-            if subdivisions is None:
-                subdivisions = 0 if config.poisson_depth is not None else 2
             self._cache.values["surface"] = segmentation.reconstruct_surface(
                 inliers,
                 normals=normals,
                 density_quantile=config.density_quantile,
-                subdivisions=subdivisions,
+                subdivisions=config.poisson_subdivisions,
                 **grid,
             )
         return self._cache.values["surface"]

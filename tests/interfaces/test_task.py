@@ -157,7 +157,7 @@ def test_noise_alone_makes_no_obstacle(task: TaskModel) -> None:
         ({"poisson_depth": 15}, r"poisson_depth must be in 1..14 or None; got 15"),
         ({"poisson_cell_m": 0.0}, r"poisson_cell_m must be in \(0, 1\] metres or None; got 0.0"),
         ({"poisson_cell_m": float("nan")}, r"poisson_cell_m must be in \(0, 1\] metres"),
-        ({"poisson_subdivisions": 5}, r"poisson_subdivisions must be in 0..4 or None; got 5"),
+        ({"poisson_subdivisions": 5}, r"poisson_subdivisions must be in 0..4; got 5"),
     ],
 )
 def test_bad_poisson_resolution_is_refused(kwargs: dict[str, float], message: str) -> None:
@@ -200,6 +200,6 @@ def test_explicit_depth_or_cell_is_passed_on(monkeypatch: pytest.MonkeyPatch) ->
     config = TaskConfig(iterations_per_update=30, seed=1, poisson_depth=6)
     assert _grid_asked(config, 0.0005, monkeypatch) == {"depth": 6, "subdivisions": 0}
     config = TaskConfig(iterations_per_update=30, seed=1, poisson_cell_m=0.01)
-    assert _grid_asked(config, 0.0005, monkeypatch) == {"cell_m": 0.01, "subdivisions": 2}
+    assert _grid_asked(config, 0.0005, monkeypatch) == {"cell_m": 0.01, "subdivisions": 0}
     config = TaskConfig(iterations_per_update=30, seed=1, poisson_subdivisions=1)
     assert _grid_asked(config, 0.0005, monkeypatch)["subdivisions"] == 1
