@@ -3,7 +3,8 @@
 The runner owns the task (`TaskModel`), the robot cell and the clock; a participant only sees a
 `View` and answers with actions: contact input (`ContactInput`: hand-guided strokes for the
 robot, or points tapped on a tablet or in an HMD), surface edits (`CropEdit`), approval of the
-validated path, questionnaire answers. ``Done()`` ends a step. A `View` carries only what the
+validated path, questionnaire answers; ``UndoContacts()`` / ``ClearContacts()`` (S1) and
+``UndoCrop()`` (S2) take input back. ``Done()`` ends a step. A `View` carries only what the
 condition lets the participant see at that moment: nothing (no feedback), the segmentation
 after the demonstration (discrete) or after every input (continuous), the fitted primitive
 only with a model overlay, the surface, path and validation only where editing and validation
@@ -30,9 +31,12 @@ if TYPE_CHECKING:  # pragma: no cover - annotations only (robot imports MuJoCo)
 __all__ = [
     "HMD_FOV_DEG",
     "STEPS",
+    "ClearContacts",
     "ContactInput",
     "Done",
     "Participant",
+    "UndoContacts",
+    "UndoCrop",
     "View",
     "build_view",
     "display_camera",
@@ -51,6 +55,21 @@ HMD_FOV_DEG = (43.0, 29.0)
 @dataclass(frozen=True)
 class Done:
     """The participant ends the current step."""
+
+
+@dataclass(frozen=True)
+class UndoContacts:
+    """Take back the last contact input (the runner restores the contacts before it)."""
+
+
+@dataclass(frozen=True)
+class ClearContacts:
+    """Remove every contact point given so far (the segmentation is dropped with them)."""
+
+
+@dataclass(frozen=True)
+class UndoCrop:
+    """Take back the last crop of the surface (S2)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,9 +143,9 @@ class View:
 class Participant(Protocol):
     """A participant as the runner talks to it (simulated here, a person behind a UI later)."""
 
-    def contacts(self, view: View) -> ContactInput | Done: ...
+    def contacts(self, view: View) -> ContactInput | UndoContacts | ClearContacts | Done: ...
 
-    def edit(self, view: View) -> CropEdit | Done: ...
+    def edit(self, view: View) -> CropEdit | UndoCrop | Done: ...
 
     def approve(self, view: View) -> bool: ...
 

@@ -27,9 +27,12 @@ import numpy as np
 
 from interfaces import Condition, CropEdit, TaskConfig, TaskModel
 from interfaces.participant import (
+    ClearContacts,
     ContactInput,
     Done,
     Participant,
+    UndoContacts,
+    UndoCrop,
     View,
     build_view,
     display_camera,
@@ -254,15 +257,18 @@ class _Session:
                     self.log("feedback_shown", inliers=self._inliers())
                     continue
                 break
-            if not isinstance(act, ContactInput):
+            if not isinstance(act, ContactInput | UndoContacts | ClearContacts):
                 raise TypeError(
-                    f"participant.contacts must return ContactInput or Done; got "
-                    f"{type(act).__name__}"
+                    f"participant.contacts must return ContactInput, UndoContacts, "
+                    f"ClearContacts or Done; got {type(act).__name__}"
                 )
             inputs += 1
             if inputs > MAX_INPUTS:
                 raise RuntimeError(f"more than {MAX_INPUTS} contact inputs without Done")
-            self._apply_input(act, inputs)
+            if isinstance(act, ContactInput):
+                self._apply_input(act, inputs)
+            else:
+                self._take_back(act)
             if timing == "discrete":
                 revealed = False
         if len(self.task.contact_points) == 0:
@@ -310,6 +316,36 @@ class _Session:
                 score=round(float(result.score), 6),
             )
 
+    def _take_back(self, act: UndoContacts | ClearContacts) -> None:
+        """Undo the last contact input, or clear every contact point; a refusal (nothing to
+        undo or clear) is logged, not raised: the participant is simply asked again."""
+        kind = "undo_contacts" if isinstance(act, UndoContacts) else "clear_contacts"
+        before = len(self.task.contact_points)
+        try:
+            if isinstance(act, UndoContacts):
+                result = self.task.undo_contact_points()
+            elif before:
+                result = self.task.remove_contact_points(list(range(before)))
+            else:
+                raise ValueError("no contact points to clear")
+        except ValueError as exc:  # SegmentationError: nothing to undo
+            self.log(f"{kind}_refused", message=str(exc))
+            return
+        self._views.clear()
+        self.log(
+            kind,
+            removed=before - len(self.task.contact_points),
+            contacts=len(self.task.contact_points),
+        )
+        if result is not None:
+            self.log(
+                "segmentation",
+                contacts=len(self.task.contact_points),
+                model=result.model,
+                inliers=int(result.object_inliers.sum()),
+                score=round(float(result.score), 6),
+            )
+
     def _inliers(self) -> int:
         if not self.task.stage_ready("segmentation"):
             return 0
@@ -323,9 +359,24 @@ class _Session:
             self.tick()
             if isinstance(act, Done):
                 return
+            if isinstance(act, UndoCrop):
+                try:
+                    mesh = self.task.undo_crop()
+                except ValueError as exc:  # TaskError: no crop to undo
+                    self.log("undo_crop_refused", message=str(exc))
+                    continue
+                self._views.clear()
+                self.log(
+                    "undo_crop",
+                    edits=len(self.task.edits),
+                    vertices=len(mesh.vertices),
+                    area_m2=round(mesh.area_m2, 5),
+                )
+                continue
             if not isinstance(act, CropEdit):
                 raise TypeError(
-                    f"participant.edit must return CropEdit or Done; got {type(act).__name__}"
+                    f"participant.edit must return CropEdit, UndoCrop or Done; got "
+                    f"{type(act).__name__}"
                 )
             try:
                 mesh = self.task.crop(act)
