@@ -78,7 +78,9 @@ class ContactInput:
 
     ``points`` (k, 3) world-frame picks (tablet, hmd); ``strokes`` the strokes the hand guides
     the robot along (robot), which the runner executes on the simulated cell, recording contacts
-    above the force threshold. ``meta`` holds front-end facts the runner logs (e.g. taps that
+    above the force threshold. A robot input carries either strokes (replayed) or ``points``
+    a live robot already recorded (`robot.RobotDriver` / `interfaces.hmd.RobotLink` contacts
+    above 3 N; see `from_robot`), which the runner adds as they are. ``meta`` holds front-end facts the runner logs (e.g. taps that
     picked nothing). The participant's own time for the action is reported by
     `Participant.think_time_s`; the demonstration's duration comes from the simulation.
     """
@@ -94,16 +96,43 @@ class ContactInput:
                 f"ContactInput source must be 'robot', 'tablet' or 'hmd'; got {self.source!r}"
             )
         if self.source == "robot":
-            if not self.strokes or self.points is not None:
-                raise TaskError("robot ContactInput needs strokes (and no points)")
+            if bool(self.strokes) == (self.points is not None):
+                raise TaskError(
+                    "robot ContactInput needs either strokes (replayed on the simulated cell) "
+                    "or the points a live robot recorded, not both and not neither"
+                )
             object.__setattr__(self, "strokes", tuple(self.strokes))
-        else:
-            if self.points is None or self.strokes:
-                raise TaskError(f"{self.source} ContactInput needs points (and no strokes)")
-            pts = np.asarray(self.points, dtype=float).reshape(-1, 3)
+        elif self.points is None or self.strokes:
+            raise TaskError(f"{self.source} ContactInput needs points (and no strokes)")
+        if self.points is not None:
+            pts = np.asarray(self.points, dtype=float)
+            if pts.size % 3 or (pts.ndim > 1 and pts.shape[-1] != 3):
+                raise TaskError(
+                    f"ContactInput points must be (k, 3) world coordinates; got shape {pts.shape}"
+                )
+            pts = pts.reshape(-1, 3)
             if not np.isfinite(pts).all():
                 raise TaskError("ContactInput points must be finite")
             object.__setattr__(self, "points", pts)
+
+    @classmethod
+    def from_robot(cls, contacts: Sequence[Any] | ArrayLike) -> ContactInput:
+        """A robot input from what a live robot recorded: `robot.DriverContact` samples
+        (``meta`` gets their count, mean force and time span) or (k, 3) points (e.g.
+        `interfaces.hmd.RobotLink.take_contacts`). May be empty (nothing pressed hard enough)."""
+        items = list(contacts) if not isinstance(contacts, np.ndarray) else []
+        if items and all(hasattr(c, "point") and hasattr(c, "force_n") for c in items):
+            pts = np.array([np.asarray(c.point, dtype=float) for c in items]).reshape(-1, 3)
+            forces = np.array([float(c.force_n) for c in items])
+            times = np.array([float(getattr(c, "time_s", 0.0)) for c in items])
+            meta = {
+                "recorded": float(len(items)),
+                "force_mean_n": round(float(forces.mean()), 3),
+                "duration_s": round(float(times.max() - times.min()), 3),
+            }
+            return cls("robot", points=pts, meta=meta)
+        pts = np.asarray(items if items else contacts, dtype=float).reshape(-1, 3)
+        return cls("robot", points=pts, meta={"recorded": float(len(pts))})
 
 
 @dataclass(frozen=True, eq=False)

@@ -275,7 +275,11 @@ class _Session:
             raise RuntimeError("the participant gave no contact point")
 
     def _apply_input(self, act: ContactInput, index: int) -> None:
-        if act.source == "robot":
+        if act.source == "robot" and act.points is not None:  # recorded by a live robot
+            points = act.points
+            payload = {**act.meta, "recorded": len(points), "points": np.round(points, 4)}
+            self.log("robot_contacts", **payload)
+        elif act.source == "robot":
             import robot
 
             demo = robot.record_demonstration(

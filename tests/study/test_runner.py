@@ -183,8 +183,8 @@ def test_look_at_camera_matches_the_field_of_view() -> None:
 def test_contact_input_refuses_bad_input() -> None:
     with pytest.raises(interfaces.TaskError, match="source must be 'robot', 'tablet' or 'hmd'"):
         ContactInput("mouse", points=np.zeros((1, 3)))  # type: ignore[arg-type]
-    with pytest.raises(interfaces.TaskError, match="robot ContactInput needs strokes"):
-        ContactInput("robot", points=np.zeros((1, 3)))
+    with pytest.raises(interfaces.TaskError, match="robot ContactInput needs either strokes"):
+        ContactInput("robot")  # live recorded points are accepted (test_runner_undo.py)
     with pytest.raises(interfaces.TaskError, match="tablet ContactInput needs points"):
         ContactInput("tablet")
     with pytest.raises(interfaces.TaskError, match="finite"):

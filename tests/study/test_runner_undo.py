@@ -1,5 +1,6 @@
-"""Undo / clear of contact points and undo of a crop, as a scripted participant sends them to
-the session runner: the task core's state after each action, and the event logged for it."""
+"""Undo / clear of contact points and undo of a crop, and contacts a live robot recorded, as a
+scripted participant sends them to the session runner: the task core's state after each action,
+and the event logged for it."""
 
 from __future__ import annotations
 
@@ -10,7 +11,15 @@ import numpy as np
 import pytest
 
 import interfaces
-from interfaces import ClearContacts, ContactInput, CropEdit, Done, UndoContacts, UndoCrop
+from interfaces import (
+    ClearContacts,
+    ContactInput,
+    CropEdit,
+    Done,
+    TaskError,
+    UndoContacts,
+    UndoCrop,
+)
 from study import Store
 from study.commands.simulate import prepare
 from study.runner import environment, run_session
@@ -25,7 +34,7 @@ task:
   tau: 0.02
   iterations_per_update: 10
   poisson_depth: 6
-conditions: [T-T, H-H]
+conditions: [T-T, R-T]
 counterbalancing:
   design: latin
   seed: 0
@@ -155,3 +164,83 @@ def test_the_runner_refuses_an_unknown_action(store: Any, env: Any) -> None:
     run_session(store, "P01", interfaces.get_condition("T-T"), p, seed=1, env=env)
     (err,) = _events(store, "error")
     assert err["step"] == "contacts" and "UndoContacts" in err["message"]
+
+
+# ----------------------------------------------------------------- contacts a live robot recorded
+def test_a_robot_input_carries_strokes_or_recorded_points() -> None:
+    import robot
+
+    stroke = robot.Stroke(np.array([[0.0, 0.0, 0.4], [0.1, 0.0, 0.4]]), press_force_n=10.0)
+    with pytest.raises(TaskError, match=r"either strokes .* or the points"):
+        ContactInput("robot")
+    with pytest.raises(TaskError, match="not both"):
+        ContactInput("robot", points=np.zeros((1, 3)), strokes=(stroke,))
+    with pytest.raises(TaskError, match=r"\(k, 3\).*shape \(2, 2\)"):
+        ContactInput("robot", points=np.zeros((2, 2)))
+    samples = [
+        robot.DriverContact(np.array([0.1, 0.0, 0.4]), 5.0, np.array([0, 0, 1.0]), 1.0),
+        robot.DriverContact(np.array([0.1, 0.01, 0.4]), 7.0, np.array([0, 0, 1.0]), 1.5),
+    ]
+    got = ContactInput.from_robot(samples)
+    np.testing.assert_array_equal(got.points, [[0.1, 0.0, 0.4], [0.1, 0.01, 0.4]])
+    assert got.strokes == () and got.source == "robot"
+    assert got.meta == {"recorded": 2.0, "force_mean_n": 6.0, "duration_s": 0.5}
+    assert ContactInput.from_robot(np.ones((4, 3))).points.shape == (4, 3)
+    assert ContactInput.from_robot([]).points.shape == (0, 3)  # nothing pressed hard enough
+
+
+class _LiveRobot(_Scripted):
+    """Hand-guides a live `robot.MujocoDriver` on the session's own cell: presses the seat at
+    each spot, then hands over what the driver recorded (contacts above 3 N)."""
+
+    def __init__(self, driver: Any, spots: list[np.ndarray]) -> None:
+        super().__init__([], [])
+        self.driver, self.spots = driver, list(spots)
+        self.handed: list[np.ndarray] = []
+
+    def contacts(self, view: interfaces.View) -> Any:
+        self.seen_contacts.append(len(view.contact_points))
+        if not self.spots:
+            return Done()
+        spot = self.spots.pop(0)
+        up = np.array([0.0, 0.0, 1.0])
+        self.driver.set_mode("hand_guiding")
+        self.driver.guide(spot + 0.04 * up, normal=up)
+        self.driver.run_for(1.5)
+        self.driver.guide(spot - 0.02 * up, normal=up)  # the spring presses about 8 N
+        self.driver.run_for(1.0)
+        self.driver.guide(spot + 0.04 * up, normal=up)
+        self.driver.run_for(0.5)
+        got = self.driver.contacts()
+        self.driver.clear_contacts()
+        self.handed.append(np.array([c.point for c in got]).reshape(-1, 3))
+        return ContactInput.from_robot(got)
+
+
+def test_contacts_a_live_robot_recorded_are_added_as_they_are(store: Any, env: Any) -> None:
+    import robot
+    from workpieces.chair import seat_height
+
+    def seat(x: float, y: float) -> np.ndarray:
+        return np.array([x, y, float(seat_height(np.array([x]), np.array([y]))[0])])
+
+    env.cell.reset()
+    driver = robot.MujocoDriver(env.cell)
+    p = _LiveRobot(driver, [seat(0.1, 0.0), seat(-0.05, 0.08), seat(0.0, -0.1)])
+    out = run_session(store, "P01", interfaces.get_condition("R-T"), p, seed=1, env=env)
+    handed = p.handed
+    assert all(len(h) > 5 for h in handed)  # every press recorded contacts
+    live = _events(store, "robot_contacts")
+    assert [e["recorded"] for e in live] == [len(h) for h in handed]
+    assert all(e["force_mean_n"] > 3.0 for e in live)
+    for e, h in zip(live, handed, strict=True):
+        np.testing.assert_allclose(e["points"], h, atol=1e-4)
+    types = set(store.events()["type"])
+    assert "demonstration" not in types and "error" not in types  # nothing replayed, no failure
+    assert out["contact_points"] == sum(len(h) for h in handed)
+    assert p.seen_contacts == [
+        0,
+        len(handed[0]),
+        len(handed[0]) + len(handed[1]),
+        out["contact_points"],
+    ]
