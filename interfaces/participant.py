@@ -120,7 +120,7 @@ class ContactInput:
         """A robot input from what a live robot recorded: `robot.DriverContact` samples
         (``meta`` gets their count, mean force and time span) or (k, 3) points (e.g.
         `interfaces.hmd.RobotLink.take_contacts`). May be empty (nothing pressed hard enough)."""
-        items = list(contacts) if not isinstance(contacts, np.ndarray) else []
+        items = list(contacts) if isinstance(contacts, list | tuple) else []
         if items and all(hasattr(c, "point") and hasattr(c, "force_n") for c in items):
             pts = np.array([np.asarray(c.point, dtype=float) for c in items]).reshape(-1, 3)
             forces = np.array([float(c.force_n) for c in items])
