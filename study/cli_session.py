@@ -12,6 +12,12 @@ session aborted (its events stay) and Resume restarts it.
 Robot-input conditions take their contacts from the robot driver when one is connected; until
 then a "Demonstrate" button runs a simulated hand-guided stroke over the target on the MuJoCo
 cell (`demonstration_stroke`).
+
+When the participant's plan has a condition with an HMD display or HMD input, the HMD bridge
+(`interfaces.hmd.HmdServer`, docs/HMD.md) is served too, with the participant's token
+(`HmdBridge`): in those sessions it is shown every view the tablet page is shown, and the
+device's picks, crops and step commands (next / undo / clear) are that step's input, as if
+given on the page. Its URL and the emulator page's are printed.
 """
 
 from __future__ import annotations
@@ -44,6 +50,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--projector",
         metavar="FILE",
         help="projector calibration (YAML/JSON: K, T_world_projector, width, height)",
+    )
+    parser.add_argument(
+        "--hmd-port",
+        type=int,
+        default=8081,
+        help="port of the HMD bridge, served for plans with HMD conditions (default 8081; 0 = any)",
     )
     parser.add_argument(
         "--seed", type=int, default=0, help="master seed of the task core (default 0)"
@@ -84,19 +96,21 @@ def _projector(path: str | None) -> Any:
         raise CommandError(f"--projector {path}: {exc}") from None
 
 
+def _lan_address() -> str:
+    import socket
+
+    try:  # the address of the interface that routes outwards (no packet is sent)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            probe.connect(("10.255.255.255", 1))
+            return str(probe.getsockname()[0])
+    except OSError:
+        return "127.0.0.1"
+
+
 def _print_access(server: Any, *, qr: bool) -> None:
     url = server.url("participant")
     if server.host in ("0.0.0.0", ""):
-        import socket
-
-        lan = "127.0.0.1"
-        try:  # the address of the interface that routes outwards (no packet is sent)
-            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-                probe.connect(("10.255.255.255", 1))
-                lan = probe.getsockname()[0]
-        except OSError:
-            pass
-        url = url.replace("127.0.0.1", lan, 1)
+        url = url.replace("127.0.0.1", _lan_address(), 1)
     print(f"participant (tablet):  {url}")
     print(f"projector (full screen): {url.replace('/?', '/projector/?', 1)}")
     print(f"console (experimenter): {server.url('console')}")
@@ -107,6 +121,108 @@ def _print_access(server: Any, *, qr: bool) -> None:
     sys.stdout.flush()
 
 
+def _print_hmd(hmd: Any) -> None:
+    ws, page = hmd.url, hmd.page_url()
+    if hmd.host in ("0.0.0.0", ""):
+        lan = _lan_address()
+        ws, page = (u.replace(f"//{hmd.host}:", f"//{lan}:", 1) for u in (ws, page))
+    print(f"HMD bridge (device, token = the participant's):  {ws}")
+    print(f"HMD emulator page: {page}")
+    sys.stdout.flush()
+
+
+def _uses_hmd(condition: Any) -> bool:
+    return bool(condition.feedback_display == "hmd" or condition.input_device == "hmd")
+
+
+class HmdBridge:
+    """The HMD bridge of a browser session: an `interfaces.hmd.HmdServer` shown what the
+    `BrowserParticipant` is shown, whose requests become the participant's input.
+
+    Only in sessions whose condition uses the HMD (`begin`); in the others it shows nothing
+    new and refuses every request. Picks -> ``ContactInput("hmd", points)``; crops -> the
+    `CropEdit`; step ``next`` -> ``Done`` (in S1 only once there is a contact, as on the page),
+    ``undo`` -> ``UndoContacts`` (S1) / ``UndoCrop`` (S2), ``clear`` -> ``ClearContacts`` (S1).
+    Hand-guiding needs a live robot driver, which this session does not have: refused.
+    """
+
+    def __init__(
+        self, browser: Any, token: str, pid: str, *, host: str, port: int, viewpoint: Any
+    ) -> None:
+        from interfaces.hmd import HmdServer
+
+        self.browser, self.pid = browser, pid
+        self.condition: Any = None
+        self._stage: str | None = None
+        self._contacts = 0
+        self.server = HmdServer(
+            token, host=host, port=port, viewpoint=viewpoint, session=pid, on_action=self._act
+        )
+        browser.add_view_listener(self._show)
+
+    def start(self) -> HmdBridge:
+        self.server.start()
+        return self
+
+    def stop(self) -> None:
+        self.server.stop()
+
+    def begin(self, condition: Any) -> None:
+        """A new session of ``condition`` starts (the bridge serves it only if it uses the HMD)."""
+        self.condition = condition if _uses_hmd(condition) else None
+        self._stage = None
+        self.server.session = f"{self.pid}/{condition.name}"
+
+    def _show(self, view: Any) -> None:
+        if self.condition is None or view.condition.name != self.condition.name:
+            return
+        self._stage, self._contacts = view.stage, len(view.contact_points)
+        self.server.show(view)
+
+    def _act(self, action: Any) -> dict[str, Any]:
+        from interfaces.hmd import CropAction, GuideAction, PickAction, StepAction
+        from interfaces.participant import (
+            ClearContacts,
+            ContactInput,
+            Done,
+            UndoContacts,
+            UndoCrop,
+        )
+
+        stage = self._stage
+        if self.condition is None:
+            raise ValueError("the current session's condition uses no HMD; nothing is accepted")
+        act: Any
+        if isinstance(action, PickAction) and stage == "contacts":
+            act = ContactInput("hmd", points=action.points)
+        elif isinstance(action, CropAction) and stage == "edit":
+            act = action.edit
+        elif isinstance(action, GuideAction):
+            raise ValueError(
+                "hand-guiding through the HMD needs a live robot driver, and this session has "
+                "none; use the tablet's Demonstrate button"
+            )
+        elif isinstance(action, StepAction) and stage in ("contacts", "edit"):
+            cmd = action.command
+            if cmd == "next" and stage == "contacts" and not self._contacts:
+                raise ValueError("give at least one contact point before ending the step")
+            if cmd == "next":
+                act = Done()
+            elif cmd == "undo":
+                act = UndoContacts() if stage == "contacts" else UndoCrop()
+            elif cmd == "clear" and stage == "contacts":
+                act = ClearContacts()
+            else:
+                raise ValueError(f"step {cmd!r} is not available in S2; use undo or next")
+        else:
+            raise ValueError(
+                f"{type(action).__name__} is not input in stage {stage!r} of this session; "
+                "the HMD gives contacts in S1 and crops in S2 (the tablet does the rest)"
+            )
+        self.browser.put_input(act)
+        return {"stage": stage, "input": type(act).__name__}
+
+
 def run(args: argparse.Namespace) -> int:
     """Serve the participant's sessions until they are all done."""
     return serve(
@@ -114,10 +230,12 @@ def run(args: argparse.Namespace) -> int:
         args.participant,
         host=args.host,
         port=args.port,
+        hmd_port=args.hmd_port,
         projector=_projector(args.projector),
         seed=args.seed,
         autostart=args.autostart,
         on_ready=lambda server: _print_access(server, qr=not args.no_qr),
+        on_hmd=_print_hmd,
     )
 
 
@@ -127,14 +245,17 @@ def serve(
     *,
     host: str = "127.0.0.1",
     port: int = 8080,
+    hmd_port: int = 8081,
     projector: Any = None,
     seed: int = 0,
     autostart: bool = False,
     on_ready: Callable[[Any], None] | None = None,
+    on_hmd: Callable[[Any], None] | None = None,
 ) -> int:
     """Run participant ``pid``'s unfinished sessions of the study in ``directory`` in the
-    browser; ``on_ready(server)`` is called once the pages are served. Returns 0 when every
-    planned session is done."""
+    browser; ``on_ready(server)`` is called once the pages are served, ``on_hmd(hmd_server)``
+    once the HMD bridge is (only when the plan has a condition using the HMD). Returns 0 when
+    every planned session is done."""
     from interfaces.participant import ContactInput
     from interfaces.web import BrowserParticipant, SessionAborted, Tokens, WebServer
     from interfaces.web.console import SessionConsole
@@ -163,19 +284,37 @@ def serve(
         stroke = demonstration_stroke(wp, target, index, seed=seed)
         return ContactInput("robot", strokes=(stroke,))
 
+    tokens = Tokens(pid)
     try:
-        server = WebServer(Tokens(pid), host=host, port=port)
+        server = WebServer(tokens, host=host, port=port)
     except OSError as exc:
         raise CommandError(f"cannot listen on {host}:{port}: {exc}") from None
     browser = BrowserParticipant(server, demonstrate=demonstrate, projector=projector, seed=seed)
+    planned = {c.name: c for c in protocol.conditions}
+    mine = set(plan[plan["participant"] == pid]["condition"])
+    hmd: HmdBridge | None = None
+    if any(_uses_hmd(planned[name]) for name in mine if name in planned):
+        vp = wp.viewpoints[0]
+        hmd = HmdBridge(
+            browser, tokens.participant, pid, host=host, port=hmd_port, viewpoint=_viewpoint(vp)
+        )
+        try:
+            hmd.start()
+        except OSError as exc:
+            server.stop()
+            raise CommandError(f"cannot serve the HMD bridge on {host}:{hmd_port}: {exc}") from None
     console = SessionConsole(
         server, directory, pid, browser, open_store=lambda: Store.open(directory, read_only=True)
     )
     console.start()
     if on_ready is not None:
         on_ready(server)
+    if hmd is not None and on_hmd is not None:
+        on_hmd(hmd.server)
 
     def factory(participant_id: str, condition: Any, position: int, s: int, proto: Any) -> Any:
+        if hmd is not None:
+            hmd.begin(condition)
         if autostart:
             console.condition = condition.name
             console.set_state("running")
@@ -201,9 +340,16 @@ def serve(
         return 130
     finally:
         console.stop()
+        if hmd is not None:
+            hmd.stop()
         server.stop()
     print(f"{pid}: every planned session is done")
     return 0
+
+
+def _viewpoint(vp: Any) -> tuple[Any, Any, Any]:
+    """A workpiece viewpoint as the (eye, target, up) the HMD's head starts at."""
+    return (vp.eye, vp.target, vp.up)
 
 
 def _abort_running(directory: Path, pid: str, reason: str) -> None:

@@ -106,6 +106,7 @@ class BrowserParticipant:
         self._proj_handles: dict[str, Any] = {}
         self._animate: threading.Event | None = None
         self.last_camera: Any = None
+        self._view_listeners: list[Callable[[View], None]] = []
         server.add_action_check(self._check)
         server.tablet.scene.on_click()(self._on_click)
         server.projector.on_client_connect(self._fix_projector_camera)
@@ -115,9 +116,26 @@ class BrowserParticipant:
         self._init_projector_camera()
         self._publish("wait", message="Please wait for the experimenter.")
 
+    # ---------------------------------------------------------------- other front-ends
+    def add_view_listener(self, callback: Callable[[View], None]) -> None:
+        """Call ``callback(view)`` with every view this participant is shown (e.g. an HMD
+        bridge's ``show``), so another front-end shows the same thing."""
+        self._view_listeners.append(callback)
+
+    def put_input(self, act: Any) -> None:
+        """Input from another front-end (e.g. the HMD bridge): a `ContactInput`, `Done` or an
+        undo/clear action, answered to the runner's pending ``contacts`` / ``edit`` call (or
+        the next one) exactly as if the page had sent it."""
+        self.server.participant_actions.put({"type": "source", "input": act})
+
+    def _mirror(self, view: View) -> None:
+        for cb in self._view_listeners:
+            cb(view)
+
     # ---------------------------------------------------------------- Participant interface
     def contacts(self, view: View) -> ContactInput | Done:
         self._condition = view.condition
+        self._mirror(view)
         self._draw(view)
         device = view.condition.input_device
         tablet = self._taps_accepted(device)
@@ -156,6 +174,7 @@ class BrowserParticipant:
 
     def edit(self, view: View) -> CropEdit | Done:
         self._condition = view.condition
+        self._mirror(view)
         self._draw(view)
         buttons = ["done"]
         if view.surface is not None and _runner_action("UndoCrop") is not None:
@@ -168,6 +187,12 @@ class BrowserParticipant:
         try:
             while True:
                 msg = self._next()
+                if msg.get("type") == "source":  # put_input: e.g. a crop in the HMD
+                    act = msg["input"]
+                    undo = _runner_action("UndoCrop")
+                    if isinstance(act, CropEdit | Done) or (undo and isinstance(act, undo)):
+                        return act  # type: ignore[no-any-return]
+                    continue  # a late contact input from S1: not an edit
                 if msg.get("type") == "rect":
                     return CropEdit(screen_rect=msg["screen_rect"], camera=msg["camera"])
                 if msg.get("type") == "action":
@@ -180,6 +205,7 @@ class BrowserParticipant:
 
     def approve(self, view: View) -> bool:
         self._condition = view.condition
+        self._mirror(view)
         self._draw(view)
         report = "validation: no report"
         if view.validation is not None:
@@ -198,6 +224,7 @@ class BrowserParticipant:
 
     def observe(self, view: View) -> None:
         self._condition = view.condition
+        self._mirror(view)
         d = view.deployed
         text = "The session's robot program is done."
         if d and d.get("ran"):
