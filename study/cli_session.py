@@ -49,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--projector",
         metavar="FILE",
-        help="projector calibration (YAML/JSON: K, T_world_projector, width, height)",
+        help="projector calibration (YAML/JSON: K, T_world_projector, width, height); "
+        "default: the protocol's projector block, if any",
     )
     parser.add_argument(
         "--hmd-port",
@@ -275,6 +276,12 @@ def serve(
         protocol = store.protocol
     finally:
         store.close()
+    if projector is None and protocol.projector is not None:  # the protocol's calibration
+        from interfaces.web import ProjectorConfig
+
+        projector = ProjectorConfig.from_mapping(
+            protocol.projector.mapping(), where=f"{protocol.path}: projector"
+        )
     import workpieces
 
     wp = workpieces.get(protocol.workpiece)

@@ -4,7 +4,9 @@ Top-level keys (docs/STUDY.md has the reference): ``kind``, ``title``, ``descrip
 ``workpiece``, ``target``, ``sensor``, ``task`` (any `interfaces.TaskConfig` field but ``seed``),
 ``conditions`` (registered names or inline definitions), ``counterbalancing``, ``steps``,
 ``questionnaires``, ``hypotheses`` (the grammar of `analysis.hypotheses`), ``analysis``,
-``participants``, ``simulation`` and, for ``kind: segmentation_evaluation``, ``contact_sets``.
+``participants``, ``simulation``, an optional ``projector`` (the projector's calibration: ``K``
+3x3, ``T_world_projector`` 4x4, ``width``, ``height``; `surfstudy session` uses it when no
+``--projector`` file is given) and, for ``kind: segmentation_evaluation``, ``contact_sets``.
 Every error is a `ProtocolError` naming the file, the key path (``conditions[2].feedback_timing``),
 the value and what is accepted.
 """
@@ -14,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import importlib
+import re
 import typing
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -44,6 +47,7 @@ __all__ = [
     "ConditionSpec",
     "ContactSet",
     "Counterbalancing",
+    "ProjectorBlock",
     "Protocol",
     "ProtocolError",
     "Questionnaires",
@@ -194,6 +198,30 @@ class ContactSet(_Frozen):
         return self
 
 
+_Row3 = tuple[float, float, float]
+_Row4 = tuple[float, float, float, float]
+
+
+class ProjectorBlock(_Frozen):
+    """The optional ``projector:`` block: the projector's calibration as
+    `interfaces.web.ProjectorConfig` takes it (intrinsics in pixels, pose in the world frame
+    in metres, resolution); checked by the same rules when the protocol is loaded."""
+
+    K: tuple[_Row3, _Row3, _Row3]
+    T_world_projector: tuple[_Row4, _Row4, _Row4, _Row4]
+    width: int = Field(ge=1)
+    height: int = Field(ge=1)
+
+    def mapping(self) -> dict[str, Any]:
+        """The block as `interfaces.web.ProjectorConfig.from_mapping` reads it."""
+        return {
+            "K": [list(r) for r in self.K],
+            "T_world_projector": [list(r) for r in self.T_world_projector],
+            "width": self.width,
+            "height": self.height,
+        }
+
+
 class Protocol(_Frozen):
     """A validated study protocol (see the module docstring); build with `load_protocol`."""
 
@@ -219,6 +247,8 @@ class Protocol(_Frozen):
     """Parameters of the simulated participants (`study.simulated.SimulationParams`)."""
     contact_sets: dict[str, tuple[ContactSet, ...]] = Field(default_factory=dict)
     """segmentation_evaluation only: region -> contact-point sets."""
+    projector: ProjectorBlock | None = None
+    """The projector's calibration (optional; see `ProjectorBlock`)."""
 
     _path: Path = PrivateAttr(default=Path())
     _text: str = PrivateAttr(default="")
@@ -295,6 +325,7 @@ def load_protocol(path: str | Path) -> Protocol:
     _check_kind(p, proto)
     proto._hypotheses = _check_hypotheses(p, proto)
     _check_simulation(p, proto.simulation)
+    _check_projector(p, proto.projector)
     return proto
 
 
@@ -527,4 +558,27 @@ def _check_simulation(path: Path, simulation: Mapping[str, Any]) -> None:
         key, _, problem = str(exc).partition(": ")
         if not (key.startswith("simulation") and problem):
             key, problem = "simulation", str(exc)
+        raise ProtocolError(path, key, problem) from None
+
+
+def _check_projector(path: Path, block: ProjectorBlock | None) -> None:
+    """The calibration by the projector view's own rules (a rigid pose, square pixels, the
+    principal point at the image centre), errors naming ``projector.<key>``."""
+    if block is None:
+        return
+    from interfaces.web.projector import ProjectorConfig
+
+    try:
+        ProjectorConfig.from_mapping(block.mapping(), where="projector")
+    except ValueError as exc:
+        problem = str(exc)
+        while problem.startswith("projector: "):
+            problem = problem.removeprefix("projector: ")
+        problem = problem.replace("camera T_world_camera", "T_world_projector")
+        named = [
+            n
+            for n in ("T_world_projector", "K", "width", "height")
+            if re.search(rf"\b{n}\b", problem)
+        ]
+        key = f"projector.{named[0]}" if named else "projector"
         raise ProtocolError(path, key, problem) from None

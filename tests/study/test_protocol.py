@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pydantic
 import pytest
 import yaml
@@ -535,3 +536,75 @@ def test_every_contact_set_of_the_evaluation_can_be_sampled_on_its_region() -> N
             # slope and the sphere cap one or two more fall outside region_mask)
             inside = wp.region_mask(pts, region, tol_m=0.005)
             assert inside.sum() >= 0.75 * cs.k
+
+
+# --------------------------------------------------------------------------- projector block
+PROJECTOR = {
+    "K": [[500.0, 0.0, 320.0], [0.0, 500.0, 200.0], [0.0, 0.0, 1.0]],
+    "T_world_projector": [[1, 0, 0, 0.02], [0, -1, 0, 0.01], [0, 0, -1, 0.9], [0, 0, 0, 1]],
+    "width": 640,
+    "height": 400,
+}
+
+
+def test_the_projector_block_is_optional_and_read_as_the_projector_view_takes_it(
+    tmp_path: Path,
+) -> None:
+    assert load_protocol(CHAIR).projector is None
+    proto = load_protocol(_write(tmp_path, {**_chair(), "projector": PROJECTOR}))
+    assert proto.projector is not None
+    from interfaces.web import ProjectorConfig
+
+    cfg = ProjectorConfig.from_mapping(proto.projector.mapping())
+    np.testing.assert_array_equal(cfg.K, PROJECTOR["K"])
+    np.testing.assert_array_equal(cfg.T_world_projector, PROJECTOR["T_world_projector"])
+    assert (cfg.width, cfg.height) == (640, 400)
+    # a world point straight below the projector lands on the principal point
+    np.testing.assert_allclose(cfg.pixels([[0.02, 0.01, 0.0]]), [[320.0, 200.0]])
+
+
+def _with(**changes: Any) -> dict[str, Any]:
+    block = copy.deepcopy(PROJECTOR)
+    for key, value in changes.items():
+        if value is None:
+            del block[key]
+        else:
+            block[key] = value
+    return block
+
+
+@pytest.mark.parametrize(
+    ("block", "key", "fragment"),
+    [
+        (_with(K=[[500.0, 0.0, 320.0], [0.0, 500.0, 200.0]]), "projector.K[2]", "too short"),
+        (_with(K=[[500, 0, 320], [0, 500, 200], [0, 0, "x"]]), "projector.K[2][2]", "'x'"),
+        (_with(width=0), "projector.width", "greater than or equal to 1"),
+        (_with(height=None), "projector.height", "required key missing"),
+        ({**PROJECTOR, "fov": 40}, "projector.fov", "accepted: K, T_world_projector"),
+        (
+            _with(K=[[500.0, 0.0, 320.0], [0.0, 450.0, 200.0], [0.0, 0.0, 1.0]]),
+            "projector.K",
+            "fx == fy",
+        ),
+        (
+            _with(K=[[500.0, 0.0, 300.0], [0.0, 500.0, 200.0], [0.0, 0.0, 1.0]]),
+            "projector.K",
+            "principal point",
+        ),
+        (
+            _with(T_world_projector=[[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.9], [0, 0, 0, 1]]),
+            "projector.T_world_projector",
+            "rotation",
+        ),
+        ("a string", "projector", "valid dictionary"),
+    ],
+)
+def test_a_broken_projector_block_names_its_key(
+    tmp_path: Path, block: Any, key: str, fragment: str
+) -> None:
+    path = _write(tmp_path, {**_chair(), "projector": block})
+    with pytest.raises(ProtocolError) as err:
+        load_protocol(path)
+    assert err.value.key == key, str(err.value)
+    assert fragment in str(err.value)
+    assert str(path) in str(err.value)

@@ -1,7 +1,8 @@
 """``surfstudy session`` serves the HMD bridge for HMD conditions: the reference `HmdClient`
 against a running session (the real runner and task core, chair scan) of H-H: it gets the same
 view as the tablet page, its air taps (rays at known cloud points) become the contacts in the
-store's events, its undo and next are the step's undo and Done; bad requests are refused."""
+store's events, its undo and next are the step's undo and Done; bad requests are refused.
+The protocol's projector block is the session's projector calibration."""
 
 from __future__ import annotations
 
@@ -19,6 +20,12 @@ from study.cli_session import serve
 pytestmark = [pytest.mark.slow]
 
 ROOT = Path(__file__).parents[3]
+PROJECTOR = {
+    "K": [[500.0, 0.0, 320.0], [0.0, 500.0, 200.0], [0.0, 0.0, 1.0]],
+    "T_world_projector": [[1, 0, 0, 0.02], [0, -1, 0, 0.01], [0, 0, -1, 0.9], [0, 0, 0, 1]],
+    "width": 640,
+    "height": 400,
+}
 
 
 def _study(tmp_path: Path, plan: list[str]) -> Path:
@@ -33,6 +40,7 @@ def _study(tmp_path: Path, plan: list[str]) -> Path:
     # the chair's surface at the default Poisson depth is a ~1.9 MB mesh message, over the
     # reference client's 1 MiB frame limit (websockets' default): depth 6 keeps it small
     proto["task"] = {**proto.get("task", {}), "poisson_depth": 6}
+    proto["projector"] = PROJECTOR  # used by the session: no --projector given
     pfile = tmp_path / "one.yaml"
     pfile.write_text(yaml.safe_dump(proto))
     study = tmp_path / "study"
@@ -79,6 +87,12 @@ def test_hmd_picks_in_a_running_hh_session_become_its_contacts(tmp_path: Path) -
     assert ready.wait(120), "the session server did not start"
     assert "error" not in result, result.get("error")
     hmd, web = holder["hmd"], holder["web"]
+    # the session took the protocol's projector block (no --projector file given)
+    (browser,) = {
+        v.__self__ for v in web._validators if hasattr(getattr(v, "__self__", None), "projector")
+    }
+    np.testing.assert_array_equal(browser.projector.K, PROJECTOR["K"])
+    assert (browser.projector.width, browser.projector.height) == (640, 400)
     import workpieces
 
     wp = workpieces.get("chair")
