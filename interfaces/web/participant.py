@@ -21,9 +21,10 @@ the view in the browser and blocks until the page sends the input:
 
 What the condition does not allow is neither drawn (the view does not carry it) nor accepted
 (buttons are not offered, their messages are refused by the server, taps outside the tablet
-contact step are ignored). Undo / clear of contacts and undo of a crop need runner support:
-they are offered only when `interfaces.participant` defines ``UndoContacts``,
-``ClearContacts`` and ``UndoCrop`` (otherwise the buttons are not shown).
+contact step are ignored). Undo / clear of contacts (once there is one) and undo of a crop
+return ``UndoContacts`` / ``ClearContacts`` / ``UndoCrop``, which the runner applies. Another
+front-end (the HMD bridge of `surfstudy session`) sees every view through
+`add_view_listener` and gives input through `put_input`.
 """
 
 from __future__ import annotations
