@@ -401,7 +401,8 @@ class HmdServer:
         f = msg.fields
         try:
             if msg.type == "crop_box":
-                box = segmentation.Box3D(f["center"], f["half_extents"], f["rotation"])
+                rotation = np.eye(3) if f["rotation"] is None else f["rotation"]  # optional
+                box = segmentation.Box3D(f["center"], f["half_extents"], rotation)
                 return CropEdit(box=box, keep_inside=f["keep_inside"])
             cam = segmentation.PinholeCamera(f["K"], f["T_world_camera"], f["width"], f["height"])
             u0, v0, u1, v1 = (float(v) for v in f["rect"])

@@ -1,7 +1,8 @@
 """``surfstudy session`` serves the HMD bridge for HMD conditions: the reference `HmdClient`
 against a running session (the real runner and task core, chair scan) of H-H: it gets the same
 view as the tablet page, its air taps (rays at known cloud points) become the contacts in the
-store's events, its undo and next are the step's undo and Done; bad requests are refused.
+store's events, its crop is the edit, its undo and next are the step's undo and Done; bad requests are
+refused.
 The protocol's projector block is the session's projector calibration."""
 
 from __future__ import annotations
@@ -126,6 +127,17 @@ def test_hmd_picks_in_a_running_hh_session_become_its_contacts(tmp_path: Path) -
         client.wait_for("stage", stage="edit")
         assert client.mesh is not None or client.wait_for("mesh")["nv"] > 0
         assert client.step("clear")["code"] == "rejected"  # no clear in S2
+        # a crop in the HMD is the step's edit; undo takes it back
+        assert client.mesh is not None
+        nv = len(client.mesh[0])
+        ack = client.crop_box(aims[0], [0.08, 0.08, 0.08])
+        assert ack["type"] == "ack" and ack["result"]["input"] == "CropEdit", ack
+        while client.mesh is None or len(client.mesh[0]) == nv:
+            client.wait_for("mesh")
+        assert 0 < len(client.mesh[0]) < nv
+        assert client.step("undo")["result"]["input"] == "UndoCrop"
+        while client.mesh is None or len(client.mesh[0]) != nv:
+            client.wait_for("mesh")
         assert client.step("next")["result"] == {"stage": "edit", "input": "Done"}
     # the next session, T-T, uses no HMD: the bridge refuses the device's input there
     _wait_page(web, thread, "T-T", "contacts")
@@ -156,3 +168,8 @@ def test_hmd_picks_in_a_running_hh_session_become_its_contacts(tmp_path: Path) -
     assert types.count("undo_contacts") == 1 and "error" not in types
     (undo,) = [p for p, t in zip(ev["payload"], ev["type"], strict=True) if t == "undo_contacts"]
     assert undo == {"removed": 1, "contacts": 4}
+    (surface,) = [p for p, t in zip(ev["payload"], ev["type"], strict=True) if t == "surface"]
+    (edit,) = [p for p, t in zip(ev["payload"], ev["type"], strict=True) if t == "edit"]
+    (undo_crop,) = [p for p, t in zip(ev["payload"], ev["type"], strict=True) if t == "undo_crop"]
+    assert edit["area_m2"] < surface["area_m2"] and edit["screen_rect"] is None  # a box crop
+    assert undo_crop["edits"] == 0 and undo_crop["area_m2"] == surface["area_m2"]
