@@ -29,6 +29,11 @@ from interfaces.hmd.protocol import (
 __all__ = ["HmdClient"]
 
 
+#: the largest server message accepted: a study surface's ``mesh`` (e.g. the chair at the
+#: default Poisson depth, ~1.9 MB) is over websockets' default 1 MiB
+MAX_FRAME_BYTES = 64 * 2**20
+
+
 class HmdClient:
     """One connection to an `HmdServer`; the scene it has received so far in attributes.
 
@@ -47,7 +52,9 @@ class HmdClient:
         self.timeout_s = timeout_s
         if token_in_url and token is not None:
             url = f"{url}?token={urllib.parse.quote(token)}"
-        self._ws: ClientConnection = connect(url, open_timeout=timeout_s, compression=None)
+        self._ws: ClientConnection = connect(
+            url, open_timeout=timeout_s, compression=None, max_size=MAX_FRAME_BYTES
+        )
         self._ids = itertools.count(1)
         self.hello: dict[str, Any] | None = None
         self.stage: str | None = None

@@ -38,9 +38,8 @@ def _study(tmp_path: Path, plan: list[str]) -> Path:
         participants=1,
         hypotheses=[],
     )
-    # the chair's surface at the default Poisson depth is a ~1.9 MB mesh message, over the
-    # reference client's 1 MiB frame limit (websockets' default): depth 6 keeps it small
-    proto["task"] = {**proto.get("task", {}), "poisson_depth": 6}
+    # the chair's surface at the shipped Poisson depth is a ~1.9 MB mesh message: the client
+    # must take frames over websockets' default 1 MiB (HmdClient.MAX_FRAME_BYTES)
     proto["projector"] = PROJECTOR  # used by the session: no --projector given
     pfile = tmp_path / "one.yaml"
     pfile.write_text(yaml.safe_dump(proto))
