@@ -21,9 +21,10 @@ the view in the browser and blocks until the page sends the input:
 
 What the condition does not allow is neither drawn (the view does not carry it) nor accepted
 (buttons are not offered, their messages are refused by the server, taps outside the tablet
-contact step are ignored). Undo / clear of contacts and undo of a crop need runner support:
-they are offered only when `interfaces.participant` defines ``UndoContacts``,
-``ClearContacts`` and ``UndoCrop`` (otherwise the buttons are not shown).
+contact step are ignored). Undo / clear of contacts (once there is one) and undo of a crop
+return ``UndoContacts`` / ``ClearContacts`` / ``UndoCrop``, which the runner applies. Another
+front-end (the HMD bridge of `surfstudy session`) sees every view through
+`add_view_listener` and gives input through `put_input`.
 """
 
 from __future__ import annotations
@@ -106,6 +107,7 @@ class BrowserParticipant:
         self._proj_handles: dict[str, Any] = {}
         self._animate: threading.Event | None = None
         self.last_camera: Any = None
+        self._view_listeners: list[Callable[[View], None]] = []
         server.add_action_check(self._check)
         server.tablet.scene.on_click()(self._on_click)
         server.projector.on_client_connect(self._fix_projector_camera)
@@ -115,9 +117,26 @@ class BrowserParticipant:
         self._init_projector_camera()
         self._publish("wait", message="Please wait for the experimenter.")
 
+    # ---------------------------------------------------------------- other front-ends
+    def add_view_listener(self, callback: Callable[[View], None]) -> None:
+        """Call ``callback(view)`` with every view this participant is shown (e.g. an HMD
+        bridge's ``show``), so another front-end shows the same thing."""
+        self._view_listeners.append(callback)
+
+    def put_input(self, act: Any) -> None:
+        """Input from another front-end (e.g. the HMD bridge): a `ContactInput`, `Done` or an
+        undo/clear action, answered to the runner's pending ``contacts`` / ``edit`` call (or
+        the next one) exactly as if the page had sent it."""
+        self.server.participant_actions.put({"type": "source", "input": act})
+
+    def _mirror(self, view: View) -> None:
+        for cb in self._view_listeners:
+            cb(view)
+
     # ---------------------------------------------------------------- Participant interface
     def contacts(self, view: View) -> ContactInput | Done:
         self._condition = view.condition
+        self._mirror(view)
         self._draw(view)
         device = view.condition.input_device
         tablet = self._taps_accepted(device)
@@ -156,6 +175,7 @@ class BrowserParticipant:
 
     def edit(self, view: View) -> CropEdit | Done:
         self._condition = view.condition
+        self._mirror(view)
         self._draw(view)
         buttons = ["done"]
         if view.surface is not None and _runner_action("UndoCrop") is not None:
@@ -168,6 +188,12 @@ class BrowserParticipant:
         try:
             while True:
                 msg = self._next()
+                if msg.get("type") == "source":  # put_input: e.g. a crop in the HMD
+                    act = msg["input"]
+                    undo = _runner_action("UndoCrop")
+                    if isinstance(act, CropEdit | Done) or (undo and isinstance(act, undo)):
+                        return act  # type: ignore[no-any-return]
+                    continue  # a late contact input from S1: not an edit
                 if msg.get("type") == "rect":
                     return CropEdit(screen_rect=msg["screen_rect"], camera=msg["camera"])
                 if msg.get("type") == "action":
@@ -180,6 +206,7 @@ class BrowserParticipant:
 
     def approve(self, view: View) -> bool:
         self._condition = view.condition
+        self._mirror(view)
         self._draw(view)
         report = "validation: no report"
         if view.validation is not None:
@@ -198,6 +225,7 @@ class BrowserParticipant:
 
     def observe(self, view: View) -> None:
         self._condition = view.condition
+        self._mirror(view)
         d = view.deployed
         text = "The session's robot program is done."
         if d and d.get("ran"):
