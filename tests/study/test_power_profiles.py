@@ -70,7 +70,9 @@ def test_a_profile_runs_every_condition_on_the_task_core_once(tmp_path: Path) ->
         # tablet/HMD taps: every contact point was a tap (missed ones retried)
         assert exp["taps"] >= profile.outcomes[cond]["contact_points"] >= 1
         assert exp["strokes"] == 0
-        assert exp["time_s"] >= profile.outcomes[cond]["time_on_task_s"] > 0
+        # the stored time on task is rounded to the millisecond
+        assert exp["time_s"] >= profile.outcomes[cond]["time_on_task_s"] - 5e-4
+        assert profile.outcomes[cond]["time_on_task_s"] > 0
     # a second call reuses the file
     before = file.stat().st_mtime_ns
     simulate_profile(str(path), str(out), pid, order, 3)
