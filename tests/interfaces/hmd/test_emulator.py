@@ -9,19 +9,9 @@ import shutil
 
 import numpy as np
 import pytest
+from chromium import ARGS, CHROMIUM
 
 import segmentation
-
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 
 
 def _pixels(page) -> np.ndarray:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from chromium import ARGS, CHROMIUM
 
 from interfaces import get_condition
 from interfaces.participant import look_at_camera
@@ -27,16 +28,7 @@ from study.runner import Environment, run_session
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
+
 _g = np.mgrid[-0.2:0.2001:0.01, -0.2:0.2001:0.01].reshape(2, -1).T
 GRID = np.c_[_g, np.zeros(len(_g))]
 CAMERA = look_at_camera((0.0, -0.35, 0.45), (0.0, 0.0, 0.0), fov_deg=(69.0, 54.0), width=640)

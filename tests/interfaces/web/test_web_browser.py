@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from chromium import ARGS, CHROMIUM
 
 import segmentation
 from interfaces import get_condition
@@ -26,16 +27,7 @@ from interfaces.web.scene import INLIER, client_camera
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
+
 TT = get_condition("T-T")
 # a 41 x 41 grid, 1 cm apart, on the table top z = 0 (1681 points)
 _g = np.mgrid[-0.2:0.2001:0.01, -0.2:0.2001:0.01].reshape(2, -1).T

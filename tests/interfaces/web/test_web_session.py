@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from chromium import ARGS, CHROMIUM
 
 from interfaces.web.scene import client_camera
 from study import Store
@@ -22,16 +23,6 @@ from study.cli_session import serve
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
 ROOT = Path(__file__).parents[3]
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 
 
 def test_one_tt_session_in_the_browser_lands_in_the_store(tmp_path):
