@@ -121,11 +121,8 @@ def run_case(
         path = result.task.path
         rep = s["validation"]
         ok = bool(rep.get("ok", rep["reachable"] and not rep["collision"]))
-        failed = [k for k in ("collision", "excluded_contact") if rep.get(k)]
-        if not rep.get("reachable", True):
-            failed.append("unreachable")
-        if (rep.get("joint_speed_max_fraction") or 0.0) > 1.0:
-            failed.append(f"joint speed {rep['joint_speed_max_fraction']:.2f} x limit")
+        # the robot's own verdict and wording (robot.CHECKS, ValidationReport.failure_reasons)
+        failed = list(rep.get("failure_reasons") or rep.get("failed_checks") or [])
         row.update(
             error="validation not ok: " + ", ".join(failed or ["(no check named)"]),
             ok=ok and not s["excluded_contact"],
