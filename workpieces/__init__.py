@@ -8,11 +8,13 @@
 World frame = workpiece frame, metres: the table top is z = 0, x/y centred on the workpiece.
 """
 
+from workpieces.arrays import PointArrayError, as_points
 from workpieces.errors import WorkpieceError
 from workpieces.parts import BoxPart, HeightFieldPart, Part, SphereCapPart
 from workpieces.protocol import WorkpieceLike, missing_members
 from workpieces.regions import LABELS, Region, SurfaceSample
 from workpieces.registry import get, names, register
+from workpieces.seeding import Seed, SeedError, as_rng
 from workpieces.sensors import SENSORS, Scan, SensorProfile, Viewpoint
 from workpieces.tools import DEFAULT_TOOL, TOOLS, Tool, ToolError, get_tool, tool_names
 from workpieces.user import UserWorkpiece, from_files, polygon_labels
@@ -26,8 +28,11 @@ __all__ = [
     "BoxPart",
     "HeightFieldPart",
     "Part",
+    "PointArrayError",
     "Region",
     "Scan",
+    "Seed",
+    "SeedError",
     "SensorProfile",
     "SphereCapPart",
     "SurfaceSample",
@@ -38,6 +43,8 @@ __all__ = [
     "Workpiece",
     "WorkpieceError",
     "WorkpieceLike",
+    "as_points",
+    "as_rng",
     "from_files",
     "get",
     "get_tool",

@@ -15,10 +15,12 @@ from scipy.ndimage import distance_transform_edt
 from scipy.spatial import cKDTree
 
 from workpieces._geometry import FloatArray
+from workpieces.arrays import as_points
 from workpieces.errors import WorkpieceError, unknown_name
 from workpieces.io import load_cloud, load_labels
 from workpieces.parts import HeightFieldPart
 from workpieces.regions import LABELS, Region, SurfaceSample
+from workpieces.seeding import Seed, as_rng
 from workpieces.sensors import (
     Scan,
     SensorProfile,
@@ -27,7 +29,7 @@ from workpieces.sensors import (
     resolve_sensor,
 )
 from workpieces.tools import DEFAULT_TOOL
-from workpieces.workpiece import Seed, as_points, as_rng, contacts_from_pool
+from workpieces.workpiece import contacts_from_pool
 
 # What a loaded cloud is said to come from: an unknown sensor, no added noise.
 FILE_SENSOR = SensorProfile("file", 2, 2, 60.0, 0.0)
@@ -58,7 +60,7 @@ class UserWorkpiece:
         normals: FloatArray | None = None,
     ) -> None:
         self.name = name
-        self.points = as_points(points, f"points of {name!r}")
+        self.points = as_points(points, f"points of {name!r}", error=WorkpieceError)
         self.point_labels = np.asarray(point_labels).astype("<U8")
         if not np.any(self.point_labels == "target"):
             raise WorkpieceError(f"workpiece {name!r}: no point is labelled 'target'")
@@ -157,7 +159,7 @@ class UserWorkpiece:
             raise WorkpieceError(
                 f"spacing_m = {spacing_m} is too coarse for workpiece {self.name!r}"
             )
-        pts = part.sample_face("top", n, as_rng(seed))
+        pts = part.sample_face("top", n, as_rng(seed, error=WorkpieceError))
         nrm = part.face_normals("top", pts)
         lab = self._nearest_labels(pts, 2 * self.HEIGHT_FIELD_RESOLUTION_M)
         masks = {name: lab == name for name in self.regions}
@@ -185,7 +187,7 @@ class UserWorkpiece:
         return {n: r.kind for n, r in self.regions.items()}
 
     def _nearest_labels(self, points: object, tol_m: float) -> np.ndarray:
-        pts = as_points(points)
+        pts = as_points(points, error=WorkpieceError)
         if not tol_m > 0.0:
             raise WorkpieceError(f"tol_m must be a positive number; got {tol_m}")
         d, idx = self._tree.query(pts)
@@ -225,7 +227,7 @@ class UserWorkpiece:
             )
         profile = FILE_SENSOR if sensor is None else resolve_sensor(sensor)
         frac = check_outlier_fraction(outlier_fraction or 0.0, "scan")
-        rng = as_rng(seed)
+        rng = as_rng(seed, error=WorkpieceError)
         n = len(self.points)
         n_out = round(frac * n / (1.0 - frac))
         lo, hi = self.bounds()
@@ -308,11 +310,7 @@ def polygon_labels(
     its projection falls inside the polygon (shapely) and it lies within height_tol_m of the
     plane.
     """
-    v = np.asarray(polygon, dtype=float)
-    if v.ndim != 2 or v.shape[1] != 3 or len(v) < 3 or not np.all(np.isfinite(v)):
-        raise WorkpieceError(
-            f"polygon must be (P, 3) finite vertices with P >= 3; got shape {v.shape}"
-        )
+    v = as_points(polygon, "polygon", min_rows=3, error=WorkpieceError)
     if not height_tol_m > 0.0:
         raise WorkpieceError(f"height_tol_m must be > 0; got {height_tol_m}")
     centroid = v.mean(axis=0)

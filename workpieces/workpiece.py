@@ -12,9 +12,11 @@ from scipy.cluster.vq import kmeans2
 from scipy.spatial import cKDTree
 
 from workpieces._geometry import FloatArray, IntArray
+from workpieces.arrays import as_points
 from workpieces.errors import WorkpieceError, unknown_name
 from workpieces.parts import Part, part_mesh
 from workpieces.regions import Region, SurfaceSample, labels_from_masks
+from workpieces.seeding import Seed, as_rng
 from workpieces.sensors import (
     Scan,
     SensorProfile,
@@ -25,36 +27,11 @@ from workpieces.sensors import (
 )
 from workpieces.tools import DEFAULT_TOOL, get_tool
 
-Seed = int | np.random.Generator
-
 # A face point is covered (inside the solid) when the point moved this far along its outward
 # normal lies inside another part; it rests on the table when that point is below z = 0.
 _COVER_OFFSET_M = 1e-6
 # Dense pool from which contact points are drawn (spacing and fixed seed).
 _CONTACT_POOL_SPACING_M = 0.004
-
-
-def as_rng(seed: Seed) -> np.random.Generator:
-    """A numpy Generator from an int seed (or the Generator itself)."""
-    if isinstance(seed, np.random.Generator):
-        return seed
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer):
-        raise WorkpieceError(f"seed must be an int or a numpy Generator; got {seed!r}")
-    return np.random.default_rng(int(seed))
-
-
-def as_points(points: object, what: str = "points") -> FloatArray:
-    """(N, 3) float64 finite points, or a WorkpieceError saying what is wrong."""
-    try:
-        arr = np.asarray(points, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise WorkpieceError(f"{what} must be an (N, 3) array of numbers; got {exc}") from None
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise WorkpieceError(f"{what} must have shape (N, 3); got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        bad = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
-        raise WorkpieceError(f"{what} must be finite; row {bad} is {arr[bad].tolist()}")
-    return arr
 
 
 def _tensor(array: np.ndarray) -> o3d.core.Tensor:
@@ -239,7 +216,7 @@ class Workpiece:
         otherwise they are kept (still no covered internal faces).
         """
         spacing_m = _positive("spacing_m", spacing_m)
-        rng = as_rng(seed)
+        rng = as_rng(seed, error=WorkpieceError)
         pts, nrm, pid, fid = [], [], [], []
         drawn, area = 0, 0.0
         for pi, part in enumerate(self.parts):
@@ -290,7 +267,7 @@ class Workpiece:
         (on the mesh, open3d RaycastingScene) is in the region.
         """
         self.region(region)
-        pts = as_points(points)
+        pts = as_points(points, error=WorkpieceError)
         tol_m = _positive("tol_m", tol_m)
         return self._query_masks(pts, tol_m)[region]
 
@@ -308,7 +285,7 @@ class Workpiece:
             raise unknown_name(
                 "target region", target, self.targets, where=f"workpiece {self.name!r}"
             )
-        pts = as_points(points)
+        pts = as_points(points, error=WorkpieceError)
         masks = self._query_masks(pts, _positive("tol_m", tol_m))
         return labels_from_masks(masks, self._kinds(), target, len(pts))
 
@@ -336,7 +313,7 @@ class Workpiece:
         frac = check_outlier_fraction(
             profile.outlier_fraction if outlier_fraction is None else outlier_fraction, "scan"
         )
-        rng = as_rng(seed)
+        rng = as_rng(seed, error=WorkpieceError)
         _, _, pids, fids = self._mesh
         hits, pid, fid, view = [], [], [], []
         for k, vp in enumerate(views):
@@ -498,7 +475,7 @@ def contacts_from_pool(
         raise WorkpieceError(f"outside_fraction must be in [0, 1); got {outside_fraction}")
     if not (math.isfinite(noise_m) and noise_m >= 0.0):
         raise WorkpieceError(f"noise_m must be >= 0; got {noise_m}")
-    rng = as_rng(seed)
+    rng = as_rng(seed, error=WorkpieceError)
     k_out = round(outside_fraction * k)
     k_in = k - k_out
     in_pts = pool[inside]

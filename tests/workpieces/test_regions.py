@@ -181,7 +181,7 @@ def test_labels_reject_an_excluded_region_as_target():
     [
         (np.zeros((4, 2)), r"points must have shape \(N, 3\); got \(4, 2\)"),
         (np.zeros(3), r"points must have shape \(N, 3\); got \(3,\)"),
-        (np.array([[0.0, 0.0, np.nan]]), r"points must be finite; row 0 is \[0.0, 0.0, nan\]"),
+        (np.array([[0.0, 0.0, np.nan]]), r"points contain 1 non-finite value \(first at row 0\)"),
     ],
 )
 def test_region_mask_rejects_bad_points(points, message):
@@ -200,5 +200,7 @@ def test_sample_surface_rejects_bad_spacing_and_seed():
         WorkpieceError, match=r"spacing_m must be a positive finite number; got -0.01"
     ):
         wp.sample_surface(-0.01, seed=0)
-    with pytest.raises(WorkpieceError, match=r"seed must be an int or a numpy Generator; got 'x'"):
+    with pytest.raises(
+        WorkpieceError, match=r"seed must be an int >= 0 or a numpy Generator; got 'x' \(str\)"
+    ):
         wp.sample_surface(0.01, seed="x")  # type: ignore[arg-type]
