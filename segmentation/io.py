@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from segmentation.errors import PointCloudError, PointCloudFileError
+from workpieces.arrays import as_points
 from workpieces.cloud_error import CloudFileError
 from workpieces.io import CLOUD_FORMATS, read_cloud
 
@@ -30,27 +31,10 @@ def validate_points(
 ) -> np.ndarray:
     """Return ``points`` as a C-contiguous ``(N, 3)`` float64 array or raise `PointCloudError`.
 
-    ``what`` names the argument or file in the message; ``min_count`` is the fewest rows accepted.
+    ``what`` names the argument or file in the message; ``min_count`` is the fewest rows
+    accepted. The check and its wording are `workpieces.as_points`.
     """
-    try:
-        arr = np.asarray(points, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise PointCloudError(f"{what} must be numeric (N, 3) coordinates; got {exc}") from None
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise PointCloudError(f"{what} must have shape (N, 3); got {arr.shape}")
-    if arr.shape[0] < min_count:
-        raise PointCloudError(
-            f"{what} must contain at least {min_count} point{'s' if min_count != 1 else ''}; "
-            f"got {arr.shape[0]}"
-        )
-    finite = np.isfinite(arr).all(axis=1)
-    if not finite.all():
-        bad = np.flatnonzero(~finite)
-        shown = ", ".join(str(i) for i in bad[:5]) + (", ..." if bad.size > 5 else "")
-        raise PointCloudError(
-            f"{what} must be finite; {bad.size} row(s) hold NaN or inf (rows {shown})"
-        )
-    return np.ascontiguousarray(arr)
+    return as_points(points, what, min_rows=min_count, error=PointCloudError)
 
 
 def load_point_cloud(path: str | os.PathLike[str]) -> np.ndarray:

@@ -26,6 +26,7 @@ from segmentation.io import validate_points
 from segmentation.primitives import PRIMITIVES, Primitive, get_primitive
 from segmentation.primitives.base import Columns, Model
 from segmentation.result import SegmentationResult
+from workpieces.seeding import as_rng
 
 DEFAULT_PRIMITIVES: tuple[str, ...] = ("line", "plane", "sphere", "poly2", "poly3")
 
@@ -117,7 +118,7 @@ class ContactPointSegmenter:
             )
         # one random source of our own: a Generator passed in is copied (its state at this
         # moment), so the caller's stream is not advanced and `reset` can rewind ours
-        rng = np.random.default_rng(seed)
+        rng = as_rng(seed, allow_none=True, error=SegmentationError)
         self._rng_start = copy.deepcopy(rng.bit_generator.state)
         self._rng = np.random.Generator(type(rng.bit_generator)())
         self._rng.bit_generator.state = copy.deepcopy(self._rng_start)

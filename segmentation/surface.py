@@ -15,26 +15,12 @@ import numpy as np
 import numpy.typing as npt
 
 from segmentation.errors import SegmentationError
+from workpieces.arrays import as_points
 
 if TYPE_CHECKING:
     import open3d as o3d
 
 __all__ = ["SurfaceMesh"]
-
-
-def _as_points(points: npt.ArrayLike, what: str) -> np.ndarray:
-    """Convert to a finite (N, 3) float64 array or raise SegmentationError naming `what`."""
-    arr = np.asarray(points, dtype=float)
-    if arr.ndim == 1 and arr.shape == (3,):
-        arr = arr[None, :]
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise SegmentationError(f"{what} must have shape (N, 3); got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        bad = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
-        raise SegmentationError(
-            f"{what} must be finite; row {bad} is {arr[bad].tolist()} (NaN/inf not accepted)"
-        )
-    return arr
 
 
 def _unit_rows(vectors: np.ndarray) -> np.ndarray:
@@ -66,7 +52,7 @@ class SurfaceMesh:
     """(V, 3) float64 unit vertex normals pointing out of the workpiece."""
 
     def __post_init__(self) -> None:
-        vertices = _as_points(self.vertices, "mesh vertices")
+        vertices = as_points(self.vertices, "mesh vertices", error=SegmentationError)
         tri = np.asarray(self.triangles)
         if tri.ndim != 2 or tri.shape[1] != 3 or tri.shape[0] == 0:
             raise SegmentationError(
@@ -106,7 +92,7 @@ class SurfaceMesh:
         """Build a mesh; without `vertex_normals` they are the area-weighted triangle normals."""
         if vertex_normals is not None:
             return cls(np.asarray(vertices), np.asarray(triangles), np.asarray(vertex_normals))
-        v = _as_points(vertices, "mesh vertices")
+        v = as_points(vertices, "mesh vertices", error=SegmentationError)
         tri = np.asarray(triangles)
         # Validate indices first (through a provisional mesh) so bad triangles get the message.
         provisional = cls(v, tri, np.zeros_like(v))
@@ -184,7 +170,7 @@ class SurfaceMesh:
         """
         import open3d as o3d
 
-        query = _as_points(points, "points")
+        query = as_points(points, "points", single=True, error=SegmentationError)
         if len(query) == 0:
             return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
         scene, origin = self._scene
@@ -223,7 +209,7 @@ class SurfaceMesh:
 
     def distance(self, points: npt.ArrayLike) -> np.ndarray:
         """(N,) unsigned distance in metres from each point to the closest point on the mesh."""
-        query = _as_points(points, "points")
+        query = as_points(points, "points", single=True, error=SegmentationError)
         closest, _ = self.project(query)
         return np.linalg.norm(query - closest, axis=1)
 

@@ -37,6 +37,7 @@ from segmentation.surface import SurfaceMesh
 from segmentation.surface_boundary import boundary_contours
 from segmentation.surface_clip import clip_by_field, rim_distance
 from segmentation.surface_normals import oriented_cloud
+from workpieces.arrays import as_points
 
 if TYPE_CHECKING:
     from scipy.spatial import cKDTree
@@ -68,18 +69,10 @@ unthinned surface on the box top, 2.8x less CPU time at 100k points with estimat
 
 
 def _validate_cloud(points: npt.ArrayLike) -> np.ndarray:
-    arr = np.asarray(points, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise PointCloudError(f"points must have shape (N, 3); got {arr.shape}")
+    arr = as_points(points, error=PointCloudError)
     if len(arr) < MIN_SURFACE_POINTS:
         raise PointCloudError(
             f"too few points for a surface: got {len(arr)}, need at least {MIN_SURFACE_POINTS}"
-        )
-    finite = np.all(np.isfinite(arr), axis=1)
-    if not np.all(finite):
-        bad = np.flatnonzero(~finite)
-        raise PointCloudError(
-            f"points must be finite; {len(bad)} rows hold NaN/inf, first at row {int(bad[0])}"
         )
     return arr
 

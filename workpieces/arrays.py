@@ -6,8 +6,8 @@ catching what they caught; the messages are the same everywhere:
 
     points must be an array of numbers; got could not convert string to float: 'x'
     points must have shape (N, 3); got (120, 2)
-    points must have at least 3 rows; got 2
-    points contain 4 non-finite values (first at row 17)
+    points must contain at least 3 points; got 2
+    points must be finite; got 4 non-finite values (first at row 17)
 """
 
 from __future__ import annotations
@@ -49,13 +49,15 @@ def as_points(
     if arr.ndim != 2 or arr.shape[1] != dim:
         raise error(f"{name} must have shape (N, {dim}); got {arr.shape}")
     if len(arr) < min_rows:
-        rows = "row" if min_rows == 1 else "rows"
-        raise error(f"{name} must have at least {min_rows} {rows}; got {len(arr)}")
+        noun = "point" if min_rows == 1 else "points"
+        raise error(f"{name} must contain at least {min_rows} {noun}; got {len(arr)}")
     if finite:
         bad = ~np.isfinite(arr)
         if bad.any():
             count = int(bad.sum())
             row = int(np.flatnonzero(bad.any(axis=1))[0])
             values = "value" if count == 1 else "values"
-            raise error(f"{name} contain {count} non-finite {values} (first at row {row})")
+            raise error(
+                f"{name} must be finite; got {count} non-finite {values} (first at row {row})"
+            )
     return np.ascontiguousarray(arr)

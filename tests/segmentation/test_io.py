@@ -148,7 +148,7 @@ def test_file_with_nan_rows_names_file_and_rows(tmp_path):
     (tmp_path / "n.xyz").write_text("1 2 3\nnan 0 0\n4 5 6\n")
     with pytest.raises(
         PointCloudError,
-        match=r"point cloud .*n\.xyz must be finite; 1 row\(s\) hold NaN or inf \(rows 1\)",
+        match=r"point cloud .*n\.xyz must be finite; got 1 non-finite value \(first at row 1\)",
     ):
         load_point_cloud(tmp_path / "n.xyz")
 
@@ -171,9 +171,9 @@ def test_validate_points_messages():
         validate_points([], what="object_points")
     with pytest.raises(PointCloudError, match=r"^points must contain at least 5 points; got 4$"):
         validate_points(np.zeros((4, 3)), min_count=5)
-    with pytest.raises(PointCloudError, match=r"rows 0, 2\)$"):
+    with pytest.raises(PointCloudError, match=r"got 2 non-finite values \(first at row 0\)$"):
         validate_points([[np.inf, 0, 0], [0, 0, 0], [0, np.nan, 0]])
-    with pytest.raises(PointCloudError, match="must be numeric"):
+    with pytest.raises(PointCloudError, match="must be an array of numbers"):
         validate_points([["a", "b", "c"]])
 
 

@@ -318,7 +318,7 @@ def test_primitive_set_errors():
         (np.zeros((2, 3)), r"^object_points must contain at least 3 points; got 2$"),
         (
             np.array([[0, 0, 0], [1, np.nan, 0], [0, 1, 0]]),
-            r"^object_points must be finite; 1 row\(s\) hold NaN or inf \(rows 1\)$",
+            r"^object_points must be finite; got 1 non-finite value \(first at row 1\)$",
         ),
         (np.array([[0, 0, 0], [1, 0, np.inf], [0, 1, 0]]), r"must be finite"),
     ],
@@ -335,7 +335,7 @@ def test_bad_object_points(points, message):
         (np.zeros((5, 2)), r"^contact points must have shape \(N, 3\); got \(5, 2\)$"),
         (
             [[0.0, np.nan, 0.0]],
-            r"^contact points must be finite; 1 row\(s\) hold NaN or inf \(rows 0\)$",
+            r"^contact points must be finite; got 1 non-finite value \(first at row 0\)$",
         ),
     ],
 )
@@ -452,3 +452,11 @@ def test_the_segmenter_owns_its_input():
     returned = seg.contact_points
     returned[:] = 0.0  # a copy
     np.testing.assert_array_equal(seg.contact_points, pristine_cp)
+
+
+@pytest.mark.parametrize("seed", [-1, 1.5, True, "0"])
+def test_a_seed_that_is_not_one_is_refused(seed):
+    with pytest.raises(
+        SegmentationError, match=r"^seed must be an int >= 0, a numpy Generator or None"
+    ):
+        ContactPointSegmenter(two_planes()[0], seed=seed)

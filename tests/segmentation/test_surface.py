@@ -124,7 +124,7 @@ def test_project_of_no_points_is_empty() -> None:
         ({"vertices": np.zeros((3, 2))}, r"mesh vertices must have shape \(N, 3\); got \(3, 2\)"),
         (
             {"vertices": [[0, 0, 0], [1, 0, np.nan], [0, 1, 0]]},
-            "mesh vertices must be finite; row 1",
+            r"mesh vertices must be finite; got 1 non-finite value \(first at row 1\)",
         ),
         ({"triangles": np.zeros((0, 3), dtype=int)}, r"T >= 1; got \(0, 3\)"),
         ({"triangles": [[0, 1, 3]]}, r"index vertices 0..2; got indices in \[0, 3\]"),
@@ -148,7 +148,9 @@ def test_bad_query_points_are_rejected() -> None:
     mesh = _unit_square()
     with pytest.raises(SegmentationError, match=r"points must have shape \(N, 3\); got \(4, 2\)"):
         mesh.project(np.zeros((4, 2)))
-    with pytest.raises(SegmentationError, match="points must be finite; row 0"):
+    with pytest.raises(
+        SegmentationError, match=r"points must be finite; got 1 non-finite value \(first at row 0\)"
+    ):
         mesh.distance([[np.nan, 0.0, 0.0]])
 
 

@@ -182,7 +182,12 @@ def test_same_input_gives_the_same_surface() -> None:
         ),
         (np.zeros((12, 3)), {}, PointCloudError, r"got 12, need at least 30"),
         (np.zeros((50, 2)), {}, PointCloudError, r"points must have shape \(N, 3\); got \(50, 2\)"),
-        ("nan", {}, PointCloudError, r"points must be finite; 1 rows hold NaN/inf, first at row 7"),
+        (
+            "nan",
+            {},
+            PointCloudError,
+            r"points must be finite; got 1 non-finite value \(first at row 7\)",
+        ),
         (
             "ok",
             {"normals": np.ones((10, 3))},

@@ -46,10 +46,10 @@ def test_the_dimension_and_name_are_the_callers():
 def test_too_few_rows_are_refused_with_the_count():
     with pytest.raises(PointArrayError) as info:
         as_points(np.zeros((2, 3)), "polygon", min_rows=3)
-    assert str(info.value) == "polygon must have at least 3 rows; got 2"
+    assert str(info.value) == "polygon must contain at least 3 points; got 2"
     with pytest.raises(PointArrayError) as info:
         as_points(np.zeros((0, 3)), min_rows=1)
-    assert str(info.value) == "points must have at least 1 row; got 0"
+    assert str(info.value) == "points must contain at least 1 point; got 0"
     assert as_points(np.zeros((0, 3))).shape == (0, 3)
 
 
@@ -62,8 +62,13 @@ def test_non_finite_values_are_counted_and_the_first_row_named():
     expected = int((~np.isfinite(pts)).sum())  # 6 values in rows 17, 30, 39
     with pytest.raises(PointArrayError) as info:
         as_points(pts)
-    assert str(info.value) == f"points contain {expected} non-finite values (first at row 17)"
-    with pytest.raises(PointArrayError, match=r"^points contain 1 non-finite value \(first"):
+    assert (
+        str(info.value)
+        == f"points must be finite; got {expected} non-finite values (first at row 17)"
+    )
+    with pytest.raises(
+        PointArrayError, match=r"^points must be finite; got 1 non-finite value \(first"
+    ):
         as_points([[0.0, 0.0, 0.0], [0.0, np.nan, 0.0]])
 
 
@@ -92,5 +97,5 @@ def test_the_callers_error_class_is_raised_and_the_default_is_a_value_error():
 
 def test_the_workpieces_queries_use_the_check():
     # the public queries of a workpiece raise the package's error with the shared wording
-    with pytest.raises(WorkpieceError, match=r"^polygon must have at least 3 rows; got 2$"):
+    with pytest.raises(WorkpieceError, match=r"^polygon must contain at least 3 points; got 2$"):
         workpieces.polygon_labels(np.zeros((5, 3)), np.zeros((2, 3)))

@@ -181,7 +181,10 @@ def test_labels_reject_an_excluded_region_as_target():
     [
         (np.zeros((4, 2)), r"points must have shape \(N, 3\); got \(4, 2\)"),
         (np.zeros(3), r"points must have shape \(N, 3\); got \(3,\)"),
-        (np.array([[0.0, 0.0, np.nan]]), r"points contain 1 non-finite value \(first at row 0\)"),
+        (
+            np.array([[0.0, 0.0, np.nan]]),
+            r"points must be finite; got 1 non-finite value \(first at row 0\)",
+        ),
     ],
 )
 def test_region_mask_rejects_bad_points(points, message):
