@@ -18,9 +18,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from planning.checks import finite_rows, point_rows
 from planning.errors import PlanningError
 from planning.toolpath import ToolPath
+from workpieces.arrays import as_points
 
 #: Densification step of the path polyline, in tool radii.
 DENSIFY_STEP_RADII = 0.05
@@ -59,10 +59,7 @@ def _contact_segments(
                 "in_contact is taken from the ToolPath; pass it only with an array path"
             )
         return path.contact_segments()
-    pos = np.asarray(path, dtype=float)
-    if pos.ndim != 2 or pos.shape[1] != 3:
-        raise PlanningError(f"path must be a ToolPath or (K, 3) positions; got shape {pos.shape}")
-    finite_rows(pos, "path positions", row="pose")
+    pos = as_points(path, "path (a ToolPath or positions)", error=PlanningError)
     flags = np.ones(len(pos), bool) if in_contact is None else np.asarray(in_contact, dtype=bool)
     if flags.shape != (len(pos),):
         raise PlanningError(f"in_contact must have shape ({len(pos)},); got {flags.shape}")
@@ -117,7 +114,7 @@ def coverage(
     area = float(area_per_point_m2)
     if not (np.isfinite(area) and area > 0):
         raise PlanningError(f"area_per_point_m2 must be a finite number > 0; got {area}")
-    pts = point_rows(sample_points, "sample_points")
+    pts = as_points(sample_points, "sample_points", error=PlanningError)
     mask = np.asarray(target_mask)
     if mask.shape != (len(pts),) or mask.dtype != bool:
         raise PlanningError(

@@ -12,9 +12,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from planning.checks import point_rows
 from planning.errors import PlanningError
 from planning.frame import fit_plane_frame
+from workpieces.arrays import as_points
 
 __all__ = ["OBSTACLE_MAX_HEIGHT_M", "OBSTACLE_NEIGHBOURS", "OBSTACLE_RADIUS_M", "find_obstacles"]
 
@@ -55,10 +55,10 @@ def find_obstacles(
         min_height_m: lowest height above the surface that counts (above the sensor noise).
         ignore: optional (N,) bool mask of points never to count (the surface's own inliers).
     """
-    pts_all = point_rows(object_points, "object_points")
+    pts_all = as_points(object_points, "object_points", error=PlanningError)
     if getattr(surface, "vertices", None) is None:
         raise PlanningError("surface must have vertices (V, 3) (a segmentation.SurfaceMesh)")
-    vertices = point_rows(surface.vertices, "surface.vertices", shape="(V, 3)")
+    vertices = as_points(surface.vertices, "surface.vertices", error=PlanningError)
     if not callable(getattr(surface, "project", None)):
         raise PlanningError("surface must have project(points) -> (points, normals)")
     if not (np.isfinite(tool_radius) and tool_radius > 0):

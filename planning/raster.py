@@ -77,7 +77,6 @@ from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from planning.checks import point_rows
 from planning.direction import prefer_direction
 from planning.errors import PlanningError, RegionTooSmallError
 from planning.frame import PlaneFrame, fit_plane_frame
@@ -96,6 +95,7 @@ from planning.resample import resample_segments
 from planning.surface import SurfaceProjector, check_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
+from workpieces.arrays import as_points
 
 __all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
 
@@ -114,10 +114,7 @@ def _positive(name: str, value: float) -> float:
 
 
 def _check_points(surface_points: ArrayLike) -> NDArray[np.float64]:
-    pts = point_rows(surface_points, "surface_points", shape="(M, 3)")
-    if len(pts) < 3:
-        raise PlanningError(f"surface_points needs at least 3 points; got {len(pts)}")
-    return pts
+    return as_points(surface_points, "surface_points", min_rows=3, error=PlanningError)
 
 
 def raster_path(
@@ -196,7 +193,7 @@ def raster_path(
         )
     keep_out_pts = None
     if keep_out is not None:
-        keep_out_pts = point_rows(keep_out, "keep_out", shape="(P, 3)")
+        keep_out_pts = as_points(keep_out, "keep_out", error=PlanningError)
     if model is not None:
         check_model(model)
 

@@ -16,8 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull, QhullError
 
-from planning.checks import point_rows
 from planning.errors import PlanningError
+from workpieces.arrays import as_points
 
 #: Relative tolerance under which two candidate areas count as equal.
 AREA_RTOL = 1e-9
@@ -112,9 +112,7 @@ def min_area_rectangle(
     signed so its largest component is positive (`canonical_sign`). The result does not depend
     on the order of the points.
     """
-    pts = point_rows(points_2d, "points_2d", shape="(N, 2)", dim=2)
-    if len(pts) < 3:
-        raise PlanningError(f"points_2d needs at least 3 points for a rectangle; got {len(pts)}")
+    pts = as_points(points_2d, "points_2d", dim=2, min_rows=3, error=PlanningError)
     if not 0.0 <= near_square_tol < 1.0:
         raise PlanningError(f"near_square_tol must be in [0, 1); got {near_square_tol}")
     prefer_axis = _prefer_axis(pts, prefer)

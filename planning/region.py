@@ -25,6 +25,7 @@ from shapely.validation import explain_validity
 from planning.checks import check_grid
 from planning.errors import PlanningError
 from planning.frame import PlaneFrame
+from workpieces.arrays import as_points
 
 #: A loop is closed when its last-to-first gap is at most this times its longest other edge.
 CLOSING_GAP_FACTOR = 1.5
@@ -54,13 +55,7 @@ def _loop_2d(loop: ArrayLike, index: int, frame: PlaneFrame) -> tuple[NDArray[np
     Shape and finiteness are checked (a wrong array is a caller's mistake); an artefact of the
     surface — a chain that does not close, fewer than 3 distinct points — is repaired or noted.
     """
-    arr = np.asarray(loop, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise PlanningError(f"boundary[{index}] must have shape (L, 3); got {arr.shape}")
-    bad = ~np.all(np.isfinite(arr), axis=1)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise PlanningError(f"boundary[{index}] has a non-finite point at row {i}")
+    arr = as_points(loop, f"boundary[{index}]", error=PlanningError)
     uv = frame.to_plane(arr)[:, :2]
     if len(uv) >= 2 and np.linalg.norm(uv[-1] - uv[0]) <= 1e-12:
         uv = uv[:-1]  # explicitly closed: first point repeated

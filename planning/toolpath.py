@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 
 from planning.errors import PlanningError
 from planning.metrics import DroppedRegion, PathMetrics
+from workpieces.arrays import as_points
 
 #: Codes of `ToolPath.move`, by index.
 MOVE_KINDS: tuple[str, ...] = ("approach", "pass", "transition", "lift", "retract")
@@ -20,16 +21,6 @@ def _readonly(arr: NDArray[Any]) -> NDArray[Any]:
     arr = np.array(arr, copy=True)
     arr.setflags(write=False)
     return arr
-
-
-def _check_finite(name: str, arr: NDArray[np.float64]) -> None:
-    bad = ~np.all(np.isfinite(arr.reshape(len(arr), -1)), axis=1)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise PlanningError(
-            f"ToolPath {name} must be finite; pose {i} is {arr[i].tolist()} "
-            f"({int(bad.sum())} non-finite poses in all)"
-        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,20 +66,14 @@ class ToolPath:
     """Repairs made to the boundary (an open chain closed, a self-intersection made valid)."""
 
     def __post_init__(self) -> None:
-        pos = np.asarray(self.positions, dtype=float)
-        if pos.ndim != 2 or pos.shape[1] != 3 or len(pos) == 0:
-            raise PlanningError(
-                f"ToolPath positions must have shape (K, 3), K >= 1; got {pos.shape}"
-            )
+        pos = as_points(self.positions, "ToolPath positions", min_rows=1, error=PlanningError)
         k = len(pos)
         arrays: dict[str, NDArray[Any]] = {"positions": pos}
         for name in ("normals", "tangents"):
-            arr = np.asarray(getattr(self, name), dtype=float)
-            if arr.shape != (k, 3):
+            arr = as_points(getattr(self, name), f"ToolPath {name}", error=PlanningError)
+            if len(arr) != k:
                 raise PlanningError(f"ToolPath {name} must have shape ({k}, 3); got {arr.shape}")
             arrays[name] = arr
-        for name in ("positions", "normals", "tangents"):
-            _check_finite(name, arrays[name])
         for name in ("normals", "tangents"):
             norms = np.linalg.norm(arrays[name], axis=1)
             bad = np.abs(norms - 1.0) > 1e-6

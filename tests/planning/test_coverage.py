@@ -140,8 +140,11 @@ def test_no_contact_means_no_coverage():
         ({"sample_points": np.zeros((5, 2))}, r"sample_points must have shape \(N, 3\)"),
         ({"target_mask": np.ones(3, int)}, "target_mask must be a bool array of shape"),
         ({"target_mask": np.zeros(3, bool)}, "target_mask selects no sample"),
-        ({"path": np.zeros((4, 2))}, r"path must be a ToolPath or \(K, 3\) positions"),
-        ({"path": np.array([[0, 0, 0], [np.nan, 0, 0]])}, "pose 1"),
+        (
+            {"path": np.zeros((4, 2))},
+            r"path \(a ToolPath or positions\) must have shape \(N, 3\); got \(4, 2\)",
+        ),
+        ({"path": np.array([[0, 0, 0], [np.nan, 0, 0]])}, r"1 non-finite value \(first at row 1\)"),
         ({"in_contact": np.ones(5, bool)}, r"in_contact must have shape \(2,\)"),
         ({"normals": np.zeros((3, 3))}, "normals has a zero vector at row 0"),
         ({"normals": np.ones((2, 3))}, r"normals must be finite with shape \(3, 3\)"),
@@ -165,5 +168,8 @@ def test_bad_inputs_raise_planning_error(change, message):
 
 def test_sample_points_must_be_finite():
     pts = np.array([[0.0, 0.0, 0.0], [np.inf, 0.0, 0.0]])
-    with pytest.raises(PlanningError, match="sample_points must be finite; row 1"):
+    with pytest.raises(
+        PlanningError,
+        match=r"sample_points must be finite; got 1 non-finite value \(first at row 1\)",
+    ):
         coverage(pts, pts, np.array([True, True]), tool_radius=R, area_per_point_m2=1e-4)

@@ -378,7 +378,9 @@ def test_boundary_artefacts_give_a_valid_region_not_an_error(geom):
     path = raster_path(pts, boundary=[outer, outer[:2]])
     assert any("boundary[1] has 2 distinct points" in n for n in path.notes)
     # Wrong arrays are the caller's mistake and still raise, naming the loop.
-    with pytest.raises(PlanningError, match=r"boundary\[1\] must have shape \(L, 3\)"):
+    with pytest.raises(
+        PlanningError, match=r"boundary\[1\] must have shape \(N, 3\); got \(4, 2\)"
+    ):
         raster_path(pts, boundary=[outer, np.zeros((4, 2))])
     with pytest.raises(PlanningError, match="enclose no area"):
         raster_path(pts, boundary=[outer[:2]])
@@ -391,8 +393,27 @@ def test_tool_path_with_nan_poses_names_the_first_bad_index(geom):
     data = raster_path(pts).to_dict()
     data["positions"][7][1] = float("nan")
     data["positions"][9][0] = float("nan")
-    with pytest.raises(PlanningError, match=r"positions must be finite; pose 7 .*2 non-finite"):
+    with pytest.raises(
+        PlanningError,
+        match=r"ToolPath positions must be finite; got 2 non-finite values \(first at row 7\)",
+    ):
         ToolPath.from_dict(data)
+
+
+def test_tool_path_refuses_no_poses_and_normals_of_another_length(geom):
+    pts, _ = geom.grid_samples((-0.3, -0.2), (0.3, 0.2), 0.01)
+    data = raster_path(pts).to_dict()
+    empty = {k: [] if isinstance(v, list) and k != "direction" else v for k, v in data.items()}
+    with pytest.raises(
+        PlanningError, match=r"^ToolPath positions must contain at least 1 point; got 0$"
+    ):
+        ToolPath.from_dict(empty)
+    k = len(data["positions"])
+    short = dict(data, normals=data["normals"][:-1])
+    with pytest.raises(
+        PlanningError, match=rf"^ToolPath normals must have shape \({k}, 3\); got \({k - 1}, 3\)$"
+    ):
+        ToolPath.from_dict(short)
 
 
 def test_tool_path_checks_shapes_units_and_feed(geom):
@@ -453,7 +474,7 @@ def test_model_the_planner_cannot_project_onto_raises(model, message, geom):
         ({"feed_m_s": -1.0}, "feed_m_s must be a finite number > 0; got -1.0"),
         ({"point_spacing_m": float("nan")}, "point_spacing_m must be a finite number > 0"),
         ({"approach_height_m": 0.0}, "approach_height_m must be a finite number > 0"),
-        ({"keep_out": np.zeros((3, 2))}, r"keep_out must have shape \(P, 3\)"),
+        ({"keep_out": np.zeros((3, 2))}, r"keep_out must have shape \(N, 3\)"),
         ({"surface_normals": np.zeros((2, 3))}, "surface_normals must be finite with the shape"),
     ],
 )
@@ -466,9 +487,12 @@ def test_bad_parameters_raise(kwargs, message, geom):
 @pytest.mark.parametrize(
     ("points", "message"),
     [
-        (np.zeros((10, 2)), r"surface_points must have shape \(M, 3\); got \(10, 2\)"),
-        (np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, np.inf]]), "row 2"),
-        (np.zeros((2, 3)), "at least 3 points; got 2"),
+        (np.zeros((10, 2)), r"surface_points must have shape \(N, 3\); got \(10, 2\)"),
+        (
+            np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, np.inf]]),
+            r"1 non-finite value \(first at row 2\)",
+        ),
+        (np.zeros((2, 3)), "^surface_points must contain at least 3 points; got 2$"),
         (np.column_stack([np.linspace(0, 1, 20)] * 3), "collinear"),
     ],
 )

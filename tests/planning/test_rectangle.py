@@ -106,7 +106,7 @@ def test_canonical_sign_makes_the_largest_component_positive():
     ("points", "message"),
     [
         (np.zeros((5, 3)), r"points_2d must have shape \(N, 2\); got \(5, 3\)"),
-        (np.array([[0.0, 0.0], [1.0, 1.0]]), "at least 3 points for a rectangle; got 2"),
+        (np.array([[0.0, 0.0], [1.0, 1.0]]), "^points_2d must contain at least 3 points; got 2$"),
         (np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]), "collinear"),
         (np.array([[0.0, 0.0], [1.0, np.nan], [2.0, 1.0]]), "row 1"),
     ],
