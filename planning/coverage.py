@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 
 from planning.errors import PlanningError
 from planning.toolpath import ToolPath
-from workpieces.arrays import as_points
+from workpieces import as_points
 
 #: Densification step of the path polyline, in tool radii.
 DENSIFY_STEP_RADII = 0.05

@@ -14,7 +14,7 @@ from scipy.spatial import cKDTree
 
 from planning.errors import PlanningError
 from planning.frame import fit_plane_frame
-from workpieces.arrays import as_points
+from workpieces import as_points
 
 __all__ = ["OBSTACLE_MAX_HEIGHT_M", "OBSTACLE_NEIGHBOURS", "OBSTACLE_RADIUS_M", "find_obstacles"]
 

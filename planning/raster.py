@@ -95,7 +95,7 @@ from planning.resample import resample_segments
 from planning.surface import SurfaceProjector, check_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
-from workpieces.arrays import as_points
+from workpieces import as_points
 
 __all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
 

@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from planning.errors import PlanningError
-from workpieces.arrays import as_points
+from workpieces import as_points
 
 #: Relative tolerance under which two candidate areas count as equal.
 AREA_RTOL = 1e-9

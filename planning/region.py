@@ -25,7 +25,7 @@ from shapely.validation import explain_validity
 from planning.checks import check_grid
 from planning.errors import PlanningError
 from planning.frame import PlaneFrame
-from workpieces.arrays import as_points
+from workpieces import as_points
 
 #: A loop is closed when its last-to-first gap is at most this times its longest other edge.
 CLOSING_GAP_FACTOR = 1.5

@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from planning.errors import PlanningError
 from planning.metrics import DroppedRegion, PathMetrics
-from workpieces.arrays import as_points
+from workpieces import as_points
 
 #: Codes of `ToolPath.move`, by index.
 MOVE_KINDS: tuple[str, ...] = ("approach", "pass", "transition", "lift", "retract")

@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from segmentation.errors import PointCloudError, PointCloudFileError
-from workpieces.arrays import as_points
+from workpieces import as_points
 from workpieces.cloud_error import CloudFileError
 from workpieces.io import CLOUD_FORMATS, read_cloud
 

@@ -26,7 +26,7 @@ from segmentation.io import validate_points
 from segmentation.primitives import PRIMITIVES, Primitive, get_primitive
 from segmentation.primitives.base import Columns, Model
 from segmentation.result import SegmentationResult
-from workpieces.seeding import as_rng
+from workpieces import as_rng
 
 DEFAULT_PRIMITIVES: tuple[str, ...] = ("line", "plane", "sphere", "poly2", "poly3")
 

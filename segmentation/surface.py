@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from segmentation.errors import SegmentationError
-from workpieces.arrays import as_points
+from workpieces import as_points
 
 if TYPE_CHECKING:
     import open3d as o3d

@@ -37,7 +37,7 @@ from segmentation.surface import SurfaceMesh
 from segmentation.surface_boundary import boundary_contours
 from segmentation.surface_clip import clip_by_field, rim_distance
 from segmentation.surface_normals import oriented_cloud
-from workpieces.arrays import as_points
+from workpieces import as_points
 
 if TYPE_CHECKING:
     from scipy.spatial import cKDTree
