@@ -24,6 +24,7 @@ from robot.controllers import (
 from robot.errors import RobotError
 from robot.ik import solve_pose
 from robot.workcell import WorkCell
+from workpieces import as_points, as_rng
 
 __all__ = ["Demonstration", "Stroke", "guide_to", "record_demonstration"]
 
@@ -46,13 +47,7 @@ class Stroke:
     gap_m: float = 0.005
 
     def __post_init__(self) -> None:
-        w = np.asarray(self.waypoints, dtype=float)
-        if w.ndim != 2 or w.shape[1] != 3 or len(w) == 0:
-            raise RobotError(f"stroke waypoints must have shape (n, 3), n >= 1; got {w.shape}")
-        if not np.isfinite(w).all():
-            raise RobotError(
-                f"stroke waypoints must be finite; NaN/inf in rows {np.flatnonzero(~np.isfinite(w).all(axis=1))[:10].tolist()}"
-            )
+        w = as_points(self.waypoints, "stroke waypoints", min_rows=1, error=RobotError)
         object.__setattr__(self, "waypoints", w)
         for name, lo in (("speed_m_s", 0.0), ("hover_m", 0.0), ("gap_m", -1.0)):
             v = float(getattr(self, name))
@@ -230,8 +225,8 @@ def record_demonstration(
         math.isfinite(noise_m) and noise_m >= 0 and math.isfinite(force_noise) and force_noise >= 0
     ):
         raise RobotError(f"noise_m and force_noise must be >= 0; got {noise_m}, {force_noise}")
-    seed = cell.seed if seed is None else int(seed)
-    rng = np.random.default_rng(seed)
+    seed = cell.seed if seed is None else seed
+    rng = as_rng(seed, error=RobotError)
     m, d, ids = cell.model, cell.data, cell.ids
     nstep = max(1, round(1.0 / (control_hz * m.opt.timestep)))
     dt = nstep * float(m.opt.timestep)

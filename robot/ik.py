@@ -18,6 +18,7 @@ from robot.arm import IIWA14
 from robot.errors import RobotError
 from robot.placement import D_MAX_M, target_samples, wrist_offset_m
 from robot.workcell import WorkCell
+from workpieces import as_points
 
 __all__ = ["IKResult", "home_configuration", "pad_rotation", "reach_poses", "solve_pose"]
 
@@ -113,15 +114,10 @@ class _Solver:
 
 
 def _check(positions: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    p = np.asarray(positions, dtype=float)
-    n = np.asarray(normals, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3 or n.shape != p.shape:
-        raise RobotError(
-            f"positions and normals must both have shape (K, 3); got {p.shape} and {n.shape}"
-        )
-    if not (np.isfinite(p).all() and np.isfinite(n).all()):
-        bad = np.flatnonzero(~(np.isfinite(p).all(axis=1) & np.isfinite(n).all(axis=1)))
-        raise RobotError(f"poses must be finite; NaN/inf at indices {bad[:10].tolist()}")
+    p = as_points(positions, "positions", error=RobotError)
+    n = as_points(normals, "normals", error=RobotError)
+    if n.shape != p.shape:
+        raise RobotError(f"normals must have the shape of positions {p.shape}; got {n.shape}")
     ln = np.linalg.norm(n, axis=1)
     if (ln < 1e-9).any():
         raise RobotError(

@@ -9,14 +9,18 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import matplotlib.image
 import mujoco
 import numpy as np
 
+from robot._path import check_path
 from robot.errors import RobotError
 from robot.workcell import WorkCell
+
+if TYPE_CHECKING:  # pragma: no cover - annotations only
+    from planning import ToolPath
 
 __all__ = ["render", "render_array"]
 
@@ -44,14 +48,15 @@ def _camera_id(cell: WorkCell, camera: str | int) -> int:
 def render_array(
     cell: WorkCell,
     *,
-    path: Any = None,
+    path: ToolPath | None = None,
     width: int = 640,
     height: int = 480,
     camera: str | int = "overview",
     max_markers: int = 2000,
 ) -> np.ndarray:
-    """The cell as an (height, width, 3) uint8 image, the path's poses drawn as small spheres
-    (green in contact, red off contact) and its polyline as lines."""
+    """The cell as an (height, width, 3) uint8 image, the poses of ``path`` (a
+    `planning.ToolPath`) drawn as small spheres (green in contact, red off contact) and its
+    polyline as lines."""
     if not (isinstance(width, int) and isinstance(height, int) and width > 0 and height > 0):
         raise RobotError(f"width and height must be positive integers; got {width!r} x {height!r}")
     m = cell.model
@@ -63,11 +68,8 @@ def render_array(
     mujoco.mj_forward(m, cell.data)
     pos = ic = None
     if path is not None:
-        pos = np.asarray(getattr(path, "positions", path), dtype=float)
-        if pos.ndim != 2 or pos.shape[1] != 3 or not np.isfinite(pos).all():
-            raise RobotError(f"path positions must be finite with shape (K, 3); got {pos.shape}")
-        c = getattr(path, "in_contact", None)
-        ic = np.ones(len(pos), bool) if c is None else np.asarray(c, dtype=bool)
+        path = check_path(path)
+        pos, ic = path.positions, path.in_contact
         step = max(1, len(pos) // max_markers)
         pos, ic = pos[::step], ic[::step]
     try:
@@ -117,7 +119,7 @@ def render(
     cell: WorkCell,
     out_png: str | os.PathLike[str],
     *,
-    path: Any = None,
+    path: ToolPath | None = None,
     width: int = 640,
     height: int = 480,
     camera: str | int = "overview",

@@ -1,13 +1,14 @@
 """Virtual validation: execute a ToolPath on the simulated arm and report what happened.
 
-Sections, each its own function: the options (`_options`), the path's poses (`_path_arrays`),
-reachability (IK of every pose within the joint limits, `robot.ik`), the reference at the
-control rate (`robot.reference`), the run with the Cartesian force controller logging pad
-pose, F/T normal force, joint speeds and contacts (`robot.execution`), then the findings:
-collisions and excluded-region contacts (`_collision_events`, `_excluded_events`), tracking
-and force figures (`_tracking_and_force`) and the coverage achieved by the executed in-contact
-pad positions (`executed_coverage`: ``planning.coverage`` on a dense ``sample_surface``). The
-report type and its checks are in `robot.report`.
+Sections, each its own function: the options (`_options`), the path (a `planning.ToolPath`,
+`robot._path.check_path`), reachability (IK of every pose within the joint limits,
+`robot.ik`), the reference at the control rate (`robot.reference`), the run with the
+Cartesian force controller logging pad pose, F/T normal force, joint speeds and contacts
+(`robot.execution`), then the findings: collisions and excluded-region contacts
+(`_collision_events`, `_excluded_events`), tracking and force figures (`_tracking_and_force`)
+and the coverage achieved by the executed in-contact pad positions (`executed_coverage`:
+``planning.coverage`` on a dense ``sample_surface``). The report type and its checks are in
+`robot.report`.
 """
 
 from __future__ import annotations
@@ -15,9 +16,11 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robot._path import check_path
 from robot.arm import ARM_DOF, IIWA14
 from robot.controllers import ForceGains, ImpedanceGains
 from robot.errors import RobotError
@@ -28,6 +31,9 @@ from robot.report import CHECKS, Collision, ValidationReport
 from robot.workcell import WorkCell
 from workpieces import SurfaceSample
 
+if TYPE_CHECKING:  # pragma: no cover - annotations only
+    from planning import ToolPath
+
 __all__ = ["CHECKS", "Collision", "ValidationReport", "executed_coverage", "validate"]
 
 MAX_EVENTS = 50
@@ -37,51 +43,17 @@ JOINT_SPEED_FRACTION = 0.8
 JOINT_ACCEL_TIME_S = 0.3
 
 
-def _move_kind(path: object, seg: int) -> str:
+def _move_kind(path: ToolPath, seg: int) -> str:
     """The move kind (planning.MOVE_KINDS) of the segment's end pose, "" when unknown."""
-    mv = getattr(path, "move", None)
-    if mv is None:
-        return ""
     from planning import MOVE_KINDS  # robot → planning is allowed
 
-    mv = np.asarray(mv)
+    mv = path.move
     i = min(seg + 1, len(mv) - 1)
     return str(MOVE_KINDS[int(mv[i])]) if 0 <= int(mv[i]) < len(MOVE_KINDS) else ""
 
 
 def _xyz(p: np.ndarray) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), float(p[2]))
-
-
-def _path_arrays(path: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    if not hasattr(path, "positions") or not hasattr(path, "normals"):
-        raise RobotError(
-            f"path must be a planning.ToolPath (positions, normals, in_contact); got {type(path).__name__}"
-        )
-    p = np.asarray(path.positions, dtype=float)
-    n = np.asarray(path.normals, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0:
-        raise RobotError(
-            f"path must have at least one pose with positions of shape (K, 3); got {p.shape}"
-        )
-    if n.shape != p.shape:
-        raise RobotError(f"path normals must have the positions' shape {p.shape}; got {n.shape}")
-    finite = np.isfinite(p).all(axis=1) & np.isfinite(n).all(axis=1)
-    if not finite.all():
-        bad = np.flatnonzero(~finite)
-        raise RobotError(
-            f"path poses must be finite; NaN/inf at pose indices {bad[:10].tolist()} ({len(bad)} in all)"
-        )
-    ln = np.linalg.norm(n, axis=1)
-    if (ln < 1e-9).any():
-        raise RobotError(
-            f"path normals must be non-zero; zero at pose indices {np.flatnonzero(ln < 1e-9)[:10].tolist()}"
-        )
-    c = getattr(path, "in_contact", None)
-    ic = np.ones(len(p), dtype=bool) if c is None else np.asarray(c, dtype=bool)
-    if ic.shape != (len(p),):
-        raise RobotError(f"path in_contact must have shape ({len(p)},); got {ic.shape}")
-    return p, n / ln[:, None], ic
 
 
 def executed_coverage(
@@ -132,7 +104,7 @@ class _Options:
 
 def _options(
     cell: WorkCell,
-    path: object,
+    path: ToolPath,
     force_n: float,
     feed_m_s: float | None,
     target: str | None,
@@ -154,7 +126,7 @@ def _options(
             f"force_n {force_n:g} N is more than the {tool.label} ({tool.name}) takes: its "
             f"maximum is {tool.max_force_n:g} N (accepted: 0 < force_n <= {tool.max_force_n:g} N)"
         )
-    feed = float(getattr(path, "feed_m_s", 0.05) if feed_m_s is None else feed_m_s)
+    feed = float(path.feed_m_s if feed_m_s is None else feed_m_s)
     if not math.isfinite(feed) or feed <= 0.0:
         raise RobotError(f"feed_m_s must be > 0 m/s; got {feed}")
     if not (math.isfinite(control_hz) and control_hz > 0):
@@ -327,7 +299,7 @@ def _coverage(
 
 def validate(
     cell: WorkCell,
-    path: object,
+    path: ToolPath,
     *,
     force_n: float = 10.0,
     feed_m_s: float | None = None,
@@ -345,7 +317,7 @@ def validate(
     """Execute ``path`` (a planning.ToolPath) with ``force_n`` along the normal and report.
 
     ``force_n`` must lie in (0, the cell tool's ``max_force_n``]. ``feed_m_s`` defaults to the
-    path's ``feed_m_s`` (else 0.05 m/s). ``target`` (default: the workpiece's default target)
+    path's ``feed_m_s``. ``target`` (default: the workpiece's default target)
     is the region coverage is measured against. The control period is the whole number of
     physics steps nearest to 1 / ``control_hz`` (62.5 Hz with the 6 ms step: 3 steps, 18 ms).
     Contacts are recorded every ``scan_every`` control periods (2: every 36 ms, 1.8 mm of
@@ -359,6 +331,7 @@ def validate(
     path from the feed alone. The joint_speed check is on the simulated joint speeds.
     """
     wall0 = time.perf_counter()
+    path = check_path(path)
     opt = _options(
         cell,
         path,
@@ -373,7 +346,10 @@ def validate(
         joint_speed_fraction,
         joint_accel_time_s,
     )
-    P, N, IC = _path_arrays(path)
+    P, IC = path.positions, path.in_contact
+    # unit to the last bit (a ToolPath's are unit to 1e-6): the simulated run is that sensitive,
+    # the chair path's lowest contact force moves from 5.1 N to 4.7 N without this
+    N = path.normals / np.linalg.norm(path.normals, axis=1, keepdims=True)
     K = len(P)
     ik = reach_poses(cell, P, N, q0=cell.q_home)
     bad = np.flatnonzero(~ik.reachable)

@@ -114,11 +114,11 @@ def test_no_strokes_or_wrong_objects_are_rejected(chair_cell):
     [
         (
             {"waypoints": np.zeros((0, 3))},
-            r"waypoints must have shape \(n, 3\), n >= 1; got \(0, 3\)",
+            r"^stroke waypoints must contain at least 1 point; got 0$",
         ),
         (
             {"waypoints": np.array([[0.0, np.nan, 0.2]])},
-            "waypoints must be finite; NaN/inf in rows \\[0\\]",
+            r"^stroke waypoints must be finite; got 1 non-finite value \(first at row 0\)$",
         ),
         ({"speed_m_s": 0.0}, "speed_m_s must be > 0.0"),
         ({"press_force_n": -1.0}, "press_force_n must be >= 0"),

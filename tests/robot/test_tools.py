@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import types
 
 import mujoco
 import numpy as np
 import pytest
+from toolpaths import line_path
 
 import planning
 import robot
@@ -90,9 +90,7 @@ def test_the_sensor_removes_the_detail_tool_s_own_weight(detail_cell):
 
 
 def test_a_force_above_the_tool_s_maximum_is_refused_naming_both(detail_cell):
-    path = types.SimpleNamespace(
-        positions=np.array([[-0.07, -0.065, 0.10]]), normals=np.array([[0.0, 0.0, 1.0]])
-    )
+    path = line_path([[-0.07, -0.065, 0.10]])
     with pytest.raises(
         robot.RobotError,
         match=r"force_n 30 N is more than the Ø50 mm detail sanding pad \(detail50\) takes: "
@@ -136,11 +134,7 @@ def test_the_detail_pad_s_compliance_tracks_force_and_sinks_a_few_millimetres(de
     # A press held on the flat top (z = 0.10): the F/T force follows the command within 1.5 N
     # and the compliant pad sinks a few millimetres, more for a harder press.
     x = np.linspace(-0.09, -0.05, 9)
-    path = types.SimpleNamespace(
-        positions=np.column_stack([x, np.full(9, -0.065), np.full(9, 0.10)]),
-        normals=np.tile([0.0, 0.0, 1.0], (9, 1)),
-        in_contact=np.ones(9, bool),
-    )
+    path = line_path(np.column_stack([x, np.full(9, -0.065), np.full(9, 0.10)]))
     sink = []
     for force in (5.0, 10.0, 20.0):
         r = robot.validate(detail_cell, path, force_n=force, target="flat_top")

@@ -262,17 +262,16 @@ def test_a_tool_force_that_is_not_positive_is_rejected(chair_cell, chair_path, f
         robot.validate(chair_cell, chair_path, force_n=force)
 
 
-def test_nan_poses_are_rejected_with_their_indices(chair_cell):
-    p = np.array([[0.1, 0.0, 0.21], [np.nan, 0.0, 0.21], [0.12, 0.0, 0.21]])
+def test_an_object_that_only_looks_like_a_path_is_refused_naming_its_type(chair_cell):
+    # NaN or missing poses cannot reach the robot: a ToolPath refuses them when it is built
+    # (tests/planning), and the robot takes nothing else.
+    p = np.array([[0.1, 0.0, 0.21], [0.12, 0.0, 0.21]])
     with pytest.raises(
-        robot.RobotError, match=r"path poses must be finite; NaN/inf at pose indices \[1\]"
+        TypeError,
+        match=r"^path must be a planning\.ToolPath \(planning\.raster_path makes one\); "
+        r"got types\.SimpleNamespace$",
     ):
         robot.validate(chair_cell, _raw(p))
-
-
-def test_an_empty_path_is_rejected(chair_cell):
-    with pytest.raises(robot.RobotError, match=r"path must have at least one pose .* got \(0, 3\)"):
-        robot.validate(chair_cell, _raw(np.zeros((0, 3))))
 
 
 def test_an_unknown_target_region_lists_the_known_ones(chair_cell, chair_path):
@@ -284,7 +283,9 @@ def test_an_unknown_target_region_lists_the_known_ones(chair_cell, chair_path):
 
 
 def test_a_non_path_and_a_bad_feed_are_rejected(chair_cell, chair_path):
-    with pytest.raises(robot.RobotError, match=r"path must be a planning\.ToolPath"):
+    with pytest.raises(
+        TypeError, match=r"path must be a planning\.ToolPath .*; got builtins\.list"
+    ):
         robot.validate(chair_cell, [1, 2, 3])
     with pytest.raises(robot.RobotError, match=r"feed_m_s must be > 0 m/s; got 0\.0"):
         robot.validate(chair_cell, chair_path, feed_m_s=0.0)
