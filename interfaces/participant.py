@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 import segmentation
 from interfaces.conditions import Condition
 from interfaces.task import CropEdit, TaskError, TaskModel
+from workpieces import as_points
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only (robot imports MuJoCo)
     import robot
@@ -110,9 +111,7 @@ class ContactInput:
                 raise TaskError(
                     f"ContactInput points must be (k, 3) world coordinates; got shape {pts.shape}"
                 )
-            pts = pts.reshape(-1, 3)
-            if not np.isfinite(pts).all():
-                raise TaskError("ContactInput points must be finite")
+            pts = as_points(pts.reshape(-1, 3), "ContactInput points", error=TaskError)
             object.__setattr__(self, "points", pts)
 
     @classmethod

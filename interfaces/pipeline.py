@@ -200,7 +200,7 @@ def demonstration_strokes(
     long axis at evenly spaced offsets across it (inset from the rim), each through the
     nearest surface samples, with a little seeded jitter of the offsets.
     """
-    rng = np.random.default_rng(seed)
+    rng = workpieces.as_rng(seed)
     sample = wp.sample_surface(0.01, seed=seed)
     pts = sample.points[sample.mask(target)]
     if len(pts) < 10:

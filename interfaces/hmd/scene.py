@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from interfaces.hmd.actions import accepted_inputs
 from interfaces.hmd.protocol import encode_f32, encode_mask, encode_u32
+from workpieces import as_rng
 
 __all__ = ["Scene", "dump"]
 
@@ -158,7 +159,7 @@ class Scene:
         pts = np.asarray(obj, dtype=float).reshape(-1, 3)
         n = len(pts)
         if n > self.max_points:
-            rng = np.random.default_rng(self.seed)
+            rng = as_rng(self.seed)
             idx = np.sort(rng.choice(n, self.max_points, replace=False))
         else:
             idx = np.arange(n)

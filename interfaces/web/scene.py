@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 import segmentation
+from workpieces import as_rng
 
 __all__ = [
     "Colours",
@@ -51,7 +52,7 @@ def downsample_indices(n_points: int, max_points: int, *, seed: int) -> NDArray[
         raise ValueError(f"max_points must be >= 1; got {max_points!r}")
     if n_points <= max_points:
         return np.arange(n_points, dtype=np.int64)
-    rng = np.random.default_rng(seed)
+    rng = as_rng(seed)
     return np.sort(rng.choice(n_points, size=max_points, replace=False)).astype(np.int64)
 
 

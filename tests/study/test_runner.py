@@ -187,7 +187,10 @@ def test_contact_input_refuses_bad_input() -> None:
         ContactInput("robot")  # live recorded points are accepted (test_runner_undo.py)
     with pytest.raises(interfaces.TaskError, match="tablet ContactInput needs points"):
         ContactInput("tablet")
-    with pytest.raises(interfaces.TaskError, match="finite"):
+    with pytest.raises(
+        interfaces.TaskError,
+        match=r"^ContactInput points must be finite; got 3 non-finite values \(first at row 0\)$",
+    ):
         ContactInput("tablet", points=np.full((1, 3), np.nan))
     assert isinstance(Done(), Done)
 
