@@ -14,6 +14,8 @@ from typing import Literal
 
 import numpy as np
 
+from workpieces import as_rng
+
 __all__ = [
     "PARTICIPANT_ID_PATTERN",
     "CounterbalanceError",
@@ -104,7 +106,7 @@ def assign_orders(
     independent seeded permutation per participant."""
     names = _names(conditions)
     ids = participant_ids(n_participants)
-    rng = np.random.default_rng(seed)
+    rng = as_rng(seed, error=CounterbalanceError)
     if design == "random":
         return {pid: [names[j] for j in rng.permutation(len(names))] for pid in ids}
     if design not in DESIGNS:

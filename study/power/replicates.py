@@ -27,6 +27,7 @@ from analysis.scoring import recode
 from study.power.fastpath import ProfileTable
 from study.simulated import CONSTRUCTS, SimulationParams, derive_seed
 from study.simulated.responses import WORKLOAD, _item_construct
+from workpieces import as_rng
 
 __all__ = ["QuestionnaireModel", "ReplicateSampler", "measure_names", "replicate_seed"]
 
@@ -149,7 +150,7 @@ class ReplicateSampler:
     def draw_raw(self, seed: int) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """One replicate's raw answers, questionnaire -> (N, k, items) in item order, and the
         (N,) profile drawn for each slot."""
-        rng = np.random.default_rng(seed)
+        rng = as_rng(seed)
         n, k = self.n, len(self.table.conditions)
         pick = np.array([c[rng.integers(c.size)] for c in self.candidates])
         general = rng.normal(0.0, self.r.participant_sd, n)

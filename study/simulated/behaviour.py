@@ -34,6 +34,7 @@ from study.simulated.screen import (
     px_per_deg,
 )
 from study.simulated.traits import Traits
+from workpieces import as_rng
 
 __all__ = ["SimulatedParticipant"]
 
@@ -96,7 +97,7 @@ class SimulatedParticipant:
         self.condition = condition
         self.params = params
         self.traits = traits
-        self.rng = np.random.default_rng(seed)
+        self.rng = as_rng(seed)
         self.position = position
         self.exp = Experience(condition=condition)
         self._clock = 0.0

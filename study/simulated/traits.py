@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from study.simulated.params import SimulationParams
+from workpieces import as_rng
 
 __all__ = ["CONSTRUCTS", "Traits", "derive_seed", "sample_demographics"]
 
@@ -61,7 +62,7 @@ class Traits:
 
     @classmethod
     def sample(cls, params: SimulationParams, seed: int) -> Traits:
-        rng = np.random.default_rng(seed)
+        rng = as_rng(seed)
         r, b, t = params.responses, params.behaviour, params.timing
         general = float(rng.normal(0.0, r.participant_sd))
         construct = {c: float(rng.normal(0.0, r.trait_sd)) for c in CONSTRUCTS}
@@ -74,7 +75,7 @@ class Traits:
 def sample_demographics(seed: int) -> dict[str, Any]:
     """Demographics like the paper's samples (age about 25 +- 3, mostly male, some
     proficient in robotics, none with sanding experience)."""
-    rng = np.random.default_rng(seed)
+    rng = as_rng(seed)
     return {
         "age": int(np.clip(round(rng.normal(25.2, 3.2)), 19, 35)),
         "gender": "female" if rng.random() < 0.18 else "male",

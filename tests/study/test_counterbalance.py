@@ -141,3 +141,11 @@ def test_participant_ids_match_the_documented_pattern() -> None:
         assert re.fullmatch(PARTICIPANT_ID_PATTERN, pid)
     for bad in ["", "1P", "P/01", "../x", "P 1", "x" * 33]:
         assert not re.fullmatch(PARTICIPANT_ID_PATTERN, bad)
+
+
+@pytest.mark.parametrize("seed", [-1, 2.0, True])
+def test_a_seed_that_is_not_one_is_refused(seed: object) -> None:
+    with pytest.raises(
+        CounterbalanceError, match=r"^seed must be an int >= 0 or a numpy Generator"
+    ):
+        assign_orders(_conditions(4), 8, "williams", seed=seed)  # type: ignore[arg-type]
