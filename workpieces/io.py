@@ -17,6 +17,7 @@ import open3d as o3d
 from workpieces._cloud_headers import point_counts
 from workpieces._cloud_text import load_text
 from workpieces._geometry import FloatArray
+from workpieces.arrays import PointArrayError, as_points
 from workpieces.cloud_error import CloudFileError
 from workpieces.errors import WorkpieceError
 
@@ -66,10 +67,10 @@ def load_cloud(path: str | os.PathLike[str]) -> tuple[FloatArray, FloatArray | N
     p = Path(path)
     if len(points) == 0:
         raise CloudFileError(p, "the file holds no points")
-    bad = ~np.all(np.isfinite(points), axis=1)
-    if bad.any():
-        row = int(np.flatnonzero(bad)[0])
-        raise CloudFileError(p, f"point {row} is not finite: {points[row].tolist()}")
+    try:
+        as_points(points)
+    except PointArrayError as exc:
+        raise CloudFileError(p, str(exc)) from None
     return points, normals
 
 

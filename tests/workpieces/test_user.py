@@ -168,7 +168,10 @@ def test_cloud_with_a_non_finite_point_is_rejected(tmp_path):
     pts = np.zeros((4, 3))
     pts[2, 1] = np.inf
     np.save(tmp_path / "c.npy", pts)
-    with pytest.raises(WorkpieceError, match=r"c.npy: point 2 is not finite: \[0.0, inf, 0.0\]"):
+    with pytest.raises(
+        WorkpieceError,
+        match=r"c\.npy: points must be finite; got 1 non-finite value \(first at row 2\)$",
+    ):
         from_files(tmp_path / "c.npy", labels=["target"] * 4)
 
 
