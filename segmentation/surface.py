@@ -69,14 +69,12 @@ class SurfaceMesh:
                 f"mesh triangles index vertices 0..{len(vertices) - 1}; "
                 f"got indices in [{tri.min()}, {tri.max()}]"
             )
-        normals = np.asarray(self.vertex_normals, dtype=float)
+        normals = as_points(self.vertex_normals, "vertex_normals", error=SegmentationError)
         if normals.shape != vertices.shape:
             raise SegmentationError(
                 f"vertex_normals must have the shape of vertices {vertices.shape}; "
                 f"got {normals.shape}"
             )
-        if not np.all(np.isfinite(normals)):
-            raise SegmentationError("vertex_normals must be finite (NaN/inf not accepted)")
         object.__setattr__(self, "vertices", _readonly(vertices))
         object.__setattr__(self, "triangles", _readonly(tri))
         object.__setattr__(self, "vertex_normals", _readonly(_unit_rows(normals)))

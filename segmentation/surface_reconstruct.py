@@ -78,13 +78,11 @@ def _validate_cloud(points: npt.ArrayLike) -> np.ndarray:
 
 
 def _validate_normals(normals: npt.ArrayLike, n_points: int) -> np.ndarray:
-    arr = np.asarray(normals, dtype=float)
-    if arr.shape != (n_points, 3):
+    arr = as_points(normals, "normals", error=PointCloudError)
+    if len(arr) != n_points:
         raise PointCloudError(
             f"normals must have the shape of points ({n_points}, 3); got {arr.shape}"
         )
-    if not np.all(np.isfinite(arr)):
-        raise PointCloudError("normals must be finite (NaN/inf not accepted)")
     lengths = np.linalg.norm(arr, axis=1)
     if np.any(lengths < 1e-12):
         raise PointCloudError(

@@ -130,7 +130,10 @@ def test_project_of_no_points_is_empty() -> None:
         ({"triangles": [[0, 1, 3]]}, r"index vertices 0..2; got indices in \[0, 3\]"),
         ({"triangles": [[0.0, 1.5, 2.0]]}, "integer vertex indices"),
         ({"vertex_normals": np.zeros((2, 3))}, r"vertex_normals must have the shape of vertices"),
-        ({"vertex_normals": np.full((3, 3), np.inf)}, "vertex_normals must be finite"),
+        (
+            {"vertex_normals": np.full((3, 3), np.inf)},
+            r"^vertex_normals must be finite; got 9 non-finite values \(first at row 0\)$",
+        ),
     ],
 )
 def test_bad_mesh_arrays_are_rejected(kwargs: dict, message: str) -> None:

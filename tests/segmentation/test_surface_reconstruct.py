@@ -195,7 +195,12 @@ def test_same_input_gives_the_same_surface() -> None:
             r"normals must have the shape of points \(200, 3\); got \(10, 3\)",
         ),
         ("ok", {"normals": np.zeros((200, 3))}, PointCloudError, "normals must be non-zero; row 0"),
-        ("ok", {"normals": np.full((200, 3), np.nan)}, PointCloudError, "normals must be finite"),
+        (
+            "ok",
+            {"normals": np.full((200, 3), np.nan)},
+            PointCloudError,
+            r"^normals must be finite; got 600 non-finite values \(first at row 0\)$",
+        ),
         ("ok", {"depth": 0}, SegmentationError, r"depth must be an integer in 1..14; got 0"),
         ("ok", {"depth": 7.5}, SegmentationError, r"depth must be an integer in 1..14; got 7.5"),
         (
