@@ -124,9 +124,9 @@ def coverage(
         raise PlanningError("target_mask selects no sample: the target fraction is undefined")
     nrm = None
     if normals is not None:
-        nrm = np.asarray(normals, dtype=float)
-        if nrm.shape != pts.shape or not np.all(np.isfinite(nrm)):
-            raise PlanningError(f"normals must be finite with shape {pts.shape}; got {nrm.shape}")
+        nrm = as_points(normals, "normals", error=PlanningError)
+        if nrm.shape != pts.shape:
+            raise PlanningError(f"normals must have shape {pts.shape}; got {nrm.shape}")
         lengths = np.linalg.norm(nrm, axis=1)
         if np.any(lengths < 1e-12):
             raise PlanningError(f"normals has a zero vector at row {int(np.argmin(lengths))}")

@@ -175,10 +175,10 @@ def raster_path(
     )
     normals_in = None
     if surface_normals is not None:
-        normals_in = np.asarray(surface_normals, dtype=float)
-        if normals_in.shape != pts.shape or not np.all(np.isfinite(normals_in)):
+        normals_in = as_points(surface_normals, "surface_normals", error=PlanningError)
+        if normals_in.shape != pts.shape:
             raise PlanningError(
-                f"surface_normals must be finite with the shape of surface_points {pts.shape}; "
+                f"surface_normals must have the shape of surface_points {pts.shape}; "
                 f"got {normals_in.shape}"
             )
     overrun = tool_radius * overlap if edge_overrun_m is None else float(edge_overrun_m)

@@ -147,7 +147,11 @@ def test_no_contact_means_no_coverage():
         ({"path": np.array([[0, 0, 0], [np.nan, 0, 0]])}, r"1 non-finite value \(first at row 1\)"),
         ({"in_contact": np.ones(5, bool)}, r"in_contact must have shape \(2,\)"),
         ({"normals": np.zeros((3, 3))}, "normals has a zero vector at row 0"),
-        ({"normals": np.ones((2, 3))}, r"normals must be finite with shape \(3, 3\)"),
+        ({"normals": np.ones((2, 3))}, r"^normals must have shape \(3, 3\); got \(2, 3\)$"),
+        (
+            {"normals": np.full((3, 3), np.nan)},
+            r"^normals must be finite; got 9 non-finite values \(first at row 0\)$",
+        ),
         ({"max_depth_m": -0.1}, "max_depth_m must be a finite number >= 0"),
     ],
 )

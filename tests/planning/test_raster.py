@@ -475,7 +475,7 @@ def test_model_the_planner_cannot_project_onto_raises(model, message, geom):
         ({"point_spacing_m": float("nan")}, "point_spacing_m must be a finite number > 0"),
         ({"approach_height_m": 0.0}, "approach_height_m must be a finite number > 0"),
         ({"keep_out": np.zeros((3, 2))}, r"keep_out must have shape \(N, 3\)"),
-        ({"surface_normals": np.zeros((2, 3))}, "surface_normals must be finite with the shape"),
+        ({"surface_normals": np.zeros((2, 3))}, "surface_normals must have the shape of surface_p"),
     ],
 )
 def test_bad_parameters_raise(kwargs, message, geom):
