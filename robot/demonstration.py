@@ -62,14 +62,10 @@ class Stroke:
                 f"stroke gap_m must be in [0, hover_m = {self.hover_m}); got {self.gap_m}"
             )
         if self.normals is not None:
-            n = np.asarray(self.normals, dtype=float)
-            if (
-                n.shape != w.shape
-                or not np.isfinite(n).all()
-                or (np.linalg.norm(n, axis=1) < 1e-9).any()
-            ):
+            n = as_points(self.normals, "stroke normals", error=RobotError)
+            if n.shape != w.shape or (np.linalg.norm(n, axis=1) < 1e-9).any():
                 raise RobotError(
-                    f"stroke normals must be finite non-zero vectors of shape {w.shape}; got {n.shape}"
+                    f"stroke normals must be non-zero vectors of shape {w.shape}; got {n.shape}"
                 )
             object.__setattr__(self, "normals", n / np.linalg.norm(n, axis=1, keepdims=True))
 

@@ -122,7 +122,11 @@ def test_no_strokes_or_wrong_objects_are_rejected(chair_cell):
         ),
         ({"speed_m_s": 0.0}, "speed_m_s must be > 0.0"),
         ({"press_force_n": -1.0}, "press_force_n must be >= 0"),
-        ({"normals": np.zeros((1, 3))}, "normals must be finite non-zero vectors"),
+        ({"normals": np.zeros((1, 3))}, r"normals must be non-zero vectors of shape \(1, 3\)"),
+        (
+            {"normals": np.full((1, 3), np.nan)},
+            r"^stroke normals must be finite; got 3 non-finite values \(first at row 0\)$",
+        ),
     ],
 )
 def test_bad_strokes_are_rejected(kwargs, message):
