@@ -5,8 +5,10 @@ Layout: ``dataset_description.json`` (schema.org ``@context``/``@type: Dataset``
 ``PropertyValue``), ``README.md``, and ``data/`` with keyword-named files
 ``study-<workpiece>_description-<table>_data.csv`` (keywords ``[a-z]+-[a-zA-Z0-9]+``, both
 from the official vocabulary: study, site, subject, session, task, condition, trial,
-stimulus, description). Simulated
-participants are flagged in every table (column ``simulated``) and in the description.
+stimulus, description; the table name loses its non-alphanumerics, so final_responses is
+``description-finalresponses``). The final questionnaires' file is written when the protocol
+asks any (``questionnaires.final``). Simulated participants are flagged in every table
+(column ``simulated``) and in the description.
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ __all__ = ["DATA_FILE_PATTERN", "SCHEMA_VERSION", "VARIABLES", "data_file_name",
 SCHEMA_VERSION = "Psych-DS 1.5.0"
 #: the Psych-DS keyword file name of a data file
 DATA_FILE_PATTERN = r"([a-z]+-[a-zA-Z0-9]+)(_[a-z]+-[a-zA-Z0-9]+)*_data\.csv"
-#: the tables of the dataset (file keyword description-<name>)
-TABLES = ("participants", "responses", "outcomes")
+#: the tables of the dataset (file keyword description-<name>); final_responses only when the
+#: protocol has final questionnaires
+TABLES = ("participants", "responses", "outcomes", "final_responses")
 
 #: what every column means
 VARIABLES: dict[str, str] = {
@@ -38,11 +41,14 @@ VARIABLES: dict[str, str] = {
     "robotics_experience": "Experience with robotics: none, some, proficient or professional.",
     "sanding_experience": "Experience with sanding: none, some, proficient or professional.",
     "condition": "The interface condition of the session (protocol.yaml, conditions).",
-    "questionnaire": "The questionnaire answered after the condition (analysis definitions: "
-    "tlx, quesi, ueq, understanding, ...).",
-    "item": "The questionnaire item (tlx: subscale names; quesi/ueq: item numbers; "
+    "questionnaire": "The questionnaire (analysis definitions: tlx, tlx_weights, quesi, ueq, "
+    "understanding, ...); responses: answered after the condition; finalresponses: answered "
+    "once after all conditions (the protocol's questionnaires.final).",
+    "item": "The questionnaire item (tlx: subscale names; tlx_weights: subscale names, the "
+    "times it was chosen in the 15 pairwise comparisons; quesi/ueq: item numbers; "
     "understanding: q1-q5).",
-    "value": "responses: the answer on the questionnaire's scale; outcomes: the measure's value.",
+    "value": "responses and finalresponses: the answer on the questionnaire's scale; "
+    "outcomes: the measure's value.",
     "order_position": "Position (1-based) of the condition in the participant's order.",
     "measure": "Objective outcome of the session: time_on_task_s (s), contact_points (count), "
     "iou (intersection over union of the segmented and the intended region), coverage "
@@ -73,6 +79,12 @@ def _description(store: Store, people: pd.DataFrame) -> str:
     return text
 
 
+def _tables(store: Store) -> tuple[str, ...]:
+    """The tables of this study's dataset: `TABLES`, final_responses only when asked."""
+    asked = bool(store.protocol.questionnaires.final)
+    return tuple(t for t in TABLES if t != "final_responses" or asked)
+
+
 def write_psychds(store: Store, tables: dict[str, pd.DataFrame], out: Path) -> list[Path]:
     """Write the dataset into `out` from the exported `tables`; returns the paths written."""
     from study.export import write_csv
@@ -81,7 +93,7 @@ def write_psychds(store: Store, tables: dict[str, pd.DataFrame], out: Path) -> l
     data.mkdir(parents=True, exist_ok=True)
     paths: list[Path] = []
     names: list[str] = []
-    for table in TABLES:
+    for table in _tables(store):
         df = tables[table]
         paths.append(write_csv(df, data / data_file_name(store.protocol.workpiece, table)))
         names += [c for c in df.columns if c not in names]
@@ -104,9 +116,15 @@ def write_psychds(store: Store, tables: dict[str, pd.DataFrame], out: Path) -> l
     readme = out / "README.md"
     readme.write_text(
         f"# {store.protocol.title}\n\n{_description(store, people)}\n\n"
-        "Tables in data/: participants (one row each), responses (tidy questionnaire answers), "
-        "outcomes (tidy objective measures). The protocol is ../protocol.yaml; "
-        "dataset_description.json describes every column.\n",
+        "Tables in data/: participants (one row each), responses (tidy questionnaire answers "
+        "after each condition), outcomes (tidy objective measures)"
+        + (
+            ", finalresponses (tidy answers to the questionnaires asked once after all conditions)"
+            if "final_responses" in _tables(store)
+            else ""
+        )
+        + ". The protocol is ../protocol.yaml; dataset_description.json describes every "
+        "column.\n",
         encoding="utf-8",
     )
     return [*paths, desc, readme]

@@ -103,6 +103,36 @@ def test_the_export_writes_the_final_answers_in_the_tidy_and_the_wide_table(
     assert wide.loc[0, "final.ueq.1"] == float(ueq1.iloc[0])
 
 
+def test_the_psych_ds_dataset_holds_the_final_answers_as_their_own_data_file(
+    finished: Path, tmp_path: Path
+):
+    import json
+    import re
+
+    from study.psychds import DATA_FILE_PATTERN
+
+    with Store.open(finished, read_only=True) as store:
+        export_study(store, tmp_path)
+    ds = tmp_path / "psychds"
+    name = "study-chair_description-finalresponses_data.csv"
+    assert re.fullmatch(DATA_FILE_PATTERN, name)
+    assert (ds / "data" / name).read_bytes() == (tmp_path / "final_responses.csv").read_bytes()
+    desc = json.loads((ds / "dataset_description.json").read_text())
+    described = {v["name"]: v["description"] for v in desc["variableMeasured"]}
+    for column in pd.read_csv(ds / "data" / name, nrows=0).columns:
+        assert column in described and described[column] != column
+    assert "once after all conditions" in described["questionnaire"]
+    assert "finalresponses" in (ds / "README.md").read_text()
+
+
+def test_without_final_questionnaires_the_psych_ds_dataset_has_no_final_file(tmp_path: Path):
+    study_dir = make_study(tmp_path, "none", final="")
+    with Store.open(study_dir, read_only=True) as store:
+        export_study(store, tmp_path / "out")
+    names = {p.name for p in (tmp_path / "out" / "psychds" / "data").iterdir()}
+    assert not any("finalresponses" in n for n in names) and len(names) == 3
+
+
 def test_a_resumed_study_answers_the_final_questionnaires_as_an_uninterrupted_one(
     finished: Path, tmp_path: Path
 ):
