@@ -21,7 +21,7 @@ from analysis.batch_hypotheses import (
 from analysis.batch_posthoc import BatchPosthoc, batch_adjust_p, batch_posthoc
 from analysis.descriptives import DESCRIPTIVE_COLUMNS, descriptives
 from analysis.errors import AnalysisError, DataError, QuestionnaireError
-from analysis.final import FINAL_COLUMNS, final_summary
+from analysis.final import FINAL_COLUMNS, final_summary, with_final_weights
 from analysis.hypotheses import (
     Hypothesis,
     HypothesisError,
@@ -168,5 +168,6 @@ __all__ = [
     "validate_participants",
     "validate_responses",
     "wilcoxon_posthoc",
+    "with_final_weights",
     "write_report",
 ]

@@ -15,7 +15,7 @@ from analysis.anova import rm_anova
 from analysis.conditions import order_conditions
 from analysis.descriptives import descriptives
 from analysis.errors import AnalysisError, DataError
-from analysis.final import final_summary
+from analysis.final import final_summary, with_final_weights
 from analysis.hypotheses import Hypothesis, HypothesisError, Verdict, evaluate_hypothesis
 from analysis.nonparametric import friedman
 from analysis.outcomes import validate_outcomes
@@ -75,7 +75,9 @@ def analyze(
     `analysis.participants.PARTICIPANT_COLUMNS`, all but ``participant`` optional) feeds the
     report's participants paragraph and its simulated-data notice. `final_responses`
     (participant, questionnaire, item, value: asked once after all conditions) are summarised
-    per measure in ``result.final`` (`analysis.final.final_summary`), without tests.
+    per measure in ``result.final`` (`analysis.final.final_summary`), without tests; weights
+    among them (``tlx_weights``) weight each condition's ratings (`with_final_weights`), so
+    ``tlx_weighted`` is tested per condition like any measure.
 
     Participants without a value of a measure in every condition are listed in
     ``result.dropped`` with the reason, also those with no value of it at all (e.g. no
@@ -92,6 +94,8 @@ def analyze(
     get_benchmark(benchmark)
     people = None if participants is None else validate_participants(participants)
     reg = builtin_registry() if registry is None else registry
+    if final_responses is not None and responses is not None:
+        responses = with_final_weights(responses, final_responses, registry=reg)
     clean, all_scores, catalog = _measures(responses, outcomes, reg)
     causes = _absence_causes(clean, all_scores, reg)
     everyone = list(dict.fromkeys(all_scores["participant"]))
