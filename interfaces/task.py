@@ -63,10 +63,10 @@ class TaskConfig:
     None (with `poisson_cell_m` None) picks the cell the task needs, see `TaskModel.surface`."""
     poisson_cell_m: float | None = None
     """The finest Poisson cell (metres), an explicit choice; at most one of the two is set."""
-    poisson_subdivisions: int = 0
+    poisson_subdivisions: int | None = None
     """Midpoint subdivisions of the surface (0..4), so a vertex crop stays fine on a coarse
-    cell: 2 recovers most of the chair's coverage, but today makes the planner fail on more box
-    seeds (crop fragments, issue 7 §1; docs/perf/poisson.md), hence 0 by default."""
+    cell; None: `segmentation.TASK_SUBDIVISIONS` with the automatic cell, 0 with an explicit
+    `poisson_depth` or `poisson_cell_m` (docs/perf/poisson.md)."""
     density_quantile: float = 0.05
     tool: str = workpieces.DEFAULT_TOOL
     """Name of the finishing tool (`workpieces.TOOLS`): its pad radius sets the raster and
@@ -97,7 +97,7 @@ class TaskConfig:
             )
         if self.poisson_depth is not None and not 1 <= self.poisson_depth <= 14:
             raise TaskError(f"poisson_depth must be in 1..14 or None; got {self.poisson_depth!r}")
-        if not 0 <= self.poisson_subdivisions <= 4:
+        if self.poisson_subdivisions is not None and not 0 <= self.poisson_subdivisions <= 4:
             raise TaskError(
                 f"poisson_subdivisions must be in 0..4; got {self.poisson_subdivisions!r}"
             )
@@ -298,13 +298,14 @@ class TaskModel:
         the task needs (`segmentation.task_cell_m`): from the tool's pad radius and the noise,
         estimated as 1.4826 × the median distance of the inliers from the fitted primitive
         (the sigma of Gaussian noise along the normal), then subdivided `poisson_subdivisions`
-        times. docs/perf/poisson.md measures it.
+        times (None: `segmentation.TASK_SUBDIVISIONS` at the automatic cell, else 0). docs/perf/poisson.md measures it.
         """
         if "surface" not in self._cache.values:
             inliers = self.inlier_points
             on_model, normals = self.model.project(inliers)
             config = self.config
             grid: dict[str, Any] = {}
+            subdivisions = config.poisson_subdivisions
             if config.poisson_depth is not None:
                 grid["depth"] = config.poisson_depth
             elif config.poisson_cell_m is not None:
@@ -312,11 +313,13 @@ class TaskModel:
             else:
                 noise = 1.4826 * float(np.median(np.linalg.norm(inliers - on_model, axis=1)))
                 grid["cell_m"] = segmentation.task_cell_m(noise, config.tool_radius_m)
+                if subdivisions is None:
+                    subdivisions = segmentation.TASK_SUBDIVISIONS
             self._cache.values["surface"] = segmentation.reconstruct_surface(
                 inliers,
                 normals=normals,
                 density_quantile=config.density_quantile,
-                subdivisions=config.poisson_subdivisions,
+                subdivisions=0 if subdivisions is None else subdivisions,
                 **grid,
             )
         return self._cache.values["surface"]

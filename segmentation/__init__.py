@@ -36,6 +36,7 @@ from segmentation.surface_clean import (
 from segmentation.surface_crop import Box3D, PinholeCamera, crop, submesh
 from segmentation.surface_reconstruct import (
     MIN_SURFACE_POINTS,
+    TASK_SUBDIVISIONS,
     default_trim_distance,
     poisson_grid,
     reconstruct_surface,
@@ -58,6 +59,7 @@ __all__ = [
     "MIN_SURFACE_POINTS",
     "PRIMITIVES",
     "TABLE_TOP_EXTENT_M",
+    "TASK_SUBDIVISIONS",
     "UNITS",
     "BoundaryLoop",
     "Box3D",

@@ -47,6 +47,7 @@ __all__ = [
     "CELL_NOISE_FACTOR",
     "CELL_TOOL_FRACTION",
     "MIN_SURFACE_POINTS",
+    "TASK_SUBDIVISIONS",
     "VOXEL_CELL_FACTOR",
     "default_trim_distance",
     "poisson_grid",
@@ -102,13 +103,18 @@ def _validate_normals(normals: npt.ArrayLike, n_points: int) -> np.ndarray:
 
 CELL_NOISE_FACTOR = 2.0
 """The task's Poisson cell is at least this many sensor noise sigmas: finer cells fit noise."""
-CELL_TOOL_FRACTION = 0.125
+CELL_TOOL_FRACTION = 0.25
 """... and at least this fraction of the tool's pad radius: a pad does not follow detail much
-smaller than itself. An eighth (7.8 mm for the Ø125 mm pad, 3.1 mm for the Ø50 mm pad) keeps
-the chair seat's path coverage at 0.976 (5 seeds) and the box top's path length within 5 %
-between seeds; a quarter (15.6 mm) brings the box top under 1 s CPU (0.53 s against ~1.5 s at
-an eighth) but costs the chair 3.6 points of coverage and the box top its path-length
-consistency (docs/perf/poisson.md). The lead chose the eighth: the task's quality first."""
+smaller than itself. A quarter (15.6 mm for the Ø125 mm pad, 6.25 mm for the Ø50 mm pad) solves
+in 0.3-0.7 s CPU on the chair seat and the box top (an eighth: 0.75-1.3 s, the box top over
+1 s); with `TASK_SUBDIVISIONS` the crop stays fine, so the chair seat's coverage (0.984 median
+over 5 seeds against 0.979 at an eighth) and the box top's path-length consistency (2.0 %
+spread) hold (docs/perf/poisson.md). Without the subdivisions a quarter cost the chair 3.6
+points of coverage."""
+TASK_SUBDIVISIONS = 2
+"""Midpoint subdivisions of the surface at the task's cell (`TaskModel.surface` with the
+automatic cell): a vertex crop removes whole vertices, so a 15.6 mm cell alone makes a crop
+edge up to a cell inside the target; two subdivisions (3.9 mm vertex spacing) give it back."""
 CELL_MIN_M = 0.001
 CELL_MAX_M = 0.02
 """Bounds of the task's Poisson cell (metres)."""

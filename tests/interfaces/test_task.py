@@ -311,8 +311,10 @@ def test_automatic_cell_follows_the_noise_and_the_pad(monkeypatch: pytest.Monkey
     assert cell == pytest.approx(0.012, rel=0.1)
     # Quiet scan: the pad decides, exactly.
     quiet = TaskConfig(tool="detail50", iterations_per_update=30, seed=1)
-    cell = _grid_asked(quiet, 0.0005, monkeypatch)["cell_m"]
-    assert cell == segmentation.task_cell_m(0.0, 0.025)
+    asked = _grid_asked(quiet, 0.0005, monkeypatch)
+    assert asked["cell_m"] == segmentation.task_cell_m(0.0, 0.025)
+    # ... and subdivided so the crop stays fine (an explicit cell is not: next test)
+    assert asked["subdivisions"] == segmentation.TASK_SUBDIVISIONS == 2
 
 
 def test_explicit_depth_or_cell_is_passed_on(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -440,8 +440,8 @@ def test_poisson_grid_gives_exactly_the_asked_cell_at_the_least_depth(cell: floa
 @pytest.mark.parametrize(
     ("noise", "radius", "expected"),
     [
-        (0.0015, 0.0625, 0.0625 / 8),  # rgbd, Ø125 mm pad: the pad decides
-        (0.0015, 0.025, 0.003125),  # rgbd, Ø50 mm pad: the pad (3.1 mm > 2 x 1.5 mm noise)
+        (0.0015, 0.0625, 0.0625 / 4),  # rgbd, Ø125 mm pad: the pad decides
+        (0.0015, 0.025, 0.00625),  # rgbd, Ø50 mm pad: the pad (6.25 mm > 2 x 1.5 mm noise)
         (0.006, 0.025, 0.012),  # noisy scan: twice the noise decides
         (0.01, 0.0625, 0.02),  # hmd: capped at CELL_MAX_M
         (0.0, 0.004, 0.001),  # floored at CELL_MIN_M
