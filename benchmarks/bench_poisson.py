@@ -11,7 +11,7 @@ and 200k points, one ``hmd`` scan of it; the chair `seat_area` from stacked rgbd
 normals) cut to 100k and 200k points, and the inliers of one segmentation (rgbd, 10
 contacts, seed 0) with the model's normals; the ``test_object`` regions (rgbd, true
 normals). Variants: "pad r/8" (the previous default), "auto" (`task_cell_m` and
-`TASK_SUBDIVISIONS`: a quarter of the pad radius, two subdivisions), "pad r/4 + 1 subdiv.".
+`TASK_SUBDIVISIONS`: a quarter of the pad radius, one subdivision), "pad r/4 + 2 subdiv.".
 Per case and variant: wall and CPU (process) time, median over the repeats, interleaved; the
 deviation from the "pad r/8" surface (symmetric point-to-mesh distances of area-uniform
 samples: mean, 99th percentile, maximum) and the area ratio; the distance of the surface to
@@ -141,7 +141,7 @@ def _variants(noise_m: float, radius: float) -> dict[str, dict[str, float]]:
     return {
         REFERENCE: {"cell_m": eighth, "subdivisions": 0},
         "auto": {"cell_m": task_cell_m(noise_m, radius), "subdivisions": TASK_SUBDIVISIONS},
-        "pad r/4 + 1 subdiv.": {"cell_m": quarter, "subdivisions": 1},
+        "pad r/4 + 2 subdiv.": {"cell_m": quarter, "subdivisions": 2},
     }
 
 
@@ -259,7 +259,7 @@ def coverage(seeds: int, names: tuple[str, ...] = ("box", "chair")) -> None:
         grids = {
             REFERENCE: {"poisson_cell_m": radius / 8, "poisson_subdivisions": 0},
             "auto": {},
-            "pad r/4 + 1 subdiv.": {"poisson_cell_m": radius / 4, "poisson_subdivisions": 1},
+            "pad r/4 + 2 subdiv.": {"poisson_cell_m": radius / 4, "poisson_subdivisions": 2},
         }
         for key, grid in grids.items():
             rows, failed = [], []

@@ -6,7 +6,8 @@ Run on demand: ``MUJOCO_GL=egl PYTHONPATH=. .venv/bin/python benchmarks/bench_po
 --rule previous|current [bench_pipeline options, e.g. --only chair --seeds 3]``.
 
 ``previous`` = an eighth of the pad radius without subdivision (the default until
-2026-12-15 06:30 UTC); ``current`` = `segmentation.task_cell_m` and
+2026-12-15 06:30 UTC); ``quarter-1`` / ``quarter-2`` = a quarter with one / two
+subdivisions; ``current`` = `segmentation.task_cell_m` and
 `segmentation.TASK_SUBDIVISIONS` as they are. The rule is set for this process only, by the
 two module constants `TaskModel.surface` reads (`CELL_TOOL_FRACTION`, `TASK_SUBDIVISIONS`).
 """
@@ -23,7 +24,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import segmentation  # noqa: E402
 import segmentation.surface_reconstruct as surface_reconstruct  # noqa: E402
 
-RULES = {"previous": (0.125, 0), "current": None}
+RULES = {"previous": (0.125, 0), "quarter-1": (0.25, 1), "quarter-2": (0.25, 2), "current": None}
 
 
 def main() -> None:

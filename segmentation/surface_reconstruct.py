@@ -106,15 +106,16 @@ CELL_NOISE_FACTOR = 2.0
 CELL_TOOL_FRACTION = 0.25
 """... and at least this fraction of the tool's pad radius: a pad does not follow detail much
 smaller than itself. A quarter (15.6 mm for the Ø125 mm pad, 6.25 mm for the Ø50 mm pad) solves
-in 0.3-0.7 s CPU on the chair seat and the box top (an eighth: 0.75-1.3 s, the box top over
-1 s); with `TASK_SUBDIVISIONS` the crop stays fine, so the chair seat's coverage (0.984 median
-over 5 seeds against 0.979 at an eighth) and the box top's path-length consistency (2.0 %
-spread) hold (docs/perf/poisson.md). Without the subdivisions a quarter cost the chair 3.6
-points of coverage."""
-TASK_SUBDIVISIONS = 2
+in 0.3-0.6 s CPU on the chair seat and the box top at 100k-200k points (an eighth: 0.5-1.3 s,
+the box top over 1 s at 200k). With `TASK_SUBDIVISIONS` the vertex crop stays as fine as an
+eighth's, so coverage holds (box top 0.976 as at an eighth, chair seat 0.974 against 0.979,
+5 seeds; docs/perf/poisson.md); without them a quarter cost the chair 3.6 points."""
+TASK_SUBDIVISIONS = 1
 """Midpoint subdivisions of the surface at the task's cell (`TaskModel.surface` with the
 automatic cell): a vertex crop removes whole vertices, so a 15.6 mm cell alone makes a crop
-edge up to a cell inside the target; two subdivisions (3.9 mm vertex spacing) give it back."""
+edge up to a cell inside the target. One subdivision gives the vertex spacing (and triangle
+count) of an eighth-pad solve; two gave the chair +1 point of coverage but the box top twice
+the planning time and a collision on one of 3 pipeline seeds (docs/perf/poisson.md)."""
 CELL_MIN_M = 0.001
 CELL_MAX_M = 0.02
 """Bounds of the task's Poisson cell (metres)."""

@@ -314,7 +314,7 @@ def test_automatic_cell_follows_the_noise_and_the_pad(monkeypatch: pytest.Monkey
     asked = _grid_asked(quiet, 0.0005, monkeypatch)
     assert asked["cell_m"] == segmentation.task_cell_m(0.0, 0.025)
     # ... and subdivided so the crop stays fine (an explicit cell is not: next test)
-    assert asked["subdivisions"] == segmentation.TASK_SUBDIVISIONS == 2
+    assert asked["subdivisions"] == segmentation.TASK_SUBDIVISIONS == 1
 
 
 def test_explicit_depth_or_cell_is_passed_on(monkeypatch: pytest.MonkeyPatch) -> None:
