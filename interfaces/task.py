@@ -298,7 +298,8 @@ class TaskModel:
         the task needs (`segmentation.task_cell_m`): from the tool's pad radius and the noise,
         estimated as 1.4826 × the median distance of the inliers from the fitted primitive
         (the sigma of Gaussian noise along the normal), then subdivided `poisson_subdivisions`
-        times (None: `segmentation.TASK_SUBDIVISIONS` at the automatic cell, else 0). docs/perf/poisson.md measures it.
+        times (None: `segmentation.TASK_SUBDIVISIONS` at the automatic cell, else 0).
+        docs/perf/poisson.md measures it.
         """
         if "surface" not in self._cache.values:
             inliers = self.inlier_points
