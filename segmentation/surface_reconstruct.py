@@ -48,6 +48,7 @@ __all__ = [
     "CELL_NOISE_FACTOR",
     "CELL_TOOL_FRACTION",
     "MIN_SURFACE_POINTS",
+    "TASK_SUBDIVISIONS",
     "VOXEL_CELL_FACTOR",
     "default_trim_distance",
     "poisson_grid",
@@ -93,13 +94,19 @@ def _validate_normals(normals: npt.ArrayLike, n_points: int) -> np.ndarray:
 
 CELL_NOISE_FACTOR = 2.0
 """The task's Poisson cell is at least this many sensor noise sigmas: finer cells fit noise."""
-CELL_TOOL_FRACTION = 0.125
+CELL_TOOL_FRACTION = 0.25
 """... and at least this fraction of the tool's pad radius: a pad does not follow detail much
-smaller than itself. An eighth (7.8 mm for the Ø125 mm pad, 3.1 mm for the Ø50 mm pad) keeps
-the chair seat's path coverage at 0.976 (5 seeds) and the box top's path length within 5 %
-between seeds; a quarter (15.6 mm) brings the box top under 1 s CPU (0.53 s against ~1.5 s at
-an eighth) but costs the chair 3.6 points of coverage and the box top its path-length
-consistency (docs/perf/poisson.md). The lead chose the eighth: the task's quality first."""
+smaller than itself. A quarter (15.6 mm for the Ø125 mm pad, 6.25 mm for the Ø50 mm pad) solves
+in 0.3-0.6 s CPU on the chair seat and the box top at 100k-200k points (an eighth: 0.5-1.3 s,
+the box top over 1 s at 200k). With `TASK_SUBDIVISIONS` the vertex crop stays as fine as an
+eighth's, so coverage holds (box top 0.976 as at an eighth, chair seat 0.974 against 0.979,
+5 seeds; docs/perf/poisson.md); without them a quarter cost the chair 3.6 points."""
+TASK_SUBDIVISIONS = 1
+"""Midpoint subdivisions of the surface at the task's cell (`TaskModel.surface` with the
+automatic cell): a vertex crop removes whole vertices, so a 15.6 mm cell alone makes a crop
+edge up to a cell inside the target. One subdivision gives the vertex spacing (and triangle
+count) of an eighth-pad solve; two gave the chair +1 point of coverage but the box top twice
+the planning time and a collision on one of 3 pipeline seeds (docs/perf/poisson.md)."""
 CELL_MIN_M = 0.001
 CELL_MAX_M = 0.02
 """Bounds of the task's Poisson cell (metres)."""
