@@ -27,7 +27,8 @@ from robot.ik import IKResult, reach_poses, solve_pose
 from robot.mujoco_driver import MujocoDriver
 from robot.placement import BasePose, choose_base_pose
 from robot.render import render, render_array
-from robot.report import CHECKS, Collision, ValidationReport
+from robot.replay import GeomPoses, RobotGeom, geom_poses, robot_geoms
+from robot.report import CHECKS, Collision, ExecutionRecord, ValidationReport
 from robot.validation import validate
 from robot.workcell import WorkCell
 
@@ -45,14 +46,17 @@ __all__ = [
     "ContactScan",
     "Demonstration",
     "DriverContact",
+    "ExecutionRecord",
     "FTSensor",
     "ForceGains",
+    "GeomPoses",
     "HandGains",
     "IKResult",
     "ImpedanceGains",
     "MujocoDriver",
     "RobotDriver",
     "RobotError",
+    "RobotGeom",
     "RobotState",
     "Stroke",
     "ToolSpec",
@@ -61,6 +65,7 @@ __all__ = [
     "Wrench",
     "build_cell",
     "choose_base_pose",
+    "geom_poses",
     "gravity_compensation",
     "guide_to",
     "hand_wrench",
@@ -70,6 +75,7 @@ __all__ = [
     "record_demonstration",
     "render",
     "render_array",
+    "robot_geoms",
     "scan_contacts",
     "sensor_contact_force",
     "solve_pose",

@@ -8,12 +8,13 @@ is too fast" without re-reading the figures, and `failure_reasons` says each in 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-__all__ = ["CHECKS", "FEED_KEPT_FRACTION", "Collision", "ValidationReport"]
+__all__ = ["CHECKS", "FEED_KEPT_FRACTION", "Collision", "ExecutionRecord", "ValidationReport"]
 
 #: The joint_speed check also fails when, to keep the joints within their limits, the feed
 #: achieved in contact drops below this share of the commanded feed (e.g. --feed 10 m/s).
@@ -38,6 +39,33 @@ class Collision:
     pose_index: int  # the path segment being executed (from this pose to the next)
     position: tuple[float, float, float]
     what: str  # e.g. "protectors (part protector_0)" or "link4_geom–table"
+
+
+@dataclass(frozen=True, eq=False)
+class ExecutionRecord:
+    """The executed states of a validation run, decimated, for replaying it (the S3 animation).
+
+    Frame i is the state after the control tick at ``time_s[i]``: the model's full ``qpos``
+    (the arm joints A1..A7 for the generated cell), the pad's world position and orientation
+    (unit quaternion w, x, y, z). float32 (0.3 µm at the pad for a 1.3 m arm). Memory is
+    bounded: about 20-30 frames per simulated second, never more than ``MAX_FRAMES`` frames
+    (a longer run is decimated more), (nq + 8) x 4 bytes a frame: at most ~1.2 MB.
+    ``model`` is the cell's compiled MjModel (shared with the cell, not copied), so the arm
+    can be redrawn from ``qpos`` with forward kinematics (`robot.replay.geom_poses`).
+    """
+
+    #: the most frames a record holds, whatever the run's length
+    MAX_FRAMES = 20_000
+
+    time_s: NDArray[np.float32]  # (m,) simulated time of each frame
+    qpos: NDArray[np.float32]  # (m, nq) the model's joint positions
+    pad_position: NDArray[np.float32]  # (m, 3) world, metres
+    pad_wxyz: NDArray[np.float32]  # (m, 4) world orientation of the pad site
+    rate_hz: float  # frames per simulated second (1 / the frame period)
+    model: Any = field(default=None, repr=False)  # mujoco.MjModel of the cell
+
+    def __len__(self) -> int:
+        return len(self.time_s)
 
 
 @dataclass(frozen=True)
@@ -83,6 +111,9 @@ class ValidationReport:
     joint_speed_limit_fraction: float = float("nan")  # NaN: timing from the feed alone
     feed_achieved_m_s: float = float("nan")
     slowed_segments: int = 0
+    # The executed states (decimated; see ExecutionRecord), None when not recorded. Not part
+    # of equality, hashing or to_dict (a replay, not a figure).
+    execution: ExecutionRecord | None = field(default=None, compare=False, repr=False)
 
     @property
     def feed_reduced(self) -> bool:
@@ -157,7 +188,7 @@ class ValidationReport:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dict (lists, floats, ints, strings, bools; NaN as None), with ``ok``,
-        ``failed_checks`` and ``failure_reasons``."""
+        ``failed_checks`` and ``failure_reasons``; without the ``execution`` record."""
 
         def clean(v: Any) -> Any:
             if isinstance(v, dict):
@@ -172,7 +203,8 @@ class ValidationReport:
                 return None if not math.isfinite(float(v)) else float(v)
             return v
 
-        out = clean(asdict(self))
+        out = clean(asdict(replace(self, execution=None)))
+        out.pop("execution", None)
         out["ok"] = self.ok
         out["failed_checks"] = list(self.failed_checks)
         out["failure_reasons"] = list(self.failure_reasons)

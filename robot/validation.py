@@ -446,4 +446,5 @@ def validate(
         else float(joint_speed_fraction),
         feed_achieved_m_s=feed_done,
         slowed_segments=n_slowed,
+        execution=log.record,
     )
