@@ -15,8 +15,12 @@ the view in the browser and blocks until the page sends the input:
   tap is not accepted.
 - edit (S2): the yellow Poisson surface; a rectangle drag returns ``CropEdit(screen_rect=...,
   camera=...)`` with the client's camera at that moment.
-- plan_validate (S3): the path on the surface, a tool marker running along it, approve or
-  edit again.
+- plan_validate (S3): the path on the surface and the validation replayed: the arm and tool
+  drawn from the report's recorded MuJoCo states (`robot.ExecutionRecord`; forward kinematics
+  of the recorded joints, `scene.arm_animation`) with the pad's executed trace, at most
+  ``replay_s`` long (a marker on the path when the report has no record); approve or edit
+  again, on the page or, when the condition's display is the HMD, in the headset
+  (``put_input(True | False)``).
 - answer: the questionnaire page; only a complete, on-scale submit returns.
 
 What the condition does not allow is neither drawn (the view does not carry it) nor accepted
@@ -82,6 +86,7 @@ class BrowserParticipant:
         pick_radius_px: float = 12.0,
         seed: int = 0,
         poll_s: float = 0.05,
+        replay_s: float = 20.0,
     ) -> None:
         self.server = server
         self.contact_source = contact_source
@@ -106,6 +111,9 @@ class BrowserParticipant:
         self._handles: dict[str, Any] = {}
         self._proj_handles: dict[str, Any] = {}
         self._animate: threading.Event | None = None
+        self._arm: sc.ArmAnimation | None = None  # the S3 replay being shown
+        self._arm_frame = 0  # the replay's frame last sent to the page
+        self.replay_s = replay_s
         self.last_camera: Any = None
         self._view_listeners: list[Callable[[View], None]] = []
         server.add_action_check(self._check)
@@ -126,7 +134,8 @@ class BrowserParticipant:
     def put_input(self, act: Any) -> None:
         """Input from another front-end (e.g. the HMD bridge): a `ContactInput`, `Done` or an
         undo/clear action, answered to the runner's pending ``contacts`` / ``edit`` call (or
-        the next one) exactly as if the page had sent it."""
+        the next one) exactly as if the page had sent it; ``True`` / ``False`` approves /
+        rejects the path in S3 (``approve``) when the condition's display is the HMD."""
         self.server.participant_actions.put({"type": "source", "input": act})
 
     def _mirror(self, view: View) -> None:
@@ -217,11 +226,17 @@ class BrowserParticipant:
                 else ("validation failed: " + " ".join(d.get("failure_reasons", [])))
             )
         self._publish("scene", step="plan_validate", buttons=["reject", "approve"], message=report)
+        in_headset = view.condition.feedback_display == "hmd"
         while True:
             msg = self._next()
             if msg.get("type") == "action" and msg["name"] in ("approve", "reject"):
                 self._stop_animation()
                 return bool(msg["name"] == "approve")
+            # the headset's approve / reject (put_input(True | False)), only when the
+            # condition's display is the HMD; anything else from another front-end is stale
+            if msg.get("type") == "source" and isinstance(msg["input"], bool) and in_headset:
+                self._stop_animation()
+                return bool(msg["input"])
 
     def observe(self, view: View) -> None:
         self._condition = view.condition
@@ -481,7 +496,7 @@ class BrowserParticipant:
             self._handles["path"] = scene.add_line_segments(
                 "/path", segments, sc.PATH, thickness=0.003
             )
-            self._start_animation(pos)
+            self._start_animation(pos, getattr(view.validation, "execution", None))
         self._draw_projector(view)
         self.server.tablet.flush()  # send now, not at the end of viser's message window
         self.server.projector.flush()
@@ -505,30 +520,89 @@ class BrowserParticipant:
             client.camera.look_at = look
             client.camera.up_direction = up
 
-    def _start_animation(self, positions: NDArray[np.float64]) -> None:
+    def _start_animation(self, positions: NDArray[np.float64], record: Any = None) -> None:
+        """S3: replay the validation. With the report's `robot.ExecutionRecord`, the robot's
+        geoms (links, sensor, sander, pad) drawn at each recorded state (poses from MuJoCo
+        forward kinematics of the recorded joints, computed once here: `scene.arm_animation`)
+        and the pad's executed trace; in real time, a run longer than ``replay_s`` sped up to
+        fit, looping. Without a record (no validation): a marker running along the path."""
         stop = threading.Event()
         self._animate = stop
-        marker = self.server.tablet.scene.add_icosphere(
-            "/tool", radius=0.02, color=(40, 40, 40), position=tuple(positions[0])
-        )
-        self._handles["tool"] = marker
+        scene = self.server.tablet.scene
+        if record is None or len(getattr(record, "time_s", ())) == 0:
+            self._arm = None
+            marker = scene.add_icosphere(
+                "/tool", radius=0.02, color=(40, 40, 40), position=tuple(positions[0])
+            )
+            self._handles["tool"] = marker
 
-        def run() -> None:
-            i = 0
-            while not stop.wait(0.05):
-                i = (i + 1) % len(positions)
+            def run_marker() -> None:
+                i = 0
+                while not stop.wait(0.05):
+                    i = (i + 1) % len(positions)
+                    try:
+                        marker.position = tuple(positions[i])
+                    except Exception:  # the marker was removed
+                        return
+
+            threading.Thread(target=run_marker, daemon=True).start()
+            return
+        anim = sc.arm_animation(record, self._centre)
+        self._arm = anim
+        self._arm_frame = 0
+        trace = anim.pad_trace
+        if len(trace) > 1:
+            self._handles["trace"] = scene.add_line_segments(
+                "/trace", np.stack([trace[:-1], trace[1:]], axis=1), sc.TRACE, thickness=0.004
+            )
+        links = []
+        with self.server.tablet.atomic():
+            for j, name in enumerate(anim.names):
+                verts, tris = anim.meshes[j]
+                handle = scene.add_mesh_simple(
+                    f"/arm/{name}",
+                    verts,
+                    tris,
+                    color=anim.colours[j],
+                    flat_shading=False,
+                    position=anim.position[0, j],
+                    wxyz=anim.wxyz[0, j],
+                )
+                self._handles[f"arm/{name}"] = handle
+                links.append(handle)
+        self.server.tablet.flush()
+        t0, t1 = float(anim.time_s[0]), float(anim.time_s[-1])
+        speed = max(1.0, (t1 - t0) / self.replay_s)
+        period = max(0.02, float(np.median(np.diff(anim.time_s))) if len(anim) > 1 else 0.05)
+        wall0 = time.monotonic()
+
+        def run_arm() -> None:
+            last = -1
+            while not stop.wait(period):
+                t = t0 + ((time.monotonic() - wall0) * speed) % max(t1 - t0, 1e-9)
+                k = anim.frame_at(t)
+                if k == last:
+                    continue
                 try:
-                    marker.position = tuple(positions[i])
-                except Exception:  # the marker was removed
+                    with self.server.tablet.atomic():
+                        for j, handle in enumerate(links):
+                            handle.position = anim.position[k, j]
+                            handle.wxyz = anim.wxyz[k, j]
+                    self.server.tablet.flush()
+                except Exception:  # the arm was removed (the step ended)
                     return
+                last = self._arm_frame = k
 
-        threading.Thread(target=run, daemon=True).start()
+        threading.Thread(target=run_arm, daemon=True).start()
 
     def _stop_animation(self) -> None:
         if self._animate is not None:
             self._animate.set()
             self._animate = None
         self._remove("tool")
+        self._remove("trace")
+        for name in [n for n in self._handles if n.startswith("arm/")]:
+            self._remove(name)
 
     def _draw_projector(self, view: View) -> None:
         """Projector scene: contact points and inliers only, in the world frame (float32)."""

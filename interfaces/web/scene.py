@@ -7,12 +7,17 @@ angle with the client's vertical field of view and canvas height), the ones on t
 surface (within ``depth_band_m`` of the nearest candidate) compete, and the one closest to the
 ray wins. A rectangle select arrives as normalised screen corners; with the client's camera
 (position, orientation, vertical field of view, canvas size) it becomes the pixel rectangle and
-the `segmentation.PinholeCamera` that `segmentation.crop` needs.
+the `segmentation.PinholeCamera` that `segmentation.crop` needs. The S3 replay of a validation
+(`arm_animation`) turns the report's `robot.ExecutionRecord` into per-frame poses of the robot's
+geoms (MuJoCo forward kinematics of the recorded joints, `robot.geom_poses`) and small meshes
+of their shapes, in the scene's centred frame.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -20,7 +25,9 @@ from numpy.typing import ArrayLike, NDArray
 import segmentation
 
 __all__ = [
+    "ArmAnimation",
     "Colours",
+    "arm_animation",
     "client_camera",
     "downsample_indices",
     "pick_point",
@@ -35,6 +42,7 @@ INLIER = (0, 225, 255)
 CONTACT = (255, 40, 40)
 SURFACE = (255, 220, 0)
 PATH = (20, 200, 60)
+TRACE = (255, 120, 0)  # the pad's executed trace in S3
 
 
 class Colours:
@@ -150,3 +158,105 @@ def screen_rect_pixels(
     u0, u1 = sorted((lo[0] * width, hi[0] * width))
     v0, v1 = sorted((lo[1] * height, hi[1] * height))
     return (float(u0), float(v0), float(u1), float(v1))
+
+
+# -- the S3 replay ------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class ArmAnimation:
+    """What the S3 step draws: per robot geom its name, mesh (vertices float32 in the geom's
+    frame, triangles uint32) and colour; per frame its time and every geom's pose (``position``
+    (f, g, 3) in the scene's centred frame, ``wxyz`` (f, g, 4)); the pad's executed trace
+    (``pad_trace`` (f, 3), centred) at the same frames. From one `robot.ExecutionRecord`."""
+
+    names: tuple[str, ...]
+    meshes: tuple[tuple[NDArray[np.float32], NDArray[np.uint32]], ...]
+    colours: tuple[tuple[int, int, int], ...]
+    time_s: NDArray[np.float32]
+    position: NDArray[np.float32]
+    wxyz: NDArray[np.float32]
+    pad_trace: NDArray[np.float32]
+
+    def __len__(self) -> int:
+        return len(self.time_s)
+
+    def frame_at(self, t_s: float) -> int:
+        """The last frame at or before ``t_s`` (the first before it starts, the last after)."""
+        return int(np.clip(np.searchsorted(self.time_s, t_s, side="right") - 1, 0, len(self) - 1))
+
+
+def _revolved(profile: list[tuple[float, float]], n: int = 16) -> tuple[NDArray, NDArray]:
+    """Surface of revolution about z of a (radius, z) profile whose ends lie on the axis."""
+    ang = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    rings = profile[1:-1]
+    verts = [np.array([0.0, 0.0, profile[0][1]])]
+    for r, z in rings:
+        verts += list(np.c_[r * np.cos(ang), r * np.sin(ang), np.full(n, z)])
+    verts.append(np.array([0.0, 0.0, profile[-1][1]]))
+    tris = []
+    last = 1 + n * len(rings)
+    for i in range(n):
+        j = (i + 1) % n
+        tris.append((0, 1 + i, 1 + j))  # counter-clockwise seen from outside
+        for k in range(len(rings) - 1):
+            a, b = 1 + k * n, 1 + (k + 1) * n
+            tris += [(a + i, b + j, a + j), (a + i, b + i, b + j)]
+        c = 1 + (len(rings) - 1) * n
+        tris.append((last, c + j, c + i))
+    return np.asarray(verts, dtype=np.float32), np.asarray(tris, dtype=np.uint32)
+
+
+def geom_mesh(shape: str, size: tuple[float, float, float]) -> tuple[NDArray, NDArray]:
+    """A small triangle mesh of a MuJoCo geom shape (its ``size`` convention), in its frame."""
+    r, h = float(size[0]), float(size[1])
+    if shape == "box":
+        c = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1], indexing="ij")).reshape(3, -1).T
+        v = (c * np.asarray(size, dtype=float)).astype(np.float32)
+        f = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1)]
+        f += [(2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]
+        return v, np.asarray(f, dtype=np.uint32)
+    if shape == "cylinder":
+        return _revolved([(0.0, h), (r, h), (r, -h), (0.0, -h)])
+    if shape in ("capsule", "sphere"):
+        half = 0.0 if shape == "sphere" else h
+        lat = np.linspace(0.0, np.pi / 2, 7)
+        top = [(r * math.sin(a), half + r * math.cos(a)) for a in lat]
+        bottom = [(r * math.cos(a), -half - r * math.sin(a)) for a in lat]
+        return _revolved(top + (bottom if half > 0 else bottom[1:]))
+    raise ValueError(
+        f"cannot draw a geom of shape {shape!r}; drawable: box, cylinder, capsule, sphere"
+    )
+
+
+def arm_animation(record: Any, centre: ArrayLike, *, max_frames: int = 1500) -> ArmAnimation:
+    """The S3 replay of ``record`` (a `robot.ExecutionRecord` carrying its model): at most
+    ``max_frames`` evenly spaced frames (the first and the last kept), poses by forward
+    kinematics of the recorded ``qpos``, in the frame centred on ``centre``."""
+    import robot  # interfaces -> robot is allowed; imported here to keep this module light
+
+    if max_frames < 2:
+        raise ValueError(f"max_frames must be >= 2; got {max_frames!r}")
+    n = len(record.time_s)
+    if n == 0:
+        raise ValueError("the execution record has no frames")
+    keep = np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
+    sub = replace(
+        record,
+        time_s=record.time_s[keep],
+        qpos=record.qpos[keep],
+        pad_position=record.pad_position[keep],
+        pad_wxyz=record.pad_wxyz[keep],
+    )
+    poses = robot.geom_poses(sub)
+    c = np.asarray(centre, dtype=np.float32).reshape(3)
+    meshes = tuple(geom_mesh(g.shape, g.size) for g in poses.geoms)
+    return ArmAnimation(
+        names=tuple(g.name for g in poses.geoms),
+        meshes=meshes,  # type: ignore[arg-type]
+        colours=tuple(
+            (int(255 * g.rgba[0]), int(255 * g.rgba[1]), int(255 * g.rgba[2])) for g in poses.geoms
+        ),
+        time_s=poses.time_s,
+        position=(poses.position - c).astype(np.float32),
+        wxyz=poses.wxyz,
+        pad_trace=(np.asarray(sub.pad_position, dtype=np.float32) - c).astype(np.float32),
+    )
