@@ -411,3 +411,42 @@ def test_the_console_shows_the_plan_and_takes_notes_and_start(
     finally:
         pg.close()
         console.stop()
+
+
+def test_s3_replays_the_validated_arm_and_the_picture_moves(page, session, screens):
+    import planning
+    import robot
+    import workpieces
+
+    _, bp, pool = session
+    wp = workpieces.get("chair")
+    s = wp.sample_surface(0.01, seed=0)
+    path = planning.raster_path(s.points[s.masks["seat_area"]])
+    report = robot.validate(robot.build_cell(wp), path, force_n=10.0)
+    arm = robot.geom_poses(report.execution, max_frames=20).position.reshape(-1, 3)
+    target = 0.5 * (arm.min(axis=0) + arm.max(axis=0))
+    camera = look_at_camera(
+        target + np.array([0.9, -1.0, 0.5]), target, fov_deg=(69.0, 54.0), width=640
+    )
+    view = View(
+        "plan_validate",
+        TT,
+        np.empty((0, 3)),
+        object_points=s.points,
+        path=path,
+        validation=report,
+        camera=camera,
+    )
+    fut = pool.submit(bp.approve, view)
+    _wait_page(page, "document.body.dataset.step === 'plan_validate'")
+    assert bp._arm is not None and len(bp._arm) == len(report.execution)
+    page.wait_for_timeout(5000)  # the scene faded in and rendered
+    first = _shot(page, screens, "s3_replay_a")
+    page.wait_for_timeout(2000)
+    second = _shot(page, screens, "s3_replay_b")
+    orange = (230, 128, 25)  # the arm's orange links (shaded)
+    assert _count(first, orange, 60) > 500 and _count(second, orange, 60) > 500
+    changed = int((np.abs(first.astype(int) - second.astype(int)).max(axis=2) > 40).sum())
+    assert changed > 100, f"the S3 picture did not move ({changed} pixels changed)"
+    page.click("#btn-approve")
+    assert _wait(fut) is True
