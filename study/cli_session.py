@@ -143,7 +143,8 @@ class HmdBridge:
     Only in sessions whose condition uses the HMD (`begin`); in the others it shows nothing
     new and refuses every request. Picks -> ``ContactInput("hmd", points)``; crops -> the
     `CropEdit`; step ``next`` -> ``Done`` (in S1 only once there is a contact, as on the page),
-    ``undo`` -> ``UndoContacts`` (S1) / ``UndoCrop`` (S2), ``clear`` -> ``ClearContacts`` (S1).
+    ``undo`` -> ``UndoContacts`` (S1) / ``UndoCrop`` (S2), ``clear`` -> ``ClearContacts`` (S1),
+    ``approve`` / ``reject`` -> the S3 decision (HMD-display conditions only).
     Hand-guiding needs a live robot driver, which this session does not have: refused.
     """
 
@@ -203,6 +204,11 @@ class HmdBridge:
                 "hand-guiding through the HMD needs a live robot driver, and this session has "
                 "none; use the tablet's Demonstrate button"
             )
+        elif isinstance(action, StepAction) and action.command in ("approve", "reject"):
+            # the server takes these only in S3 of a condition whose display is the HMD
+            if stage != "plan_validate" or self.condition.feedback_display != "hmd":
+                raise ValueError("approve / reject are S3 commands of HMD-display conditions")
+            act = action.command == "approve"
         elif isinstance(action, StepAction) and stage in ("contacts", "edit"):
             cmd = action.command
             if cmd == "next" and stage == "contacts" and not self._contacts:

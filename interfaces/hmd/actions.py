@@ -20,6 +20,7 @@ __all__ = [
     "PickAction",
     "StepAction",
     "accepted_inputs",
+    "step_commands",
 ]
 
 PICK_TYPES = ("pick_ray", "pick_points")
@@ -45,7 +46,8 @@ class CropAction:
 
 @dataclass(frozen=True)
 class StepAction:
-    """``next`` (end the step), ``undo`` (the last input), ``clear`` (every input of the step)."""
+    """``next`` (end the step), ``undo`` (the last input), ``clear`` (every input of the step);
+    in S3 with the HMD as the display ``approve`` / ``reject`` (the validated path)."""
 
     command: str
 
@@ -80,4 +82,18 @@ def accepted_inputs(view: Any) -> tuple[str, ...]:
         out.append("guide")
     if stage == "edit" and (cond is None or cond.edit_and_validate):
         out += CROP_TYPES
+    return tuple(out)
+
+
+def step_commands(view: Any) -> tuple[str, ...]:
+    """``step`` commands the view allows: next, undo, clear always (the session decides what
+    they do in its step); approve and reject only in the plan_validate stage of a condition
+    whose feedback display is the HMD (elsewhere the tablet approves). A view without a
+    condition allows them in plan_validate."""
+    cond = getattr(view, "condition", None)
+    out = ["next", "undo", "clear"]
+    if getattr(view, "stage", None) == "plan_validate" and (
+        cond is None or cond.feedback_display == "hmd"
+    ):
+        out += ["approve", "reject"]
     return tuple(out)

@@ -66,6 +66,10 @@ class HmdClient:
         self.model: dict[str, Any] | None = None
         self.mesh: tuple[NDArray[np.float32], NDArray[np.uint32]] | None = None
         self.path: dict[str, NDArray[Any]] | None = None
+        #: the validation's replay (version 2 ``execution``): time_s, qpos, pad_position,
+        #: pad_wxyz, geom_position (n, g, 3), geom_wxyz (n, g, 4) and geoms (their shapes)
+        self.execution: dict[str, Any] | None = None
+        self.commands: tuple[str, ...] = ()  # the step commands allowed now (version 2)
         self.log: list[dict[str, Any]] = []
         hello: dict[str, Any] = {"type": "hello", "protocol": PROTOCOL, "version": version}
         if token is not None and not token_in_url:
@@ -183,12 +187,21 @@ class HmdClient:
     def step(self, command: str) -> dict[str, Any]:
         return self.request({"type": "step", "command": command})
 
+    def approve(self) -> dict[str, Any]:
+        """S3: approve the validated path (version 2; only when the display is the HMD)."""
+        return self.step("approve")
+
+    def reject(self) -> dict[str, Any]:
+        """S3: reject the path and edit again (version 2)."""
+        return self.step("reject")
+
     # -- scene ------------------------------------------------------------------------------
     def _apply(self, msg: dict[str, Any]) -> None:
         kind = msg.get("type")
         if kind == "stage":
             self.stage = msg["stage"]
             self.accepts = tuple(msg["accepts"])
+            self.commands = tuple(msg.get("commands", ()))
         elif kind == "cloud":
             n = int(msg["n"])
             self.cloud = (
@@ -208,6 +221,8 @@ class HmdClient:
                 if nv
                 else None
             )
+        elif kind == "execution":
+            self.execution = _execution(msg)
         elif kind == "path":
             n = int(msg["n"])
             self.path = (
@@ -219,3 +234,20 @@ class HmdClient:
                 if n
                 else None
             )
+
+
+def _execution(msg: dict[str, Any]) -> dict[str, Any] | None:
+    n = int(msg["n"])
+    if not n:
+        return None
+    g, nq = len(msg["geoms"]), int(msg["nq"])
+    return {
+        "rate_hz": float(msg["rate_hz"]),
+        "time_s": decode_f32(msg["time_s"], (n,)),
+        "qpos": decode_f32(msg["qpos"], (n, nq)),
+        "pad_position": decode_f32(msg["pad_position"], (n, 3)),
+        "pad_wxyz": decode_f32(msg["pad_wxyz"], (n, 4)),
+        "geoms": msg["geoms"],
+        "geom_position": decode_f32(msg["geom_position"], (n, g, 3)),
+        "geom_wxyz": decode_f32(msg["geom_wxyz"], (n, g, 4)),
+    }

@@ -1,4 +1,6 @@
-"""The HMD bridge's message schema (version 1): JSON text frames over one WebSocket.
+"""The HMD bridge's message schema (version 2; version 1 clients are served too): JSON text
+frames over one WebSocket. Version 2 adds the ``execution`` message (the validation's recorded
+states, for replaying the arm) and the step commands ``approve`` / ``reject`` (S3).
 
 Every message is a JSON object with a ``type``. Arrays travel as base64 of little-endian
 float32 (points, vertices: ``(n, 3)`` row-major, world frame, metres) or uint32 (triangles), and
@@ -24,6 +26,8 @@ __all__ = [
     "PROTOCOL",
     "SERVER_TYPES",
     "STEP_COMMANDS",
+    "SUPPORTED_VERSIONS",
+    "V2_STEP_COMMANDS",
     "VERSION",
     "ClientMessage",
     "HmdProtocolError",
@@ -37,7 +41,9 @@ __all__ = [
 ]
 
 PROTOCOL = "surfstudy-hmd"
-VERSION = 1
+VERSION = 2
+#: the versions a client may say in hello; the connection then speaks that version
+SUPPORTED_VERSIONS = (1, 2)
 #: messages the server sends
 SERVER_TYPES = (
     "hello",
@@ -49,12 +55,15 @@ SERVER_TYPES = (
     "mesh",
     "path",
     "robot",
+    "execution",  # version 2
     "ack",
     "error",
 )
 #: messages a client may send (``hello`` first, and only first)
 CLIENT_TYPES = ("hello", "pick_ray", "pick_points", "crop_box", "crop_rect", "step", "guide")
-STEP_COMMANDS = ("next", "undo", "clear")
+STEP_COMMANDS = ("next", "undo", "clear", "approve", "reject")
+#: step commands that need version 2 (S3: approve or reject the validated path in the headset)
+V2_STEP_COMMANDS = ("approve", "reject")
 #: error codes of ``error`` messages: what went wrong, so a client can react without parsing text
 ERROR_CODES = (
     "bad_json",  # the frame is not a JSON object

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from interfaces.hmd.actions import accepted_inputs
+from interfaces.hmd.actions import accepted_inputs, step_commands
 from interfaces.hmd.protocol import encode_f32, encode_mask, encode_u32
 
 __all__ = ["Scene", "dump"]
@@ -45,6 +45,7 @@ class Scene:
         self.max_points = max_points
         self.seed = seed
         self.accepts: tuple[str, ...] = ("step",)
+        self.commands: tuple[str, ...] = ("next", "undo", "clear")
         self.stage: str | None = None
         self.cloud: NDArray[np.float64] = np.zeros((0, 3))
         self.cloud_idx: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
@@ -70,6 +71,7 @@ class Scene:
         """(type, text) of every scene message for ``view``, in the protocol's order."""
         self.stage = str(view.stage)
         self.accepts = accepted_inputs(view)
+        self.commands = step_commands(view)
         out = [
             (
                 "stage",
@@ -78,6 +80,7 @@ class Scene:
                         "type": "stage",
                         "stage": self.stage,
                         "accepts": list(self.accepts),
+                        "commands": list(self.commands),  # version 2
                         "condition": getattr(getattr(view, "condition", None), "name", None),
                         "message": str(getattr(view, "message", "") or ""),
                     }

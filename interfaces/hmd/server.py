@@ -12,10 +12,17 @@ an ``error`` message, and the connection stays open.
 Security: bound to 127.0.0.1 unless told otherwise; a client must present the session's token
 (``?token=`` in the URL or in its first message, ``hello``), else it gets nothing and is closed.
 The same port serves the HMD emulator page (``/hmd?token=...``).
+
+Version 2 (a client saying version 1 is served version 1: no ``execution`` messages, no
+``approve`` / ``reject``): in S3 the server sends the validation's recorded states as one
+``execution`` message (joints, pad pose, and the robot geoms' world poses per frame, by MuJoCo
+forward kinematics of the recorded joints), and takes ``step`` ``approve`` / ``reject`` only in
+S3 of a condition whose display is the HMD.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hmac
 import json
 import math
@@ -46,20 +53,25 @@ from interfaces.hmd.actions import (
 from interfaces.hmd.picking import pick_on_ray
 from interfaces.hmd.protocol import (
     PROTOCOL,
+    SUPPORTED_VERSIONS,
+    V2_STEP_COMMANDS,
     VERSION,
     ClientMessage,
     HmdProtocolError,
+    encode_f32,
     parse_client_message,
 )
 from interfaces.hmd.scene import Scene, dump
 from interfaces.task import CropEdit
 
-__all__ = ["HMD_FOV_DEG", "HmdServer"]
+__all__ = ["HMD_FOV_DEG", "MAX_EXECUTION_FRAMES", "HmdServer", "execution_message"]
 
 #: HoloLens 2 hologram field of view, horizontal x vertical (degrees)
 HMD_FOV_DEG = (43.0, 29.0)
 CLOSE_UNAUTHORIZED = 4001
 CLOSE_VERSION = 4002
+#: the most frames of an ``execution`` message (a longer record is thinned evenly, ends kept)
+MAX_EXECUTION_FRAMES = 600
 
 
 class HmdServer:
@@ -117,6 +129,9 @@ class HmdServer:
         self._lock = threading.RLock()  # the scene, the state and the client list
         self._broadcast = threading.RLock()  # one show() at a time, in order
         self._clients: dict[ServerConnection, threading.Lock] = {}
+        self._versions: dict[ServerConnection, int] = {}  # the version each connection speaks
+        self._exec_source: Any = None  # the record the cached execution message is of
+        self._exec_text = ""
         self._url_authed: set[int] = set()
         self._state: dict[str, str] = {}  # last message text per type (stage, cloud, ...)
         self._scene = Scene(max_points=max_points, seed=int(seed))
@@ -199,14 +214,28 @@ class HmdServer:
         so every device gets the views in the order they were shown."""
         with self._broadcast:
             with self._lock:
-                msgs = self._scene.messages(view)
+                msgs = [*self._scene.messages(view), ("execution", self._execution(view))]
                 changed = [t for t in msgs if self._state.get(t[0]) != t[1]]
                 for kind, text in changed:
                     self._state[kind] = text
-                clients = list(self._clients.items())
-            for conn, lock in clients:
-                for _, text in changed:
-                    self._send(conn, lock, text)
+                clients = [
+                    (c, lk, self._versions.get(c, VERSION)) for c, lk in self._clients.items()
+                ]
+            for conn, lock, version in clients:
+                for kind, text in changed:
+                    if version >= 2 or kind != "execution":
+                        self._send(conn, lock, text)
+
+    def _execution(self, view: Any) -> str:
+        """The ``execution`` message of the view's validation record (cached per record)."""
+        record = getattr(getattr(view, "validation", None), "execution", None)
+        if record is None or not len(record.time_s):
+            self._exec_source = None
+            return dump({"type": "execution", "n": 0})
+        if record is not self._exec_source:
+            self._exec_text = dump(execution_message(record))
+            self._exec_source = record
+        return self._exec_text
 
     def show_robot(self, state: Any, **extra: Any) -> None:
         """Send the arm's state (a `robot.RobotState`; ``extra``: e.g. the real-time factor)
@@ -257,21 +286,28 @@ class HmdServer:
                 return
             # Registered and greeted under the connection's send lock: a concurrent show()
             # waits, so the device gets hello, then the scene, then newer changes.
+            version = int(json.loads(hello)["version"])
             with lock:
                 with self._lock:
                     self._clients[conn] = lock
-                    snapshot = list(self._state.values())
+                    self._versions[conn] = version
+                    snapshot = [
+                        text
+                        for kind, text in self._state.items()
+                        if version >= 2 or kind != "execution"
+                    ]
                 conn.send(hello)
                 for text in snapshot:
                     conn.send(text)
             for frame in conn:
-                reply = self._reply(frame)
+                reply = self._reply(frame, version)
                 self._send(conn, lock, dump(reply))
         except ConnectionClosed:
             pass
         finally:
             with self._lock:
                 self._clients.pop(conn, None)
+                self._versions.pop(conn, None)
 
     def _hello(self, conn: ServerConnection, lock: threading.Lock, url_ok: bool) -> str | None:
         """Check the first message: the server's hello to send, or None after an error and close."""
@@ -287,13 +323,14 @@ class HmdServer:
             return self._refuse(conn, lock, f"the first message must be hello; got {msg.type}")
         if not (url_ok or self._token_ok(msg.fields["token"])):
             return self._refuse(conn, lock, "wrong or missing session token")
-        if msg.fields["version"] != VERSION:
+        if msg.fields["version"] not in SUPPORTED_VERSIONS:
+            spoken = " and ".join(str(v) for v in SUPPORTED_VERSIONS)
             self._send(
                 conn,
                 lock,
                 _error(
                     "unsupported_version",
-                    f"this server speaks {PROTOCOL} version {VERSION}; got {msg.fields['version']}",
+                    f"this server speaks {PROTOCOL} versions {spoken}; got {msg.fields['version']}",
                     msg,
                 ),
             )
@@ -302,7 +339,7 @@ class HmdServer:
         hello = {
             "type": "hello",
             "protocol": PROTOCOL,
-            "version": VERSION,
+            "version": msg.fields["version"],  # the version this connection speaks
             "session": self.session,
             "fov_deg": list(HMD_FOV_DEG),
             "pick_radius_deg": self.pick_radius_deg,
@@ -325,7 +362,7 @@ class HmdServer:
             pass
 
     # -- device -> session ------------------------------------------------------------------
-    def _reply(self, frame: str | bytes) -> dict[str, Any]:
+    def _reply(self, frame: str | bytes, version: int = VERSION) -> dict[str, Any]:
         msg: ClientMessage | None = None
         try:
             msg = parse_client_message(frame)
@@ -333,12 +370,28 @@ class HmdServer:
                 raise HmdProtocolError("bad_message", "hello is only accepted as the first message")
             with self._lock:
                 accepts, stage = self._scene.accepts, self._scene.stage
+                commands = self._scene.commands
             if msg.type not in accepts:
                 raise HmdProtocolError(
                     "not_accepted",
                     f"{msg.type} is not accepted in stage {stage!r} of this condition; "
                     f"accepted now: {', '.join(accepts)}",
                 )
+            if msg.type == "step" and msg.fields["command"] in V2_STEP_COMMANDS:
+                cmd = msg.fields["command"]
+                if version < 2:
+                    raise HmdProtocolError(
+                        "bad_message",
+                        f"step.command {cmd!r} needs protocol version 2; this connection "
+                        f"speaks version {version}: next, undo, clear",
+                    )
+                if cmd not in commands:
+                    raise HmdProtocolError(
+                        "not_accepted",
+                        f"step {cmd} is accepted only in stage 'plan_validate' of a condition "
+                        f"whose display is the HMD; now: stage {stage!r}, commands "
+                        f"{', '.join(commands)}",
+                    )
             action, extra = self._action(msg)
             self.actions.put(action)
             result = None
@@ -409,6 +462,41 @@ class HmdServer:
             return CropEdit(screen_rect=(u0, v0, u1, v1), camera=cam, keep_inside=f["keep_inside"])
         except segmentation.SegmentationError as err:
             raise HmdProtocolError("bad_message", f"{msg.type}: {err}") from None
+
+
+def execution_message(record: Any, *, max_frames: int = MAX_EXECUTION_FRAMES) -> dict[str, Any]:
+    """The ``execution`` message of a `robot.ExecutionRecord` (docs/HMD.md): at most
+    ``max_frames`` evenly spaced frames (first and last kept) of the times, joints, pad pose
+    and the robot geoms' world poses (MuJoCo forward kinematics of the recorded joints)."""
+    import robot  # interfaces -> robot is allowed; only needed when there is a record
+
+    n = len(record.time_s)
+    keep = np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
+    sub = dataclasses.replace(
+        record,
+        time_s=record.time_s[keep],
+        qpos=record.qpos[keep],
+        pad_position=record.pad_position[keep],
+        pad_wxyz=record.pad_wxyz[keep],
+    )
+    poses = robot.geom_poses(sub)
+    m, nq = len(keep), int(sub.qpos.shape[1])
+    return {
+        "type": "execution",
+        "n": m,
+        "rate_hz": float(record.rate_hz) * (m - 1) / max(n - 1, 1) if m > 1 else 0.0,
+        "time_s": encode_f32(sub.time_s),
+        "nq": nq,
+        "qpos": encode_f32(sub.qpos),
+        "pad_position": encode_f32(sub.pad_position),
+        "pad_wxyz": encode_f32(sub.pad_wxyz),
+        "geoms": [
+            {"name": g.name, "shape": g.shape, "size": list(g.size), "rgba": list(g.rgba)}
+            for g in poses.geoms
+        ],
+        "geom_position": encode_f32(poses.position),
+        "geom_wxyz": encode_f32(poses.wxyz),
+    }
 
 
 def _error(

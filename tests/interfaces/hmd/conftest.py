@@ -39,6 +39,7 @@ class FakeView:
     surface: Any = None
     path: Any = None
     message: str = ""
+    validation: Any = None
 
 
 class Session:
