@@ -13,6 +13,10 @@ against a server on a free port, all through the authenticated front:
 * **viser alone**: the server sets the same cloud's colours (`handle.colors = ...`, the same
   100k-colour update) directly, timed from that call to the same visible frame.
 
+The benchmark also reports until when the page's main thread is busy after the tap (the
+long task the click itself starts: in software WebGL a frame of 100k points takes 200-400 ms,
+and the colour batch is handed to the page only after it).
+
 Times are wall-clock (browser `performance.timeOrigin + performance.now()`, Python
 `time.time()`, one machine). "Visible" = the second animation frame after the colour message
 arrived (rAF callbacks run before the frame is painted, so the second one marks the painted
@@ -81,6 +85,14 @@ INIT = """
   }
   window.Worker = Timed;
   window.addEventListener("pointerdown", () => { window.__tap = now(); }, true);
+  // long tasks of the page's main thread (the scene iframe shares it with the shell page):
+  // in software WebGL a frame of 100k points is one
+  window.__long = [];
+  try {
+    new PerformanceObserver((l) => {
+      for (const e of l.getEntries()) window.__long.push([performance.timeOrigin + e.startTime, e.duration]);
+    }).observe({ type: "longtask", buffered: true });
+  } catch (e) {}
 })();
 """.replace("__BIG__", str(BIG))
 
@@ -124,6 +136,7 @@ def main() -> int:
     def runner() -> None:
         k = 0
         mask = None
+        dmin = np.full(len(pts), np.inf)  # each point's distance to the nearest contact (xy)
         while not stop.is_set():
             view = View(
                 "contacts",
@@ -140,9 +153,10 @@ def main() -> int:
             returned.put(time.time())
             contacts.append(act.points[0])
             k += 1
-            c = np.array(contacts)
-            d = np.min(np.linalg.norm(pts[:, None, :2] - c[None, :, :2], axis=2), axis=1)
-            mask = d < 0.05 + 0.01 * (k % 3)
+            # the same mask as from every contact, kept up to date with the new one (O(n) a tap,
+            # whatever the number of contacts: constant work, as the docstring says)
+            np.minimum(dmin, np.linalg.norm(pts[:, :2] - act.points[0, :2], axis=1), out=dmin)
+            mask = dmin < 0.05 + 0.01 * (k % 3)
 
     thread = threading.Thread(target=runner, daemon=True)
     thread.start()
@@ -150,6 +164,7 @@ def main() -> int:
     split: list[tuple[float, float]] = []
     arrivals: dict[str, list[float]] = {"tap": [], "alone": []}
     alone: list[float] = []
+    busy: list[float] = []  # tap -> end of the page's long task the tap started
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         ctx = browser.new_context(viewport={"width": 900, "height": 700})
@@ -188,6 +203,14 @@ def main() -> int:
             arrived, visible, _ = frame.evaluate("window.__big[window.__big.length - 1]")
             taps.append(visible - t_tap)
             arrivals["tap"].append(arrived - t_tap)
+            # the long task the tap itself starts in the page (within 30 ms of pointer-down),
+            # before the server's answer can be handled
+            busy.append(
+                frame.evaluate(
+                    "Math.max(0, ...window.__long.filter(e => e[0] >= window.__tap - 5 && "
+                    "e[0] <= window.__tap + 30).map(e => e[0] + e[1] - window.__tap))"
+                )
+            )
             split.append((stamps["click"][-1] - t_tap, stamps["drawn"][-1] - t_tap))
             page.wait_for_timeout(300)
         # viser alone: the same 100k-colour update pushed straight from the server
@@ -225,6 +248,10 @@ def main() -> int:
         "  colour batch handed to the page after: tap "
         f"{statistics.median(arrivals['tap']):.1f} ms, push alone "
         f"{statistics.median(arrivals['alone']):.1f} ms"
+    )
+    print(
+        "  the page's main thread after the tap: busy until "
+        f"{statistics.median(busy):.1f} ms (a frame the click starts; the batch waits for it)"
     )
     ratio = med_tap / med_alone
     print(

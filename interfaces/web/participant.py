@@ -108,6 +108,8 @@ class BrowserParticipant:
         self._points: NDArray[np.float64] | None = None  # full object cloud (world)
         self._idx: NDArray[np.int64] | None = None  # displayed subset
         self._centre = np.zeros(3)
+        self._shown: NDArray[np.float64] | None = None  # displayed points, centred frame
+        self._proj_mask: NDArray[np.bool_] | None = None  # inliers on the projector now
         self._handles: dict[str, Any] = {}
         self._proj_handles: dict[str, Any] = {}
         self._animate: threading.Event | None = None
@@ -370,7 +372,9 @@ class BrowserParticipant:
         if not self._taps_accepted(getattr(self._condition, "input_device", None)):
             return
         cam = event.client.camera
-        shown = self._points[self._idx] - self._centre
+        shown = self._shown
+        if shown is None or len(shown) != len(self._idx):
+            return
         k = sc.pick_point(
             shown,
             event.ray_origin,
@@ -430,6 +434,8 @@ class BrowserParticipant:
             self._points = np.asarray(view.object_points, dtype=float)
             self._idx = sc.downsample_indices(len(self._points), self.max_points, seed=self.seed)
             self._centre = self._points.mean(axis=0)
+            self._shown = self._points[self._idx] - self._centre  # what a tap picks from
+            self._proj_mask = None
             self._remove("cloud")
         assert self._idx is not None
         mask = None if view.inlier_mask is None else np.asarray(view.inlier_mask)[self._idx]
@@ -497,8 +503,10 @@ class BrowserParticipant:
                 "/path", segments, sc.PATH, thickness=0.003
             )
             self._start_animation(pos, getattr(view.validation, "execution", None))
+        # Send the tablet's update now (not at the end of viser's message window), before
+        # the projector's is built: the tap -> highlight latency is the tablet's.
+        self.server.tablet.flush()
         self._draw_projector(view)
-        self.server.tablet.flush()  # send now, not at the end of viser's message window
         self.server.projector.flush()
 
     def _remove(self, name: str) -> None:
@@ -605,13 +613,19 @@ class BrowserParticipant:
             self._remove(name)
 
     def _draw_projector(self, view: View) -> None:
-        """Projector scene: contact points and inliers only, in the world frame (float32)."""
+        """Projector scene: contact points and inliers only, in the world frame (float32).
+        The inlier cloud is rebuilt only when the inliers changed (a new contact that leaves
+        the model as it was sends nothing)."""
         scene = self.server.projector.scene
-        for name in list(self._proj_handles):
-            self._proj_handles.pop(name).remove()
         if view.object_points is None and len(view.contact_points) == 0:
+            for name in list(self._proj_handles):
+                self._proj_handles.pop(name).remove()
+            self._proj_mask = None
             return
         contacts = np.asarray(view.contact_points, dtype=float).reshape(-1, 3)
+        old = self._proj_handles.pop("contacts", None)
+        if old is not None:
+            old.remove()
         if len(contacts):
             self._proj_handles["contacts"] = scene.add_point_cloud(
                 "/contacts",
@@ -621,17 +635,31 @@ class BrowserParticipant:
                 precision="float32",
                 point_shading="flat",
             )
+        mask = None
         if view.inlier_mask is not None and self._points is not None and self._idx is not None:
-            mask = np.asarray(view.inlier_mask)[self._idx]
-            if mask.any():
-                self._proj_handles["inliers"] = scene.add_point_cloud(
-                    "/inliers",
-                    self._points[self._idx][mask].astype(np.float32),
-                    sc.INLIER,
-                    point_size=self.point_size_m,
-                    precision="float32",
-                    point_shading="flat",
-                )
+            mask = np.asarray(view.inlier_mask, dtype=bool)[self._idx]
+            if not mask.any():
+                mask = None
+        same = (mask is None and self._proj_mask is None) or (
+            mask is not None
+            and self._proj_mask is not None
+            and np.array_equal(mask, self._proj_mask)
+        )
+        if same and (mask is None or "inliers" in self._proj_handles):
+            return
+        old = self._proj_handles.pop("inliers", None)
+        if old is not None:
+            old.remove()
+        self._proj_mask = mask
+        if mask is not None and self._points is not None and self._idx is not None:
+            self._proj_handles["inliers"] = scene.add_point_cloud(
+                "/inliers",
+                self._points[self._idx][mask].astype(np.float32),
+                sc.INLIER,
+                point_size=self.point_size_m,
+                precision="float32",
+                point_shading="flat",
+            )
 
     def _fix_projector_camera(self, client: Any) -> None:
         """Pin a projector client's camera to the calibration (viser's camera state arrives

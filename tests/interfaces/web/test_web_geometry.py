@@ -52,6 +52,32 @@ def test_pick_ignores_points_behind_the_camera_and_rejects_a_bad_ray():
         pick_point(pts, (0, 0, 0), (0, 0, 1), fov_rad=4.0, image_height=H)
 
 
+def _pick_reference(pts, o, d, fov, h, radius_px, band):
+    """The pick by its definition, with angles from cross products (another formula)."""
+    d = d / np.linalg.norm(d)
+    rel = pts - o
+    depth = rel @ d
+    tan = np.linalg.norm(np.cross(rel, d), axis=1) / np.where(depth > 1e-6, depth, np.nan)
+    ok = np.flatnonzero(tan <= radius_px * 2 * math.tan(fov / 2) / h)
+    if not len(ok):
+        return None
+    ok = ok[depth[ok] <= depth[ok].min() + band]
+    return int(ok[np.argmin(tan[ok])])
+
+
+def test_pick_agrees_with_its_definition_on_random_clouds_and_rays():
+    rng = np.random.default_rng(3)
+    hits = 0
+    for _ in range(200):
+        pts = rng.uniform(-0.3, 0.3, (2000, 3))
+        o = rng.uniform(-1, 1, 3) * np.array([1, 1, 0]) + np.array([0, 0, 1.0])
+        d = pts[rng.integers(len(pts))] - o + rng.normal(0, 0.01, 3)
+        got = pick_point(pts, o, d, fov_rad=0.9, image_height=600, radius_px=12.0)
+        assert got == _pick_reference(pts, o, d, 0.9, 600, 12.0, 0.02)
+        hits += got is not None
+    assert hits > 150  # the rays mostly hit: the comparison is not between two Nones
+
+
 def test_downsample_is_seeded_sorted_and_complete_below_the_limit():
     a = downsample_indices(1000, 100, seed=3)
     assert len(a) == 100 and np.all(np.diff(a) > 0)
