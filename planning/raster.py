@@ -55,7 +55,9 @@ Policies (all in the 2-D frame of the region's best-fit plane, see `planning.fra
   runs diagonally across the region.
 - **Resampling.** Every pass is resampled uniformly along its arc length on the surface
   (spacing <= `point_spacing_m`) and every point is put on the surface (see
-  `planning.surface`).
+  `planning.surface`). The tool axis of each pose is the normal of the plane fitted to the
+  surface points under the pad's footprint (`planning.pad_normals`): what a flat pad rests
+  on, steady where a reconstructed mesh's point normals jitter by degrees.
 - **Metrics.** `ToolPath.metrics` (`planning.metrics.PathMetrics`) reports passes against the
   ideal, the gaps between neighbouring lines, lines run twice, the share sanded more than
   once and contact length against area / spacing.
@@ -74,6 +76,7 @@ from typing import Any
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -82,6 +85,7 @@ from planning.direction import prefer_direction
 from planning.errors import PlanningError, RegionTooSmallError
 from planning.frame import PlaneFrame, fit_plane_frame
 from planning.metrics import DroppedRegion, PathMetrics, line_metrics
+from planning.pad_normals import footprint_normals
 from planning.passes import RowPlan, order_segments, plan_rows
 from planning.rectangle import Rectangle, canonical_sign, min_area_rectangle
 from planning.region import (
@@ -396,8 +400,19 @@ def _assemble(
 ) -> ToolPath:
     """Poses of the ordered pieces: approach, passes and links, lifts between pieces, retract."""
     projector = SurfaceProjector(frame, pts, model)
+    # The tool axis of every pose is the normal of the surface under the pad's footprint
+    # (`planning.pad_normals`), not the mesh normal at its centre.
+    tree = cKDTree(pts)
+
+    def lift(uv: NDArray) -> tuple[NDArray, NDArray]:
+        p, n = projector.lift(uv)
+        return p, footprint_normals(p, n, tree, tool_radius)
+
     segments_uv = [s for p in plans for s in p.segments_uv]
-    sampled = resample_segments(projector, segments_uv, spacing_pose)
+    sampled = [
+        (uv, xyz, footprint_normals(xyz, n, tree, tool_radius))
+        for uv, xyz, n in resample_segments(projector, segments_uv, spacing_pose)
+    ]
     piece_of = [k for k, p in enumerate(plans) for _ in p.segments_uv]
     offsets = np.cumsum([0] + [max(p.seg_pass) + 1 for p in plans])
     seg_pass = [int(offsets[k]) + r for k, p in enumerate(plans) for r in p.seg_pass]
@@ -438,11 +453,11 @@ def _assemble(
                 )
             if stay:
                 if n_link > 1:
-                    p, n = projector.lift(u0 + t[1:-1, None] * (u1 - u0))
+                    p, n = lift(u0 + t[1:-1, None] * (u1 - u0))
                     add(p, n, -1, True, TRANSITION)
             else:
                 n_lifts += 1
-                p, n = projector.lift(u0 + t[:, None] * (u1 - u0))
+                p, n = lift(u0 + t[:, None] * (u1 - u0))
                 add(p + approach_height_m * n, n, -1, False, LIFT)
         add(xyz, normals, seg_pass[i], True, PASS)
     last_p, last_n = sampled[-1][1][-1:], sampled[-1][2][-1:]
