@@ -56,7 +56,7 @@ Policies (all in the 2-D frame of the region's best-fit plane, see `planning.fra
 - **Resampling.** Every pass is resampled uniformly along its arc length on the surface
   (spacing <= `point_spacing_m`) and every point is put on the surface (see
   `planning.surface`). The tool axis of each pose is the normal of the plane fitted to the
-  surface points under the pad's footprint (`planning.pad_normals`): what a flat pad rests
+  surface under the pad's footprint (a disc of points put on the surface, `planning.pad_normals`): what a flat pad rests
   on, steady where a reconstructed mesh's point normals jitter by degrees.
 - **Metrics.** `ToolPath.metrics` (`planning.metrics.PathMetrics`) reports passes against the
   ideal, the gaps between neighbouring lines, lines run twice, the share sanded more than
@@ -76,7 +76,6 @@ from typing import Any
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -97,7 +96,7 @@ from planning.region import (
     split_pieces,
 )
 from planning.resample import resample_segments
-from planning.surface import SurfaceProjector, check_model
+from planning.surface import SurfaceProjector, check_model, project_with_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
 
@@ -400,17 +399,22 @@ def _assemble(
 ) -> ToolPath:
     """Poses of the ordered pieces: approach, passes and links, lifts between pieces, retract."""
     projector = SurfaceProjector(frame, pts, model)
+
     # The tool axis of every pose is the normal of the surface under the pad's footprint
     # (`planning.pad_normals`), not the mesh normal at its centre.
-    tree = cKDTree(pts)
+    def to_surface(q: NDArray) -> NDArray:
+        # onto the model by its own projection (closest point); without one, the local fit
+        if model is not None:
+            return project_with_model(model, q)[0]
+        return projector.lift(frame.to_plane(q)[:, :2])[0]
 
     def lift(uv: NDArray) -> tuple[NDArray, NDArray]:
         p, n = projector.lift(uv)
-        return p, footprint_normals(p, n, tree, tool_radius)
+        return p, footprint_normals(p, n, tool_radius, to_surface)
 
     segments_uv = [s for p in plans for s in p.segments_uv]
     sampled = [
-        (uv, xyz, footprint_normals(xyz, n, tree, tool_radius))
+        (uv, xyz, footprint_normals(xyz, n, tool_radius, to_surface))
         for uv, xyz, n in resample_segments(projector, segments_uv, spacing_pose)
     ]
     piece_of = [k for k, p in enumerate(plans) for _ in p.segments_uv]
