@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from robot.arm import IIWA14, TOOL, ToolSpec
 from robot.errors import RobotError
@@ -16,11 +17,15 @@ __all__ = [
     "BASE_CLEARANCE_M",
     "D_MAX_M",
     "D_MIN_M",
+    "PAD_CENTRE_INSET",
+    "PEDESTAL_Z_MAX_M",
     "TABLE_MARGIN_M",
     "BasePose",
     "as_base_pose",
+    "candidate_layouts",
     "choose_base_pose",
     "footprint",
+    "pad_centre_samples",
     "target_samples",
     "wrist_offset_m",
 ]
@@ -28,6 +33,17 @@ __all__ = [
 # The table reaches this far beyond the workpiece's footprint; the robot stands in front of it.
 TABLE_MARGIN_M = 0.05
 BASE_CLEARANCE_M = 0.16  # base axis to the table edge: base radius 0.11 m + 5 cm
+#: Base heights searched (metres, world z of the mounting flange; the table top is z = 0):
+#: a base at or below table height first; the IK-checked `candidate_layouts` also a pedestal
+#: up to PEDESTAL_Z_MAX_M (a small part whose region faces every way, e.g. the test object's
+#: dome, may be reached best from above).
+BASE_Z_RANGE_M = (-0.45, 0.2)
+PEDESTAL_Z_MAX_M = 0.45
+#: The pad centre keeps this fraction of the pad radius from the region's rim: the raster's
+#: tool-centre inset r (1 - overlap) at the default overlap 0.2 (`planning.raster`). Poses
+#: nearer the rim are never planned, so the placement need not reach them (on the test
+#: object's dome the rim normals tilt 70°, the pad centres at most ~50°).
+PAD_CENTRE_INSET = 0.8
 # Shoulder–wrist distance limits of the iiwa: stretched (420 + 400 mm) and folded at the
 # A4 limit of 120° (law of cosines with the 60° interior angle).
 D_MAX_M = IIWA14.d_shoulder_elbow_m + IIWA14.d_elbow_wrist_m
@@ -91,6 +107,45 @@ def target_samples(
     return np.asarray(s.points, dtype=float)[mask], np.asarray(s.normals, dtype=float)[mask]
 
 
+def pad_centre_samples(
+    workpiece: WorkpieceLike,
+    *,
+    targets: Sequence[str] | None = None,
+    inset_m: float,
+    spacing_m: float = 0.02,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Surface samples (points, normals) of the targets where the pad centre can be: at
+    least ``inset_m`` from every sample outside the targets (the region's rim, measured in
+    3D). A region with nothing outside it, or too narrow to keep any sample, keeps all."""
+    names = tuple(workpiece.targets if targets is None else targets)
+    s = workpiece.sample_surface(spacing_m, seed=seed)
+    mask = np.zeros(len(s.points), dtype=bool)
+    for t in names:
+        mask |= s.mask(t)
+    if not mask.any():
+        raise RobotError(
+            f"workpiece {workpiece.name!r} has no surface samples in its targets {names}"
+        )
+    pts = np.asarray(s.points, dtype=float)
+    nrm = np.asarray(s.normals, dtype=float)
+    keep = mask.copy()
+    # The rim from samples outside the targets at half the inset apart (the placement
+    # samples themselves may be sparser than the inset).
+    fine = workpiece.sample_surface(min(spacing_m, 0.5 * inset_m), seed=seed) if inset_m > 0 else s
+    outside = np.ones(len(fine.points), dtype=bool)
+    for t in names:
+        outside &= ~np.asarray(fine.mask(t), dtype=bool)
+    if outside.any() and inset_m > 0:
+        ref = np.asarray(fine.points, dtype=float)[outside]
+        dist, _ = cKDTree(ref).query(pts[mask], distance_upper_bound=inset_m)
+        inner = np.zeros(len(pts), dtype=bool)
+        inner[np.flatnonzero(mask)] = ~np.isfinite(dist)  # no outside sample within inset_m
+        if inner.any():
+            keep = inner
+    return pts[keep], nrm[keep]
+
+
 def footprint(workpiece: WorkpieceLike) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper) corners (3,) of the workpiece mesh's bounding box, metres, world frame."""
     v = np.asarray(workpiece.mesh()[0], dtype=float)
@@ -121,10 +176,12 @@ def choose_base_pose(
 
     The wrist centre for a pad pose on a target point p with normal n is p + n·(tool length +
     126 mm) (``tool``: the tool on the flange); it must lie in the shell D_MIN..D_MAX around the
-    shoulder. The base height and distance are searched on a grid for the largest worst-case
-    margin. When a fixed base cannot keep ``min_margin_m`` (the 1.6 m box), the arm goes on a
+    shoulder. Only the points the pad centre can be on count: those at least
+    `PAD_CENTRE_INSET` pad radii from the region's rim (`pad_centre_samples`). The base height
+    and distance are searched on a grid for the largest worst-case margin. When a fixed base cannot keep ``min_margin_m`` (the 1.6 m box), the arm goes on a
     linear track along x: a standard sanding-cell layout, where the carriage follows the part
-    and only (y, z) must be in reach. When no layout reaches all targets (the test object's
+    and only (y, z) must be in reach (when neither does, `robot.cell.build_cell` checks the
+    `candidate_layouts` with the arm's inverse kinematics). When no layout reaches all targets (the test object's
     dome: its rim normals are nearly horizontal and point every way), ``target`` (default:
     the workpiece's default target) decides the placement. A placement that cannot reach it
     either is a RobotError saying how far each target is out of reach and what to change.
@@ -143,12 +200,14 @@ def choose_base_pose(
         return _place(workpiece, (target,), tool, min_margin_m)
 
 
-def _best_layout(wrist: np.ndarray, edge_y: float, track: bool) -> tuple[float, np.ndarray, float]:
+def _best_layout(
+    wrist: np.ndarray, edge_y: float, track: bool, z_range: tuple[float, float] = BASE_Z_RANGE_M
+) -> tuple[float, np.ndarray, float]:
     """(worst-case margin, shoulder position, base z) of the best base on the search grid."""
     best: tuple[float, np.ndarray, float] | None = None
     x = float(0.5 * (wrist[:, 0].min() + wrist[:, 0].max()))
     for dy in np.arange(BASE_CLEARANCE_M, 0.9, 0.025):
-        for z in np.arange(-0.45, 0.2001, 0.025):
+        for z in np.arange(z_range[0], z_range[1] + 1e-4, 0.025):
             s = np.array([x, edge_y - dy, z + IIWA14.d_base_shoulder_m])
             m = _reach_margin(wrist, s, track)
             if best is None or m > best[0]:
@@ -160,7 +219,9 @@ def _best_layout(wrist: np.ndarray, edge_y: float, track: bool) -> tuple[float, 
 def _place(
     workpiece: WorkpieceLike, targets: tuple[str, ...], tool: ToolSpec, min_margin_m: float
 ) -> BasePose:
-    pts, nrm = target_samples(workpiece, targets=targets)
+    pts, nrm = pad_centre_samples(
+        workpiece, targets=targets, inset_m=PAD_CENTRE_INSET * tool.pad_radius_m
+    )
     wrist = pts + nrm * wrist_offset_m(tool)
     lo, _ = footprint(workpiece)
     edge_y = lo[1] - TABLE_MARGIN_M
@@ -174,6 +235,38 @@ def _place(
     raise RobotError(_placement_failure(workpiece, targets, tool, s, min_margin_m))
 
 
+def candidate_layouts(
+    workpiece: WorkpieceLike, target: str, tool: ToolSpec, *, step_m: float = 0.05
+) -> list[BasePose]:
+    """Fixed-base layouts (a base at table height or on a pedestal up to `PEDESTAL_Z_MAX_M`)
+    whose shoulder has every pad centre of ``target`` within the D_MIN..D_MAX shell, on a
+    grid of ``step_m``, best shell margin first.
+
+    The shell is necessary, not sufficient, for reach: a pose whose tool axis points away
+    from the robot with the wrist close below the shoulder needs A2 beyond its limit. The
+    cell checks these candidates with the arm's inverse kinematics (`robot.cell.build_cell`)
+    when `choose_base_pose` finds none by the shell alone (the test object's dome).
+    """
+    pts, nrm = pad_centre_samples(
+        workpiece, targets=(target,), inset_m=PAD_CENTRE_INSET * tool.pad_radius_m
+    )
+    wrist = pts + nrm * wrist_offset_m(tool)
+    lo, _ = footprint(workpiece)
+    edge_y = lo[1] - TABLE_MARGIN_M
+    x = float(0.5 * (wrist[:, 0].min() + wrist[:, 0].max()))
+    found: list[tuple[float, BasePose]] = []
+    for dy in np.arange(BASE_CLEARANCE_M, 0.9, step_m):
+        for z in np.arange(BASE_Z_RANGE_M[0], PEDESTAL_Z_MAX_M + 1e-4, step_m):
+            s = np.array([x, edge_y - dy, z + IIWA14.d_base_shoulder_m])
+            m = _reach_margin(wrist, s, False)
+            if m >= 0.0:
+                found.append(
+                    (m, BasePose(xyz=(x, float(edge_y - dy), float(z)), yaw_rad=math.pi / 2))
+                )
+    found.sort(key=lambda c: -c[0])
+    return [b for _, b in found]
+
+
 def _placement_failure(
     workpiece: WorkpieceLike,
     targets: tuple[str, ...],
@@ -184,7 +277,9 @@ def _placement_failure(
     """What is out of reach (per target, how far) at the best track layout, and what to change."""
     parts = []
     for t in targets:
-        pts, nrm = target_samples(workpiece, targets=(t,))
+        pts, nrm = pad_centre_samples(
+            workpiece, targets=(t,), inset_m=PAD_CENTRE_INSET * tool.pad_radius_m
+        )
         dist = _distances(pts + nrm * wrist_offset_m(tool), shoulder, True)
         far, near = float(dist.max() - D_MAX_M), float(D_MIN_M - dist.min())
         if far > -min_margin_m and far >= near:
