@@ -123,7 +123,7 @@ def _ik_placed_cell(
     pick = np.unique(np.linspace(0, len(pts) - 1, min(IK_POSES, len(pts))).astype(int))
     order = np.argsort(nrm[pick, 2])
     pts, nrm = pts[pick][order], nrm[pick][order]
-    best = (-1, None)
+    best: tuple[int, BasePose | None] = (-1, None)
     layouts = candidate_layouts(workpiece, target, spec)[:IK_CANDIDATES]
     for base in layouts:
         try:
