@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 import planning
+import robot
 import segmentation
 import workpieces
 
@@ -417,11 +418,19 @@ class TaskModel:
                     model=mesh,
                     feed_m_s=self.config.feed_m_s,
                     keep_out=obstacles if len(obstacles) else None,
+                    tool_body=robot.ToolSpec.of(self.config.tool).body_cylinders(),
+                    body_clear_of=self._body_clear_of(mesh),
                 )
             except planning.RegionTooSmallError as err:
                 raise TaskError(too_small_message(err, self.config)) from err
             self._cache.values["path"] = path
         return self._cache.values["path"]
+
+    def _body_clear_of(self, mesh: Any) -> NDArray[np.float64]:
+        """The scanned points the tool stack above the pad must clear: all but the region's
+        own surface (farther than 3 tau, at least 1 cm, from the edited mesh)."""
+        pts = self.object_points
+        return pts[mesh.distance(pts) > max(3.0 * self.config.tau, 0.01)]
 
     @property
     def validation(self) -> Any:

@@ -76,10 +76,12 @@ from typing import Any
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from planning.checks import point_rows
+from planning.checks import check_grid, point_rows
+from planning.clearance import BODY_CELLS_PER_RADIUS, body_blocked
 from planning.direction import prefer_direction
 from planning.errors import PlanningError, RegionTooSmallError
 from planning.frame import PlaneFrame, fit_plane_frame
@@ -90,6 +92,7 @@ from planning.rectangle import Rectangle, canonical_sign, min_area_rectangle
 from planning.region import (
     SLIVER_AREA_M2,
     Region2D,
+    _mask_polygon,
     keep_out_shape,
     pieces_from_boundary,
     polygon_from_points,
@@ -138,6 +141,8 @@ def raster_path(
     edge_overrun_m: float | None = None,
     min_piece_area_m2: float | None = None,
     keep_out_margin_m: float = 0.006,
+    tool_body: Sequence[tuple[float, float, float]] | None = None,
+    body_clear_of: ArrayLike | None = None,
 ) -> ToolPath:
     """Plan a raster coverage path over a surface region.
 
@@ -165,6 +170,14 @@ def raster_path(
             validation attributes a contact to an excluded region).
         min_piece_area_m2: separate pieces of the region smaller than this are left out and
             reported in `ToolPath.dropped_pieces` (default 5 % of the pad's footprint).
+        tool_body: optional (radius, start, end) cylinders of the tool stack above the pad,
+            metres along the outward normal from the pad face (sander body, F/T sensor, last
+            link): with `keep_out`, the tool centre also keeps out of where the stack, tilted
+            with the surface normal, would come within keep_out_margin_m of a keep-out point
+            (`planning.clearance`).
+        body_clear_of: optional (B, 3) points the tool stack must clear (default: the
+            keep-out points), e.g. everything scanned that is not the region's surface: a
+            taller neighbouring part the stack leans over may lie beyond the keep-out search.
 
     Returns:
         The `ToolPath`; the policies are in this module's docstring.
@@ -236,6 +249,15 @@ def raster_path(
         keep_out_geom = keep_out_shape(
             frame.to_plane(keep_out_pts)[:, :2], tool_radius + keep_out_margin_m
         )
+    clear_of = keep_out_pts
+    if body_clear_of is not None:
+        clear_of = point_rows(body_clear_of, "body_clear_of", shape="(B, 3)")
+    if tool_body and clear_of is not None and len(clear_of):
+        body = _body_keep_out(
+            pieces, frame, pts, model, clear_of, tool_body, tool_radius, keep_out_margin_m
+        )
+        if body is not None:
+            keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
 
     plans: list[_PiecePlan] = []
     dropped: list[DroppedRegion] = []
@@ -293,6 +315,61 @@ def raster_path(
         dropped=tuple(dropped),
         notes=notes,
     )
+
+
+def _body_keep_out(
+    pieces: list[Region2D],
+    frame: PlaneFrame,
+    pts: NDArray,
+    model: Any,
+    keep_out_pts: NDArray,
+    tool_body: Sequence[tuple[float, float, float]],
+    tool_radius: float,
+    margin: float,
+) -> BaseGeometry | None:
+    """Plane cells (pitch tool_radius / `BODY_CELLS_PER_RADIUS`) where the tilted tool stack
+    would touch a keep-out point (`planning.clearance.body_blocked`), as one geometry; only
+    cells within the stack's reach of a keep-out point are checked."""
+    cyl = [(float(r), float(a), float(b)) for r, a, b in tool_body]
+    for r, a, b in cyl:
+        if not (np.isfinite([r, a, b]).all() and r > 0 and 0 <= a < b):
+            raise PlanningError(
+                f"tool_body cylinders must be (radius > 0, start >= 0, end > start) metres; "
+                f"got {(r, a, b)}"
+            )
+    shape = shapely.union_all([p.area_shape for p in pieces])
+    if shape.is_empty:
+        return None
+    cell = tool_radius / BODY_CELLS_PER_RADIUS
+    x0, y0, x1, y1 = shape.bounds
+    nx = int(np.ceil((x1 - x0) / cell)) + 1
+    ny = int(np.ceil((y1 - y0) / cell)) + 1
+    check_grid((nx, ny), cell, "the tool-body clearance check")
+    gi, gj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    centres = np.column_stack([x0 + gi.ravel() * cell, y0 + gj.ravel() * cell])
+    reach = max(b + r for r, _, b in cyl) + margin
+    near, _ = cKDTree(frame.to_plane(keep_out_pts)[:, :2]).query(
+        centres, distance_upper_bound=reach
+    )
+    check = np.flatnonzero(np.isfinite(near))
+    if len(check) == 0:
+        return None
+    projector = SurfaceProjector(frame, pts, model)
+
+    def to_surface(q: NDArray) -> NDArray:
+        if model is not None:
+            return project_with_model(model, q)[0]
+        return projector.lift(frame.to_plane(q)[:, :2])[0]
+
+    def lift(uv: NDArray) -> tuple[NDArray, NDArray]:
+        p, n = projector.lift(uv)
+        return p, footprint_normals(p, n, tool_radius, to_surface, iterations=1)
+
+    blocked = np.zeros(len(centres), dtype=bool)
+    blocked[check] = body_blocked(centres[check], lift, keep_out_pts, cyl, margin)
+    if not blocked.any():
+        return None
+    return _mask_polygon(blocked.reshape(nx, ny), np.array([x0, y0]), cell)
 
 
 #: Most poses a path may have: a raster of the box top has about 2000.

@@ -171,6 +171,20 @@ class ToolSpec:
         """Mass below the F/T sensor's measuring plane (what the sensor carries)."""
         return self.body_mass_kg + self.pad_mass_kg
 
+    def body_cylinders(self, arm: ArmSpec | None = None) -> tuple[tuple[float, float, float], ...]:
+        """The stack above the pad as (radius, start, end) cylinders along the tool axis from
+        the pad face, metres: sander body, F/T sensor and the arm's last link (flange to A6),
+        for the planner's clearance check (`planning.raster_path(tool_body=...)`)."""
+        spec = IIWA14 if arm is None else arm
+        pad = 2.0 * self.pad_half_height_m
+        body = pad + self.body_height_m
+        flange = body + self.sensor_height_m
+        return (
+            (self.body_radius_m, pad, body),
+            (self.sensor_radius_m, body, flange),
+            (spec.link_radius_m[-1], flange, flange + spec.d_wrist_flange_m),
+        )
+
 
 #: the default tool (`workpieces.DEFAULT_TOOL`, the Ø125 mm random-orbit sander) on the sensor
 TOOL = ToolSpec.of(DEFAULT_TOOL)
