@@ -176,12 +176,12 @@ def choose_base_pose(
 
     The wrist centre for a pad pose on a target point p with normal n is p + n·(tool length +
     126 mm) (``tool``: the tool on the flange); it must lie in the shell D_MIN..D_MAX around the
-    shoulder. Only the points the pad centre can be on count: those at least
-    `PAD_CENTRE_INSET` pad radii from the region's rim (`pad_centre_samples`). The base height
-    and distance are searched on a grid for the largest worst-case margin. When a fixed base cannot keep ``min_margin_m`` (the 1.6 m box), the arm goes on a
+    shoulder (every sample of the targets, the rim included: a conservative test). The base
+    height and distance are searched on a grid for the largest worst-case margin. When a fixed base cannot keep ``min_margin_m`` (the 1.6 m box), the arm goes on a
     linear track along x: a standard sanding-cell layout, where the carriage follows the part
     and only (y, z) must be in reach (when neither does, `robot.cell.build_cell` checks the
-    `candidate_layouts` with the arm's inverse kinematics). When no layout reaches all targets (the test object's
+    `candidate_layouts` with the arm's inverse kinematics, on only the points the pad centre
+    can be on). When no layout reaches all targets (the test object's
     dome: its rim normals are nearly horizontal and point every way), ``target`` (default:
     the workpiece's default target) decides the placement. A placement that cannot reach it
     either is a RobotError saying how far each target is out of reach and what to change.
@@ -219,9 +219,7 @@ def _best_layout(
 def _place(
     workpiece: WorkpieceLike, targets: tuple[str, ...], tool: ToolSpec, min_margin_m: float
 ) -> BasePose:
-    pts, nrm = pad_centre_samples(
-        workpiece, targets=targets, inset_m=PAD_CENTRE_INSET * tool.pad_radius_m
-    )
+    pts, nrm = target_samples(workpiece, targets=targets)
     wrist = pts + nrm * wrist_offset_m(tool)
     lo, _ = footprint(workpiece)
     edge_y = lo[1] - TABLE_MARGIN_M
@@ -277,9 +275,7 @@ def _placement_failure(
     """What is out of reach (per target, how far) at the best track layout, and what to change."""
     parts = []
     for t in targets:
-        pts, nrm = pad_centre_samples(
-            workpiece, targets=(t,), inset_m=PAD_CENTRE_INSET * tool.pad_radius_m
-        )
+        pts, nrm = target_samples(workpiece, targets=(t,))
         dist = _distances(pts + nrm * wrist_offset_m(tool), shoulder, True)
         far, near = float(dist.max() - D_MAX_M), float(D_MIN_M - dist.min())
         if far > -min_margin_m and far >= near:
