@@ -365,8 +365,11 @@ def _body_keep_out(
         p, n = projector.lift(uv)
         return p, footprint_normals(p, n, tool_radius, to_surface, iterations=1)
 
+    # A pad centre anywhere in a free cell is within half a cell diagonal of its centre.
     blocked = np.zeros(len(centres), dtype=bool)
-    blocked[check] = body_blocked(centres[check], lift, keep_out_pts, cyl, margin)
+    blocked[check] = body_blocked(
+        centres[check], lift, keep_out_pts, cyl, margin + cell / np.sqrt(2.0)
+    )
     if not blocked.any():
         return None
     return _mask_polygon(blocked.reshape(nx, ny), np.array([x0, y0]), cell)

@@ -160,6 +160,12 @@ class ImpedanceGains:
     # About the tool axis (no stiffness there: a round pad is symmetric), the former 1.5: 4
     # made A7 chatter at 4x its speed limit when the sander body caught a protector's edge.
     axial_damping_nms_rad: float = 1.5
+    # About the tool axis a weak spring toward the reference's spin (the IK solution's): with
+    # none, the spin had no stiffness at all (the posture spring is projected out of every
+    # task direction, the spin included), so a contact's friction torque turned A7 freely
+    # (1.95 x its speed limit on the test object's dome). The error is linearised through
+    # the Jacobian, zᵀ·J_rot·(q_ref − q).
+    axial_stiffness_nm_rad: float = 5.0
     posture_stiffness_nm_rad: float = 30.0
     posture_damping_nms_rad: float = 4.0
 
@@ -317,6 +323,16 @@ class CartesianForceController:
         # axis (ω·z) with the smaller axial damping (little inertia turns there: A7 and the tool).
         kr, cr = imp.rot_stiffness_nm_rad, imp.rot_damping_nms_rad
         spin = (cr - imp.axial_damping_nms_rad) * (wx * zx + wy * zy + wz * zz)
+        if self._jview:
+            J, q, qd, bias = self._jdof, self._qpos, self._qvel, self._bias
+        else:
+            J, q = self._J[:, self._dof], d.qpos[self._qadr]
+            qd, bias = d.qvel[self._dof], d.qfrc_bias[self._dof]
+        t0, tmp = self._t0, self._tmp
+        np.subtract(q_ref, q, out=t0)
+        if imp.axial_stiffness_nm_rad:
+            gx, gy, gz = (J[3:] @ t0).tolist()  # rotation toward the reference posture
+            spin += imp.axial_stiffness_nm_rad * (gx * zx + gy * zy + gz * zz)
         wr = self._wrench
         wr[:] = (
             fx,
@@ -326,14 +342,7 @@ class CartesianForceController:
             kr * (zx * nz - zz * nx) - cr * wy + spin * zy,
             kr * (zy * nx - zx * ny) - cr * wz + spin * zz,
         )
-        if self._jview:
-            J, q, qd, bias = self._jdof, self._qpos, self._qvel, self._bias
-        else:
-            J, q = self._J[:, self._dof], d.qpos[self._qadr]
-            qd, bias = d.qvel[self._dof], d.qfrc_bias[self._dof]
-        # τ₀ = Kq·(q_ref − q) − Dq·q̇, in place.
-        t0, tmp = self._t0, self._tmp
-        np.subtract(q_ref, q, out=t0)
+        # τ₀ = Kq·(q_ref − q) − Dq·q̇, in place (t0 holds q_ref − q).
         t0 *= imp.posture_stiffness_nm_rad
         np.multiply(qd, imp.posture_damping_nms_rad, out=tmp)
         t0 -= tmp

@@ -131,3 +131,29 @@ def test_contact_scan_equals_mujocos_contact_force_per_contact(chair_cell):
     assert d.ncon > 1 and scan.pad_force_n == pytest.approx(total, rel=1e-9)
     np.testing.assert_allclose(scan.pad_force_world, net, atol=1e-9)
     assert scan.collisions == ()
+
+
+@pytest.mark.parametrize("k_spin", [0.0, 5.0])
+def test_the_spin_about_the_tool_axis_is_pulled_back_to_the_reference(chair_cell, k_spin):
+    """A7 turned 0.1 rad off the reference posture: the spin spring gives the restoring torque
+    k·0.1 about the tool axis (before it the spin had no stiffness at all)."""
+    from robot.controllers import CartesianForceController, ImpedanceGains
+
+    cell = chair_cell
+    cell.reset()
+    q_ref = cell.q_home.copy()
+    q = q_ref.copy()
+    q[-1] += 0.1  # A7 turns the flange about the tool axis
+    cell.data.qpos[cell.ids.qpos] = q
+    cell.data.qvel[:] = 0.0
+    mujoco.mj_forward(cell.model, cell.data)
+    pad = cell.data.site_xpos[cell.ids.pad_site].copy()
+    axis = cell.data.site_xmat[cell.ids.pad_site].reshape(3, 3)[:, 2].copy()
+    ctl = CartesianForceController(cell, ImpedanceGains(axial_stiffness_nm_rad=k_spin))
+    zero = CartesianForceController(cell, ImpedanceGains(axial_stiffness_nm_rad=0.0))
+    tau = ctl(pad, -axis, q_ref, 0.0, False, 0.0, 0.018)
+    tau0 = zero(pad, -axis, q_ref, 0.0, False, 0.0, 0.018)
+    # the difference is Jᵀ of a pure spin torque k·(zᵀ J_rot Δq)·z; on A7 (its axis is the
+    # tool axis) that is k · 0.1 rad, restoring
+    assert tau[-1] - tau0[-1] == pytest.approx(-k_spin * 0.1, rel=0.05, abs=1e-9)
+    cell.reset()
