@@ -182,9 +182,14 @@ def iou(mask: NDArray[np.bool_], truth: NDArray[np.bool_]) -> float:
 
 
 def simulated_crop(task: TaskModel, wp: AnyWorkpiece, target: str) -> CropEdit | None:
-    """The edit a participant makes: remove every surface vertex that is not on the target."""
+    """The edit a participant makes: remove every surface vertex that is not on the target.
+
+    "On" is within CROP_TOLERANCE_M of the true surface, or within tau when larger: the
+    surface of a noisy scan (an HMD map, 1 cm noise) waves and curls by about tau, and a
+    participant keeps it where it lies over the target."""
     vertices = task.surface.vertices
-    on_target = wp.region_mask(vertices, target, tol_m=CROP_TOLERANCE_M)
+    tol = max(CROP_TOLERANCE_M, task.config.tau)
+    on_target = wp.region_mask(vertices, target, tol_m=tol)
     remove = np.flatnonzero(~on_target)
     if len(remove) == 0:
         return None

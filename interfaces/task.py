@@ -38,6 +38,11 @@ STAGES = (
     "path",
     "validation",
 )
+#: The pad keeps at least this far from keep-out points (metres; `planning.raster_path`'s
+#: default) ...
+KEEP_OUT_MARGIN_M = 0.006
+#: ... or this many noise sigmas, when larger (the edge of a noisy obstacle is blurred).
+KEEP_OUT_NOISE_SCALES = 0.75
 
 
 class TaskError(ValueError):
@@ -77,7 +82,7 @@ class TaskConfig:
     force_n: float = 10.0
     obstacle_height_m: float | None = None
     """Object points this far above the surface next to the region are obstacles the pad must
-    not touch (default 3 tau); see `TaskModel.obstacles`."""
+    not touch (default 3 tau, at most 1 cm); see `TaskModel.obstacles`."""
 
     def __post_init__(self) -> None:
         if not self.tau > 0:
@@ -383,18 +388,33 @@ class TaskModel:
 
     # -- S3: path and validation ---------------------------------------------------------------
     @property
+    def noise_m(self) -> float:
+        """The sensor noise the obstacle rule assumes: tau / 3 (a sensor's suggested tau is
+        about 3 sigma of its noise, `workpieces.SensorProfile.suggested_tau_m`)."""
+        return self.config.tau / 3.0
+
+    @property
+    def keep_out_margin_m(self) -> float:
+        """Clearance of the pad from the keep-out points: 6 mm (the planner's default), or
+        1.5 noise sigmas when larger, since the obstacles' edge is blurred by the noise."""
+        return max(KEEP_OUT_MARGIN_M, KEEP_OUT_NOISE_SCALES * self.noise_m)
+
+    @property
     def obstacles(self) -> NDArray[np.float64]:
         """Object points that stand proud of the surface next to the region, (P, 3): keep-out
         points for the planner (`planning.find_obstacles`, with `obstacle_height_m` as the
-        lowest height that counts: default 3 tau, at most 1.5 cm, so a coarse tau for a noisy
-        sensor does not hide the box's 2 cm protectors). The segmentation's inliers are
-        not left out: with a coarse tau the protectors' tops are inliers of the plane."""
+        lowest median height that counts: default 3 tau, at most 1 cm, so a coarse tau for a
+        noisy sensor does not hide the box's 2 cm protectors (a median of 32 heights is
+        steady enough for that, where a single point's height was not); the noise is taken as tau / 3, the
+        sensors' suggested tau being about 3 sigma). The segmentation's inliers are not left
+        out: with a coarse tau the protectors' tops are inliers of the plane."""
         if "obstacles" not in self._cache.values:
             self._cache.values["obstacles"] = planning.find_obstacles(
                 self.object_points,
                 self.cleaned.mesh,
                 tool_radius=self.config.tool_radius_m,
-                min_height_m=self.config.obstacle_height_m or min(3.0 * self.config.tau, 0.015),
+                min_height_m=self.config.obstacle_height_m or min(3.0 * self.config.tau, 0.01),
+                noise_m=self.noise_m,
             )
         return self._cache.values["obstacles"]
 
@@ -417,6 +437,7 @@ class TaskModel:
                     model=mesh,
                     feed_m_s=self.config.feed_m_s,
                     keep_out=obstacles if len(obstacles) else None,
+                    keep_out_margin_m=self.keep_out_margin_m,
                 )
             except planning.RegionTooSmallError as err:
                 raise TaskError(too_small_message(err, self.config)) from err

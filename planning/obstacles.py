@@ -2,6 +2,11 @@
 
 A flat sanding pad cannot pass over something standing proud of the surface (the box's corner
 protectors stand 2 cm above its top): such points are keep-out points for `raster_path`.
+
+Under sensor noise a single point's height says little (a HoloLens-class map has 1 cm noise,
+half the protectors' height), so "proud" is judged on a local robust average: the median
+height of the points around each point against a smoothed reference of the surface, with a
+hysteresis rule for the obstacle's edge (see `find_obstacles`).
 """
 
 from __future__ import annotations
@@ -16,16 +21,100 @@ from planning.checks import point_rows
 from planning.errors import PlanningError
 from planning.frame import fit_plane_frame
 
-__all__ = ["OBSTACLE_MAX_HEIGHT_M", "OBSTACLE_NEIGHBOURS", "OBSTACLE_RADIUS_M", "find_obstacles"]
+__all__ = [
+    "OBSTACLE_MAX_HEIGHT_M",
+    "OBSTACLE_NEIGHBOURS",
+    "OBSTACLE_NOISE_SCALES",
+    "OBSTACLE_RADIUS_M",
+    "find_obstacles",
+]
 
 #: Points higher than this above the surface are out of the pad's way (metres).
 OBSTACLE_MAX_HEIGHT_M = 0.3
-#: An obstacle point needs at least this many obstacle points (itself included) ...
+#: An obstacle point's neighbourhood holds at least this many points (itself included) ...
 OBSTACLE_NEIGHBOURS = 4
-#: ... within this distance (metres): isolated noise points are not obstacles.
+#: ... within this distance (metres), or more (see `find_obstacles`).
 OBSTACLE_RADIUS_M = 0.02
+#: The neighbourhood radius is at least this many noise sigmas.
+OBSTACLE_NOISE_SCALES = 3.0
+#: The neighbourhood radius is at least this many median point spacings of the cloud.
+OBSTACLE_SPACINGS = 2.5
 #: The points checked lie within tool radius plus this margin of the surface (metres).
 OBSTACLE_MARGIN_M = 0.02
+#: The reference planes are fitted to at most this many surface vertices.
+_PLANE_VERTICES = 3000
+#: The mesh itself is a reference too when the noise is at most this fraction of the lowest
+#: height that counts.
+MESH_TRUST_FRACTION = 0.25
+#: The median height is taken over this many nearest points: its noise is then about a
+#: quarter of a single point's (1.25 sigma / sqrt(24)).
+OBSTACLE_VOTES = 32
+#: ... within this many neighbourhood radii (a sparse cloud spreads the votes wider).
+OBSTACLE_VOTE_RADII = 3.0
+
+
+def _median_heights(
+    tree: cKDTree, pts: NDArray[np.float64], h: NDArray[np.float64], at: NDArray[np.intp], r: float
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.float64]]:
+    """Median of `h` over the OBSTACLE_VOTES points of `tree` nearest to each ``pts[at]``
+    (itself included) that lie within `r` of it, how many those are, and the distance of the
+    farthest of them."""
+    k = min(OBSTACLE_VOTES, tree.n)
+    d, nb = tree.query(pts[at], k=k, distance_upper_bound=r)
+    d, nb = d.reshape(len(at), k), nb.reshape(len(at), k)
+    found = np.isfinite(d)
+    votes = np.where(found, h[np.minimum(nb, len(h) - 1)], np.nan)
+    spread = np.max(np.where(found, d, 0.0), axis=1)
+    return np.nanmedian(votes, axis=1), found.sum(axis=1), spread
+
+
+def _boundary_vertices(triangles: NDArray[np.int64], n_vertices: int) -> NDArray[np.bool_]:
+    """(V,) which vertices lie on a boundary edge (an edge of one triangle only)."""
+    edges = np.sort(triangles[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    uniq, counts = np.unique(edges, axis=0, return_counts=True)
+    rim = np.zeros(n_vertices, dtype=bool)
+    rim[uniq[counts == 1].ravel()] = True
+    return rim
+
+
+def _features(uv: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(N, 3) rows (1, u, v): a plane w = c . (1, u, v)."""
+    return np.c_[np.ones(len(uv)), uv]
+
+
+def _reference_fits(
+    uvw: NDArray[np.float64],
+    triangles: NDArray[np.int64],
+    rim_m: float,
+    radius: float,
+) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+    """What heights are measured against, in the region's plane frame (u, v, w): reference
+    vertices (R, 2) divided by the returned scale and, per reference vertex, the coefficients
+    (R, 3) of the plane w(u, v) fitted to the reference vertices within `radius` of it.
+
+    Reference vertices lie at least `rim_m` from the surface's rim (all vertices when none
+    does): a Poisson surface of a noisy scan curls down at a crop's rim and at the workpiece's
+    edge, and is wavy; a height measured against the mesh there would make the level top
+    beyond the rim look proud. The fits smooth the waves out."""
+    rim = _boundary_vertices(triangles, len(uvw))
+    ref = uvw
+    if rim.any():
+        d, _ = cKDTree(uvw[rim]).query(uvw, distance_upper_bound=rim_m)
+        if np.any(~np.isfinite(d)):
+            ref = uvw[~np.isfinite(d)]
+    # Fitted at a subsample (each fit spans many vertices, and the neighbour lists would grow
+    # with V times that).
+    ref = ref[:: int(np.ceil(len(ref) / _PLANE_VERTICES))]
+    tree = cKDTree(ref[:, :2])
+    adj = tree.sparse_distance_matrix(tree, radius, output_type="coo_matrix").tocsr()
+    adj.data[:] = 1.0
+    adj.setdiag(1.0)
+    scale = max(float(np.ptp(ref[:, :2], axis=0).max()), 1e-9)
+    phi = _features(ref[:, :2] / scale)
+    gram = (adj @ (phi[:, :, None] * phi[:, None, :]).reshape(-1, 9)).reshape(-1, 3, 3)
+    rhs = adj @ (phi * ref[:, 2:3])
+    coef = np.linalg.solve(gram + 1e-9 * np.eye(3)[None], rhs[:, :, None])[:, :, 0]
+    return ref[:, :2] / scale, scale, coef
 
 
 def find_obstacles(
@@ -34,31 +123,56 @@ def find_obstacles(
     *,
     tool_radius: float,
     min_height_m: float,
+    noise_m: float = 0.0,
     ignore: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
-    """Object points that stand proud of `surface` next to it, (P, 3).
+    """Keep-out points: object points that stand proud of `surface` next to it, and the
+    surface's rim next to them, (P, 3).
 
-    A point counts when it lies within tool_radius + 2 cm of a surface vertex, at least
-    `min_height_m` and at most 0.3 m above its closest surface point (measured along that
-    point's normal on the tool side, the side the planner's outward normal points to, and
-    along that outward normal), and has
-    at least three such neighbours within 2 cm (or 2.5 median point spacings of the cloud,
-    if larger). Measuring against the closest surface point,
-    not a fitted model, keeps a surface that simply curves on beyond the crop (the chair's
-    seat) from counting.
+    The rule, for the points within tool_radius + 2 cm of a surface vertex:
+
+    - **Height** above a reference: the plane fitted to the surface vertices within 2
+      tool_radius of the reference vertex nearest to the point, measured along the region's
+      normal; reference vertices lie at least rho from the surface's rim (a Poisson surface
+      of a noisy scan is wavy and curls at the rim). When the noise is at most a quarter of
+      `min_height_m` the surface is precise enough to be a reference itself: then the height
+      is also at most the distance above the closest surface point, along its normal and
+      along the region's normal, so a surface that curves on beyond the crop (the chair's
+      seat) does not count, nor the floor below the rim of a dome.
+    - **Votes**: the median height of the 32 nearest points (within 3 rho; at least 4),
+      rho being the largest of 2 cm, 3 `noise_m` and 2.5 median point spacings of the cloud.
+      A 1 cm-noise plane's median stays within a few millimetres of zero, a block's near
+      its height.
+    - **Hysteresis**: a point whose median and own height reach `min_height_m` (at most
+      0.3 m) is a core point; a point within rho of a core point whose median and own height
+      reach half of it is an edge point (where about half of the votes are the block's).
+    - **Rim**: the votes blur the block's edge by about their reach, so its corner next to
+      the surface may go unfound; the surface's rim vertices within the median vote reach of
+      the points found are kept out too (next to an obstacle the crop's rim is where it
+      begins).
+
+    Isolated noise points never count, however high, and a 2 cm block under 1 cm Gaussian
+    noise is found without the plane around it. The planner keeps the pad a margin from these
+    points (`raster_path(keep_out_margin_m=...)`), which should grow with the noise.
 
     Args:
         object_points: (N, 3) the environment cloud, metres.
-        surface: the edited surface: ``.vertices`` (V, 3) and ``project(points) -> (points,
-            normals)`` (a `segmentation.SurfaceMesh`).
+        surface: the edited surface: ``.vertices`` (V, 3), ``.triangles`` (T, 3) and
+            ``project(points) -> (points, normals)`` (a `segmentation.SurfaceMesh`).
         tool_radius: pad radius, metres.
-        min_height_m: lowest height above the surface that counts (above the sensor noise).
+        min_height_m: lowest median height above the surface that counts (the lowest obstacle
+            the pad must avoid; above the noise of a median, not of a single point).
+        noise_m: standard deviation of the sensor's noise on a point, metres (0: unknown,
+            rho then follows the point spacing alone).
         ignore: optional (N,) bool mask of points never to count (the surface's own inliers).
     """
     pts_all = point_rows(object_points, "object_points")
     if getattr(surface, "vertices", None) is None:
         raise PlanningError("surface must have vertices (V, 3) (a segmentation.SurfaceMesh)")
     vertices = point_rows(surface.vertices, "surface.vertices", shape="(V, 3)")
+    triangles = np.asarray(getattr(surface, "triangles", np.empty((0, 3))), dtype=np.int64)
+    if triangles.ndim != 2 or triangles.shape[1] != 3 or len(triangles) == 0:
+        raise PlanningError("surface must have triangles (T, 3) (a segmentation.SurfaceMesh)")
     if not callable(getattr(surface, "project", None)):
         raise PlanningError("surface must have project(points) -> (points, normals)")
     if not (np.isfinite(tool_radius) and tool_radius > 0):
@@ -67,6 +181,11 @@ def find_obstacles(
         raise PlanningError(
             f"min_height_m must be in (0, {OBSTACLE_MAX_HEIGHT_M}) m; got {min_height_m!r}"
         )
+    if not (np.isfinite(noise_m) and 0 <= noise_m < min_height_m * 10):
+        raise PlanningError(
+            f"noise_m must be >= 0 m and below 10 x min_height_m = {min_height_m * 10:.4g} m; "
+            f"got {noise_m!r}"
+        )
     skip = np.zeros(len(pts_all), dtype=bool)
     if ignore is not None:
         skip = np.asarray(ignore, dtype=bool)
@@ -74,29 +193,63 @@ def find_obstacles(
             raise PlanningError(
                 f"ignore must be a bool mask of shape ({len(pts_all)},); got {skip.shape}"
             )
-    outward = fit_plane_frame(vertices).normal
-    # k = 1 queries with an upper bound: memory grows with N, never N².
-    dist, _ = cKDTree(vertices).query(pts_all, distance_upper_bound=tool_radius + OBSTACLE_MARGIN_M)
+    # The neighbourhood radius grows with the noise and the cloud's spacing (a sparse HMD map
+    # has ~1.75 cm between points): at least 2 cm, 3 sigma, 2.5 median point spacings.
+    sample = pts_all[:: max(1, len(pts_all) // 1000)]
+    d, _ = cKDTree(pts_all).query(sample, k=2)
+    rho = max(
+        OBSTACLE_RADIUS_M,
+        OBSTACLE_NOISE_SCALES * float(noise_m),
+        OBSTACLE_SPACINGS * float(np.median(d[:, 1])),
+    )
+    # k = 1 queries with an upper bound: memory grows with N, never N². The heights are
+    # measured a neighbourhood further out, so the medians at the edge of the band are whole.
+    reach = tool_radius + OBSTACLE_MARGIN_M
+    dist, _ = cKDTree(vertices).query(pts_all, distance_upper_bound=reach + rho)
     near = np.flatnonzero(np.isfinite(dist) & ~skip)
     if len(near) == 0:
         return np.empty((0, 3))
     pts = pts_all[near]
-    closest, normals = surface.project(pts)
-    normals = normals * np.sign(normals @ outward)[:, None]
-    h = np.einsum("ij,ij->i", pts - closest, normals)
-    # Above the surface along the region's outward normal too: next to a curved region (a
-    # dome), what lies beyond its rim is below it, though on the tool side of the rim's
-    # tilted normal.
-    up = (pts - closest) @ outward
-    cand = pts[(h >= min_height_m) & (h <= OBSTACLE_MAX_HEIGHT_M) & (up >= min_height_m)]
-    if len(cand) < OBSTACLE_NEIGHBOURS:
+    frame = fit_plane_frame(vertices)
+    uvw = frame.to_plane(vertices)
+    ref_uv, scale, coef = _reference_fits(uvw, triangles, rim_m=rho, radius=2.0 * tool_radius)
+    p_uvw = frame.to_plane(pts)
+    q_uv = p_uvw[:, :2] / scale
+    _, j = cKDTree(ref_uv).query(q_uv)
+    h = p_uvw[:, 2] - np.einsum("ij,ij->i", _features(q_uv), coef[j])
+    if noise_m <= MESH_TRUST_FRACTION * min_height_m:
+        # A precise surface is a reference itself: against its closest point, along its normal
+        # there and along the region's normal, a surface that curves on beyond the crop (the
+        # chair's seat) does not count, nor does the floor below the rim of a dome.
+        closest, normals = surface.project(pts)
+        normals = normals * np.where(normals @ frame.normal < 0.0, -1.0, 1.0)[:, None]
+        rel = pts - closest
+        h = np.minimum.reduce([h, np.einsum("ij,ij->i", rel, normals), rel @ frame.normal])
+    # Far above (out of the pad's way) is not an obstacle; such points do not vote either.
+    h = np.where(h > OBSTACLE_MAX_HEIGHT_M, -np.inf, h)
+    half = 0.5 * min_height_m
+    # Only points at least half the height up are judged (the others cannot be obstacle
+    # points); their medians are taken over every point around them.
+    judged = np.flatnonzero((h >= half) & (dist[near] <= reach))
+    if len(judged) == 0:
         return np.empty((0, 3))
-    # The cluster radius grows with the cloud's spacing (a sparse HMD map has ~1.75 cm
-    # between points): at least 2 cm, at least 2.5 median point spacings.
-    tree = cKDTree(pts_all)
-    sample = pts_all[:: max(1, len(pts_all) // 1000)]
-    d, _ = tree.query(sample, k=2)
-    radius = max(OBSTACLE_RADIUS_M, 2.5 * float(np.median(d[:, 1])))
-    # return_length counts without building the neighbour lists (bounded memory).
-    counts = cKDTree(cand).query_ball_point(cand, radius, return_length=True)
-    return cand[np.asarray(counts) >= OBSTACLE_NEIGHBOURS]
+    tree = cKDTree(pts)
+    med, count, spread = _median_heights(tree, pts, h, judged, OBSTACLE_VOTE_RADII * rho)
+    enough = count >= OBSTACLE_NEIGHBOURS
+    edge = judged[enough & (med >= half) & (med <= OBSTACLE_MAX_HEIGHT_M)]
+    core = judged[enough & (med >= min_height_m) & (med <= OBSTACLE_MAX_HEIGHT_M)]
+    if len(core) == 0:
+        return np.empty((0, 3))
+    by_core, _ = cKDTree(pts[core]).query(pts[edge], distance_upper_bound=rho)
+    keep = np.union1d(core, edge[np.isfinite(by_core)])
+    found = pts[keep]
+    # The crop's rim next to an obstacle is where the obstacle begins: the votes blur the
+    # obstacle's edge by about their own radius (and the noise), so its corner next to the
+    # surface may go unfound; the rim within that distance of what was found is kept out too.
+    rim = vertices[_boundary_vertices(triangles, len(vertices))]
+    if len(rim):
+        blur = float(np.median(spread[np.isin(judged, core)]))
+
+        d_rim, _ = cKDTree(found).query(rim, distance_upper_bound=blur)
+        found = np.vstack([found, rim[np.isfinite(d_rim)]])
+    return found

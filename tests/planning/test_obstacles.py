@@ -36,6 +36,40 @@ def test_a_block_standing_2_cm_proud_beside_the_region_is_found_and_noise_is_not
     np.testing.assert_allclose(np.sort(found[:, 0]), np.sort(block[:, 0]))
 
 
+def _noisy_scene(seed: int) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+    """An HMD-like cloud: a plane on a 1.75 cm grid and a 10 x 10 cm block top 2 cm high just
+    beyond the region's edge (x = 0.2), 1 cm isotropic Gaussian noise on every point."""
+    rng = np.random.default_rng(seed)
+    g = np.arange(-0.35, 0.35, 0.0175)
+    X, Y = np.meshgrid(g, g, indexing="ij")
+    block = (0.21, -0.05, 0.31, 0.05)
+    on_block = (X >= block[0]) & (X <= block[2]) & (Y >= block[1]) & (Y <= block[3])
+    pts = np.c_[X.ravel(), Y.ravel(), np.where(on_block.ravel(), 0.02, 0.0)]
+    return pts + rng.normal(0.0, 0.01, pts.shape), block
+
+
+def test_a_2_cm_block_under_1_cm_noise_is_found_and_the_plane_is_not():
+    # Over 10 seeds: the per-point rule this replaces found plane points (a single point 1.5 cm
+    # up is 7 % of a 1 cm-noise plane) and missed most of the block.
+    mesh = _plane_mesh()
+    for seed in range(10):
+        pts, (x0, y0, x1, y1) = _noisy_scene(seed)
+        found = find_obstacles(pts, mesh, tool_radius=0.0625, min_height_m=0.01, noise_m=0.01)
+        # The region's rim next to the block (mesh vertices at x = 0.2) is kept out too, only
+        # next to it (within the votes' reach, ~5 cm here); the cloud's points found lie at most
+        # 4 sigma outside the block (the noise's blur).
+        rim = (found[:, 2] == 0.0) & (np.abs(found[:, 0] - 0.2) < 1e-12)
+        dx = np.maximum(np.maximum(x0 - found[:, 0], found[:, 0] - x1), 0.0)
+        dy = np.maximum(np.maximum(y0 - found[:, 1], found[:, 1] - y1), 0.0)
+        assert np.hypot(dx, dy)[~rim].max() <= 0.04, seed
+        assert np.abs(found[rim, 1]).max(initial=0.0) <= 0.05 + 0.08, seed
+        # The block's side facing the region is kept out along its whole length: every point
+        # of it has a found point within 2 cm.
+        side = np.c_[np.full(11, x0), np.linspace(y0, y1, 11)]
+        gap = np.linalg.norm(side[:, None, :] - found[None, :, :2], axis=2).min(axis=1)
+        assert gap.max() <= 0.02, seed
+
+
 def test_what_lies_below_the_rim_of_a_curved_region_is_not_an_obstacle():
     # A dome cap region; the floor around it is lower than the rim, though it lies on the tool
     # side of the rim's tilted normals.
@@ -65,6 +99,15 @@ def test_bad_arguments_name_what_is_accepted():
         find_obstacles(pts, mesh, tool_radius=0.05, min_height_m=0.5)
     with pytest.raises(PlanningError, match="surface must have vertices"):
         find_obstacles(pts, object(), tool_radius=0.05, min_height_m=0.01)
+    with pytest.raises(PlanningError, match=r"noise_m must be >= 0 m"):
+        find_obstacles(pts, mesh, tool_radius=0.05, min_height_m=0.01, noise_m=-0.001)
+    with pytest.raises(PlanningError, match="surface must have triangles"):
+        find_obstacles(
+            pts,
+            type("V", (), {"vertices": np.zeros((3, 3))})(),
+            tool_radius=0.05,
+            min_height_m=0.01,
+        )
     with pytest.raises(PlanningError, match=r"ignore must be a bool mask of shape \(5,\)"):
         find_obstacles(pts, mesh, tool_radius=0.05, min_height_m=0.01, ignore=[True])
     with pytest.raises(PlanningError, match=r"object_points must have shape \(N, 3\)"):
