@@ -124,7 +124,16 @@ def plan_rows(
     # footprint overruns the edge by v / 2, and a pass that far in still meets the room left
     # for the tool centre along its whole length when the outline wiggles by less than that.
     edge = tool_radius - 0.5 * overrun
-    ys = even_rows(y_lo, y_hi, edge, spacing)
+    # ... and no further in from the rim than the strict room is whole along them (Room.span).
+    first, last = y_lo + edge, y_hi - edge
+    if last > first:
+        s_lo, s_hi = room.span(y_lo, y_hi, x_lo - 1.0, x_hi + 1.0)
+        first, last = max(first, s_lo), min(last, s_hi)
+    ys = (
+        even_rows(first - edge, last + edge, edge, spacing)
+        if last > first
+        else [0.5 * (y_lo + y_hi)]
+    )
     rows: dict[float, list[Segment]] = {}
     for y in ys:
         segs = room.segments(float(y), x_lo - 1.0, x_hi + 1.0)

@@ -5,12 +5,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 from shapely import affinity
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
-__all__ = ["Room", "Segment", "row_segments", "to_rect"]
+__all__ = ["ROW_MIN_SHARE", "Room", "Segment", "row_segments", "to_rect"]
+
+#: The outermost raster lines lie where the strict room covers at least this share of the
+#: soft room's cross-section (see `Room.span`).
+ROW_MIN_SHARE = 0.95
+#: Cross-sections sampled per metre across the raster direction (1 mm apart).
+_SPAN_SAMPLES_PER_M = 1000
 
 Segment = tuple[float, float]  # (x_start, x_end) along the raster axis in the rectangle frame
 
@@ -51,3 +58,25 @@ class Room:
             if inside:
                 out.append((min(s[0] for s in inside), max(s[1] for s in inside)))
         return out
+
+    def span(self, y_lo: float, y_hi: float, x_lo: float, x_hi: float) -> tuple[float, float]:
+        """The lowest and highest y in [y_lo, y_hi] where the strict room covers at least
+        ROW_MIN_SHARE of the soft room's cross-section (sampled 1 mm apart, then one sample
+        further in).
+
+        The outer raster lines go no further out than this. A line where the strict room
+        ends meets it only in scraps (wherever the outline happens to wiggle out), and
+        `segments` would trim it to whatever scraps there are, leaving the rest of its length
+        to fill passes that change with every wiggle of the outline."""
+        n = max(2, int(np.ceil((y_hi - y_lo) * _SPAN_SAMPLES_PER_M)) + 1)
+        ys = np.linspace(y_lo, y_hi, n)
+        lines = shapely.linestrings(
+            np.stack([np.c_[np.full(n, x_lo), ys], np.c_[np.full(n, x_hi), ys]], axis=1)
+        )
+        strict = shapely.length(shapely.intersection(lines, self.strict))
+        soft = shapely.length(shapely.intersection(lines, self.soft))
+        ok = np.flatnonzero((soft > 0.0) & (strict >= ROW_MIN_SHARE * soft))
+        if len(ok) == 0:
+            return y_lo, y_hi
+        lo, hi = min(ok[0] + 1, ok[-1]), max(ok[-1] - 1, ok[0])
+        return float(ys[lo]), float(ys[hi])

@@ -203,6 +203,29 @@ def test_keep_out_points_hold_the_footprint_off_the_box_protectors():
     assert path.direction == pytest.approx([1.0, 0.0, 0.0], abs=5e-3)
 
 
+def test_a_bulge_of_the_outline_does_not_cut_the_edge_pass_into_scraps(geom):
+    # A 1.6 x 0.45 m top whose crop bulges 1 cm out over 10 cm near one end (wider than the
+    # smoothing removes): the bulge sets the region's bounds, and the edge pass placed from
+    # them lay outside the tool centre's room along the straight rim, so it met the room only
+    # near the bulge and fill passes sanded the rest of its length.
+    top = shapely.box(-0.8, -0.225, 0.8, 0.225).union(shapely.box(0.5, -0.235, 0.6, -0.2))
+    xy = np.asarray(top.exterior.coords)[:-1]
+    ring = shapely.LinearRing(xy).segmentize(0.005)
+    loop = np.c_[np.asarray(ring.coords)[:-1], np.zeros(len(ring.coords) - 1)]
+    pts, _ = geom.grid_samples((-0.8, -0.225), (0.8, 0.225), 0.01)
+    path = raster_path(pts, boundary=[loop])
+    m = path.metrics
+    assert m.n_fill_passes == 0 and m.n_passes == m.ideal_passes
+    on_pass = path.move == MOVE_KINDS.index("pass")
+    for i in range(path.n_passes):
+        x = path.positions[on_pass & (path.pass_index == i), 0]
+        assert x.max() - x.min() >= 1.6 - 2 * R_TOOL - 1e-6, i
+    samples, area = geom.grid_samples((-0.85, -0.275), (0.85, 0.275), 0.005)
+    target = shapely.contains_xy(top, samples[:, 0], samples[:, 1])
+    cov = coverage(path, samples, target, tool_radius=R_TOOL, area_per_point_m2=area)
+    assert cov.target_fraction >= 0.98
+
+
 def test_chair_seat_area_is_covered_at_least_97_percent():
     workpieces = pytest.importorskip("workpieces")
     chair = workpieces.get("chair")
