@@ -396,7 +396,8 @@ class TaskModel:
     @property
     def keep_out_margin_m(self) -> float:
         """Clearance of the pad from the keep-out points: 6 mm (the planner's default), or
-        1.5 noise sigmas when larger, since the obstacles' edge is blurred by the noise."""
+        0.75 noise sigmas when larger (the obstacles' edge is blurred by the noise; the rim
+        next to them, kept out too, is not)."""
         return max(KEEP_OUT_MARGIN_M, KEEP_OUT_NOISE_SCALES * self.noise_m)
 
     @property

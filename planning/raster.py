@@ -27,7 +27,8 @@ Policies (all in the 2-D frame of the region's best-fit plane, see `planning.fra
   ``e = tool_radius * (1 - overlap) = s / 2``): along the passes, a pass ends ``e`` before the
   outline, so its footprint reaches ``v`` beyond it. Across the raster direction the first and
   last lines lie ``e_edge = tool_radius - v / 2`` inside the edges, so edge passes overrun the
-  near and far edges by ``v / 2``. The outline that bounds the tool centre is smoothed first
+  near and far edges by ``v / 2`` (or further in, to where the room for the tool centre is
+  whole along them, `planning.room.Room.span`: a bulge of the outline sets its bounds). The outline that bounds the tool centre is smoothed first
   (a closing by 2 v, then an opening by v: crop noise along a straight rim neither cuts
   passes short nor shifts the lines). Passes are cut only where the room left with the
   smaller inset ``max(0, tool_radius - 1.5 v)`` is cut (by a hole, a keep-out point or a real

@@ -198,8 +198,8 @@ def test_cleaning_reports_what_it_dropped_and_obstacles_come_from_planning(task:
         task.object_points,
         task.cleaned.mesh,
         tool_radius=task.config.tool_radius_m,
-        min_height_m=3 * task.config.tau,
-        ignore=task.segmentation.object_inliers,
+        min_height_m=min(3 * task.config.tau, 0.01),
+        noise_m=task.config.tau / 3,
     )
     np.testing.assert_array_equal(task.obstacles, direct)
 
@@ -228,6 +228,25 @@ def _planned(name: str, region: str, seed: int):
         normals=gt.normals,
     )
     return t.path, cov
+
+
+def test_the_simulated_crop_of_a_noisy_hmd_surface_keeps_the_top_whole() -> None:
+    # The HMD surface (1 cm noise) waves and curls by about tau; a crop that kept only vertices
+    # within 1 cm of the true top cut dents into its rim and holes into it (4 to 8 loops, 0.63
+    # of the 0.68 m²), which cut the raster lines.
+    import workpieces
+    from interfaces.pipeline import simulated_crop
+
+    wp = workpieces.get("box")
+    for seed in range(3):
+        scan = wp.scan("hmd", seed=seed)
+        t = TaskModel(scan.points, TaskConfig(seed=seed, tau=0.025, tool=wp.default_tool))
+        t.add_contact_points(wp.sample_contacts("top", 8, seed=seed))
+        edit = simulated_crop(t, wp, "top")
+        assert edit is not None
+        t.crop(edit)
+        assert t.cropped.area_m2 >= 0.64, seed
+        assert len(t.boundary) <= 2, seed
 
 
 @pytest.mark.slow
