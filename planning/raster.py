@@ -396,7 +396,10 @@ def _assemble(
     notes: tuple[str, ...],
 ) -> ToolPath:
     """Poses of the ordered pieces: approach, passes and links, lifts between pieces, retract."""
-    projector = SurfaceProjector(frame, pts, model)
+    # On a reconstructed mesh the pad's axis follows the surface averaged over its footprint
+    # (the mesh carries the scan's noise); a fitted model's own normals are exact.
+    mesh = model is not None and getattr(model, "vertices", None) is not None
+    projector = SurfaceProjector(frame, pts, model, normal_radius_m=tool_radius if mesh else None)
     segments_uv = [s for p in plans for s in p.segments_uv]
     sampled = resample_segments(projector, segments_uv, spacing_pose)
     piece_of = [k for k, p in enumerate(plans) for _ in p.segments_uv]

@@ -226,6 +226,27 @@ def test_a_bulge_of_the_outline_does_not_cut_the_edge_pass_into_scraps(geom):
     assert cov.target_fraction >= 0.98
 
 
+def test_on_a_wavy_mesh_the_pad_axis_follows_the_surface_under_its_footprint(rng):
+    # A flat 0.6 x 0.4 m top reconstructed with 1 cm noise (as from an HMD map): the mesh's own
+    # normals tilt by several degrees from vertex to vertex; a flat pad rests on the surface
+    # under its whole disc, so its axis stays near the plane's normal.
+    from scipy.spatial import Delaunay
+
+    from segmentation import SurfaceMesh
+
+    xy = np.c_[rng.uniform(-0.3, 0.3, 3000), rng.uniform(-0.2, 0.2, 3000)]
+    mesh = SurfaceMesh.from_arrays(np.c_[xy, rng.normal(0, 0.01, 3000)], Delaunay(xy).simplices)
+    if mesh.triangle_normals[:, 2].mean() < 0:
+        mesh = SurfaceMesh.from_arrays(mesh.vertices, mesh.triangles[:, ::-1])
+    path = raster_path(mesh.vertices, model=mesh)
+    c = path.in_contact
+    tilt = np.degrees(np.arccos(np.abs(path.normals[c][:, 2])))
+    _, own = mesh.project(path.positions[c])
+    own_tilt = np.degrees(np.arccos(np.abs(own[:, 2])))
+    assert np.median(own_tilt) > 10.0  # the waves the pad does not follow
+    assert np.median(tilt) < 2.0 and tilt.max() < 6.0
+
+
 def test_chair_seat_area_is_covered_at_least_97_percent():
     workpieces = pytest.importorskip("workpieces")
     chair = workpieces.get("chair")
