@@ -70,7 +70,7 @@ resampling in `planning.resample` and the pose tangents in `planning.tangents`.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -353,16 +353,7 @@ def _body_keep_out(
     check = np.flatnonzero(np.isfinite(near))
     if len(check) == 0:
         return None
-    projector = SurfaceProjector(frame, pts, model)
-
-    def to_surface(q: NDArray) -> NDArray:
-        if model is not None:
-            return project_with_model(model, q)[0]
-        return projector.lift(frame.to_plane(q)[:, :2])[0]
-
-    def lift(uv: NDArray) -> tuple[NDArray, NDArray]:
-        p, n = projector.lift(uv)
-        return p, footprint_normals(p, n, tool_radius, to_surface, iterations=1)
+    lift = _pad_axis_lift(frame, pts, model, tool_radius, iterations=1)
 
     # A pad centre anywhere in a free cell is within half a cell diagonal of its centre.
     blocked = np.zeros(len(centres), dtype=bool)
@@ -477,25 +468,10 @@ def _assemble(
     notes: tuple[str, ...],
 ) -> ToolPath:
     """Poses of the ordered pieces: approach, passes and links, lifts between pieces, retract."""
-    projector = SurfaceProjector(frame, pts, model)
-
-    # The tool axis of every pose is the normal of the surface under the pad's footprint
-    # (`planning.pad_normals`), not the mesh normal at its centre.
-    def to_surface(q: NDArray) -> NDArray:
-        # onto the model by its own projection (closest point); without one, the local fit
-        if model is not None:
-            return project_with_model(model, q)[0]
-        return projector.lift(frame.to_plane(q)[:, :2])[0]
-
-    def lift(uv: NDArray) -> tuple[NDArray, NDArray]:
-        p, n = projector.lift(uv)
-        return p, footprint_normals(p, n, tool_radius, to_surface)
-
+    lift = _pad_axis_lift(frame, pts, model, tool_radius)
+    projector = _PadAxisProjector(lift)
     segments_uv = [s for p in plans for s in p.segments_uv]
-    sampled = [
-        (uv, xyz, footprint_normals(xyz, n, tool_radius, to_surface))
-        for uv, xyz, n in resample_segments(projector, segments_uv, spacing_pose)
-    ]
+    sampled = resample_segments(projector, segments_uv, spacing_pose)
     piece_of = [k for k, p in enumerate(plans) for _ in p.segments_uv]
     offsets = np.cumsum([0] + [max(p.seg_pass) + 1 for p in plans])
     seg_pass = [int(offsets[k]) + r for k, p in enumerate(plans) for r in p.seg_pass]
@@ -607,3 +583,39 @@ def _metrics(
         ideal_contact_length_m=area / spacing,
         n_lifts=n_lifts,
     )
+
+
+def _pad_axis_lift(
+    frame: PlaneFrame, pts: NDArray, model: Any, tool_radius: float, *, iterations: int = 3
+) -> Callable[[NDArray], tuple[NDArray, NDArray]]:
+    """(Q, 2) plane points -> surface points and the pad's axis there: the normal of the plane
+    the flat pad rests on, fitted over its footprint, not the model's point normal.
+
+    On a reconstructed mesh (a model with ``vertices``) the plane is fitted to the mesh
+    vertices within the pad radius (`SurfaceProjector.footprint_normals`: every vertex under the
+    pad counts, which averages the waves of a noisy scan's mesh best); on an analytic model or
+    the points' local fit, to a disc of footprint points put on it by its own projection
+    (`planning.pad_normals.footprint_normals`: exact on a plane, radial on a sphere).
+    """
+    if model is not None and getattr(model, "vertices", None) is not None:
+        mesh_projector = SurfaceProjector(frame, pts, model, normal_radius_m=tool_radius)
+        return mesh_projector.lift
+    projector = SurfaceProjector(frame, pts, model)
+
+    def to_surface(q: NDArray) -> NDArray:
+        if model is not None:
+            return project_with_model(model, q)[0]
+        return projector.lift(frame.to_plane(q)[:, :2])[0]
+
+    def lift(uv: NDArray) -> tuple[NDArray, NDArray]:
+        p, n = projector.lift(uv)
+        return p, footprint_normals(p, n, tool_radius, to_surface, iterations=iterations)
+
+    return lift
+
+
+class _PadAxisProjector:
+    """A `SurfaceProjector`-like object whose ``lift`` gives the pad's axis (for resampling)."""
+
+    def __init__(self, lift: Callable[[NDArray], tuple[NDArray, NDArray]]) -> None:
+        self.lift = lift

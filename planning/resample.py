@@ -2,19 +2,28 @@
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 from numpy.typing import NDArray
 
-from planning.surface import SurfaceProjector
+__all__ = ["DENSE_FRACTION", "Lifter", "resample_segments"]
 
-__all__ = ["DENSE_FRACTION", "resample_segments"]
+
+class Lifter(Protocol):
+    """What the resampler needs of a projector (a `planning.surface.SurfaceProjector`)."""
+
+    def lift(self, uv: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
+        """(Q, 2) plane points -> surface points (Q, 3) and unit normals (Q, 3), world."""
+        ...
+
 
 #: Dense sampling of a pass before arc-length resampling, as a fraction of the point spacing.
 DENSE_FRACTION = 0.25
 
 
 def resample_segments(
-    projector: SurfaceProjector,
+    projector: Lifter,
     segments_uv: list[tuple[NDArray, NDArray]],
     spacing: float,
 ) -> list[tuple[NDArray, NDArray, NDArray]]:

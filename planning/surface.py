@@ -94,11 +94,18 @@ class SurfaceProjector:
         model: optional surface model with ``project``.
     """
 
-    def __init__(self, frame: PlaneFrame, points: NDArray[np.float64], model: Any = None):
+    def __init__(
+        self,
+        frame: PlaneFrame,
+        points: NDArray[np.float64],
+        model: Any = None,
+        normal_radius_m: float | None = None,
+    ):
         if model is not None:
             check_model(model)
         self.frame = frame
         self.model = model
+        self.normal_radius_m = normal_radius_m
         uvh = frame.to_plane(points)
         self._uv = uvh[:, :2]
         self._h = uvh[:, 2]
@@ -131,6 +138,47 @@ class SurfaceProjector:
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         return coef[:, 0], normals
 
+    def footprint_normals(self, uv: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(Q, 3) plane-frame unit normals of the plane fitted to the surface points within
+        `normal_radius_m` of each (Q, 2) point (the local fit's where fewer than 3 are).
+
+        A flat pad rests on the surface under its whole disc: its axis follows the surface
+        averaged over the footprint, not the waves of a reconstruction from a noisy scan
+        (a 1 cm-noise HMD surface tilts its own normals by 6 degrees at the median, 20 at the
+        rim), which would turn the tool pose by pose."""
+        if self.normal_radius_m is None:
+            raise PlanningError("footprint_normals needs the projector's normal_radius_m")
+        uv = np.atleast_2d(np.asarray(uv, dtype=float))
+        _, fallback = self.local_fit(uv)
+        adj = cKDTree(uv).sparse_distance_matrix(
+            self._tree, self.normal_radius_m, output_type="coo_matrix"
+        )
+        adj = adj.tocsr()
+        adj.data[:] = 1.0
+        d = self._uv
+        cols = np.c_[np.ones(len(d)), d, d[:, 0] ** 2, d[:, 0] * d[:, 1], d[:, 1] ** 2]
+        cols = np.c_[cols, self._h, d[:, 0] * self._h, d[:, 1] * self._h]
+        m = np.asarray(adj @ cols)  # sums of 1, u, v, uu, uv, vv, h, uh, vh per query
+        n, su, sv, suu, suv, svv, sh, suh, svh = m.T
+        gram = np.stack(
+            [np.stack([n, su, sv], -1), np.stack([su, suu, suv], -1), np.stack([sv, suv, svv], -1)],
+            axis=1,
+        )
+        rhs = np.stack([sh, suh, svh], axis=-1)
+        ok = n >= 3
+        normals = fallback.copy()
+        if ok.any():
+            g = gram[ok] + 1e-12 * np.eye(3)[None]
+            det = np.linalg.det(g)
+            good = np.abs(det) > 1e-18
+            coef = np.zeros((int(ok.sum()), 3))
+            coef[good] = np.linalg.solve(g[good], rhs[ok][good][..., None])[..., 0]
+            fit = np.stack([-coef[:, 1], -coef[:, 2], np.ones(len(coef))], axis=1)
+            fit /= np.linalg.norm(fit, axis=1, keepdims=True)
+            idx = np.flatnonzero(ok)[good]
+            normals[idx] = fit[good]
+        return normals
+
     def lift(self, uv: NDArray[np.float64]) -> tuple[NDArray, NDArray]:
         """(Q, 2) plane points -> surface points (Q, 3) and outward unit normals (Q, 3), world."""
         uv = np.atleast_2d(np.asarray(uv, dtype=float))
@@ -142,6 +190,9 @@ class SurfaceProjector:
         if self.model is None:
             return points, normals
         proj, model_normals = project_with_model(self.model, points)
+        if self.normal_radius_m is not None:
+            # The pad's axis: the surface averaged over its footprint (footprint_normals).
+            return proj, self.frame.vectors_to_world(self.footprint_normals(uv))
         # Orient the model's normals like the local fit (outward), pose by pose.
         flip = np.einsum("ij,ij->i", model_normals, normals) < 0
         model_normals[flip] *= -1.0
