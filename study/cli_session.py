@@ -9,9 +9,13 @@ token, are printed, the participant's also as a QR code for the tablet. Each ses
 when the experimenter presses Start (or at once with ``--autostart``); an abort marks the
 session aborted (its events stay) and Resume restarts it.
 
-Robot-input conditions take their contacts from the robot driver when one is connected; until
-then a "Demonstrate" button runs a simulated hand-guided stroke over the target on the MuJoCo
-cell (`demonstration_stroke`).
+Robot-input conditions (R-X, R-H, R-T, R-H/D, R-H/M) hand-guide the simulated robot live
+(`interfaces.web.LiveRobot`): in their contact step a `robot.MujocoDriver` on the session's own
+work cell runs in hand-guiding mode in real time, the page's handle moves the hand, and the
+contacts above 3 N on the flange sensor go to the runner as robot `ContactInput`s. The
+"Demonstrate (simulated stroke)" button stays as the fallback for piloting: it runs a simulated
+hand-guided stroke over the target on the MuJoCo cell (`demonstration_stroke`). ``--no-robot``
+leaves the live robot out (the button only).
 
 When the participant's plan has a condition with an HMD display or HMD input, the HMD bridge
 (`interfaces.hmd.HmdServer`, docs/HMD.md) is served too, with the participant's token
@@ -65,6 +69,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--autostart", action="store_true", help="start each session without the console"
     )
     parser.add_argument("--no-qr", action="store_true", help="do not print the QR code")
+    parser.add_argument(
+        "--no-robot",
+        action="store_true",
+        help="no live simulated robot in robot-input conditions (the Demonstrate button only)",
+    )
 
 
 def demonstration_stroke(workpiece: Any, target: str, index: int, *, seed: int) -> Any:
@@ -237,6 +246,7 @@ def run(args: argparse.Namespace) -> int:
         autostart=args.autostart,
         on_ready=lambda server: _print_access(server, qr=not args.no_qr),
         on_hmd=_print_hmd,
+        live_robot=not args.no_robot,
     )
 
 
@@ -252,13 +262,17 @@ def serve(
     autostart: bool = False,
     on_ready: Callable[[Any], None] | None = None,
     on_hmd: Callable[[Any], None] | None = None,
+    live_robot: bool = True,
+    on_robot: Callable[[Any], None] | None = None,
 ) -> int:
     """Run participant ``pid``'s unfinished sessions of the study in ``directory`` in the
     browser; ``on_ready(server)`` is called once the pages are served, ``on_hmd(hmd_server)``
-    once the HMD bridge is (only when the plan has a condition using the HMD). Returns 0 when
+    once the HMD bridge is (only when the plan has a condition using the HMD). ``live_robot``:
+    robot-input conditions hand-guide a live simulated robot (`interfaces.web.LiveRobot`,
+    given to ``on_robot`` when it is made), else only the Demonstrate button. Returns 0 when
     every planned session is done."""
     from interfaces.participant import ContactInput
-    from interfaces.web import BrowserParticipant, SessionAborted, Tokens, WebServer
+    from interfaces.web import BrowserParticipant, LiveRobot, SessionAborted, Tokens, WebServer
     from interfaces.web.console import SessionConsole
     from study import Store
     from study.runner import run_participant
@@ -296,9 +310,22 @@ def serve(
         server = WebServer(tokens, host=host, port=port)
     except OSError as exc:
         raise CommandError(f"cannot listen on {host}:{port}: {exc}") from None
-    browser = BrowserParticipant(server, demonstrate=demonstrate, projector=projector, seed=seed)
     planned = {c.name: c for c in protocol.conditions}
     mine = set(plan[plan["participant"] == pid]["condition"])
+    live: LiveRobot | None = None
+    if live_robot and any(
+        planned[name].input_device == "robot" for name in mine if name in planned
+    ):
+        live = LiveRobot(
+            server,
+            _driver_factory(wp, target, protocol.task.get("tool")),
+            world_mesh=wp.mesh()[:2],
+        )
+        if on_robot is not None:
+            on_robot(live)
+    browser = BrowserParticipant(
+        server, demonstrate=demonstrate, live_robot=live, projector=projector, seed=seed
+    )
     hmd: HmdBridge | None = None
     if any(_uses_hmd(planned[name]) for name in mine if name in planned):
         vp = wp.viewpoints[0]
@@ -346,12 +373,31 @@ def serve(
         print("stopped; the running session is marked aborted (surfstudy session resumes it)")
         return 130
     finally:
+        if live is not None:
+            live.close()  # the driver's and the drawing's threads
         console.stop()
         if hmd is not None:
             hmd.stop()
         server.stop()
     print(f"{pid}: every planned session is done")
     return 0
+
+
+def _driver_factory(workpiece: Any, target: str, tool: str | None) -> Callable[[], Any]:
+    """Make a `robot.MujocoDriver` at home on the session's own work cell (built on first use,
+    a few seconds; apart from the runner's cell, which validation resets)."""
+    cells: dict[str, Any] = {}
+
+    def make() -> Any:
+        import robot
+
+        if "cell" not in cells:
+            cells["cell"] = robot.build_cell(workpiece, tool=tool, target=target, seed=0)
+        cell = cells["cell"]
+        cell.reset()
+        return robot.MujocoDriver(cell)
+
+    return make
 
 
 def _viewpoint(vp: Any) -> tuple[Any, Any, Any]:

@@ -44,6 +44,7 @@ from interfaces.task import CropEdit
 from interfaces.web import scene as sc
 from interfaces.web.projector import ProjectorConfig
 from interfaces.web.questionnaires import AnswerError, check_answers, page_spec
+from interfaces.web.robot_input import LiveRobot
 from interfaces.web.server import WebServer
 
 __all__ = ["BrowserParticipant", "SessionAborted"]
@@ -76,6 +77,7 @@ class BrowserParticipant:
         *,
         contact_source: ContactSource | None = None,
         demonstrate: Callable[[int], ContactInput] | None = None,
+        live_robot: LiveRobot | None = None,
         projector: ProjectorConfig | None = None,
         max_points: int = 60_000,
         point_size_m: float = 0.003,
@@ -86,6 +88,7 @@ class BrowserParticipant:
         self.server = server
         self.contact_source = contact_source
         self.demonstrate = demonstrate
+        self.live_robot = live_robot
         self._demos = 0
         self.projector = projector
         self.max_points = max_points
@@ -140,26 +143,45 @@ class BrowserParticipant:
         self._draw(view)
         device = view.condition.input_device
         tablet = self._taps_accepted(device)
+        live = self.live_robot if device == "robot" else None
+        if live is not None:  # hand-guiding the simulated arm through the page's handle
+            live.begin(self._centre, show_world=view.object_points is None)
         buttons = []
-        if view.condition.input_device == "robot" and self.demonstrate is not None:
-            buttons.append("demonstrate")
+        if device == "robot" and self.demonstrate is not None:
+            buttons.append("demonstrate")  # the labelled fallback for piloting
         if len(view.contact_points):
             if _runner_action("UndoContacts") is not None:
                 buttons += ["undo", "clear"]
             buttons.append("done")
         hint = {
             "tablet": "Tap the surface to add contact points.",
-            "robot": "Guide the robot onto the surface.",
+            "robot": "Drag the handle: guide the robot's pad onto the surface and press."
+            if live is not None
+            else "Guide the robot onto the surface.",
             "hmd": "HMD emulation: tap where you would air-tap."
             if tablet
             else "Select points in the headset.",
         }[device]
         self._publish("scene", step="contacts", buttons=buttons, message=view.message or hint)
+        try:
+            act = self._contact_input(tablet, device, live)
+        except BaseException:  # SessionAborted, shutdown: no driver thread left behind
+            if live is not None:
+                live.end()
+            raise
+        if live is not None and isinstance(act, Done):  # the step ends
+            live.end()
+        return act
+
+    def _contact_input(
+        self, tablet: bool, device: Any, live: LiveRobot | None
+    ) -> ContactInput | Done:
+        """Wait for the contact step's next input (tap, live robot stroke, source, button)."""
         while True:
-            msg = self._next(poll_source=not tablet)
+            msg = self._next(poll_source=not tablet, live=live)
             kind = msg.get("type")
             if kind == "source":
-                return msg["input"]
+                return msg["input"]  # type: ignore[no-any-return]
             if kind == "tap" and tablet:
                 return ContactInput(device, points=msg["point"][None, :], meta=msg["meta"])
             if kind == "action":
@@ -286,6 +308,8 @@ class BrowserParticipant:
 
     # ---------------------------------------------------------------- events
     def _publish(self, page: str, **fields: Any) -> None:
+        if fields.get("step") != "contacts" and self.live_robot is not None:
+            self.live_robot.end()  # any other page ends the live robot's contact step
         with self._lock:
             self._seq += 1
             state = {
@@ -319,11 +343,15 @@ class BrowserParticipant:
             return "unknown message"
         return None
 
-    def _next(self, *, poll_source: bool = False) -> dict[str, Any]:
+    def _next(self, *, poll_source: bool = False, live: LiveRobot | None = None) -> dict[str, Any]:
         while True:
             if self._abort is not None:
                 reason, self._abort = self._abort, None
                 raise SessionAborted(reason)
+            if live is not None:
+                stroke = live.poll()
+                if stroke is not None:
+                    return {"type": "source", "input": stroke}
             if poll_source and self.contact_source is not None:
                 got = self._poll_source()
                 if got is not None:

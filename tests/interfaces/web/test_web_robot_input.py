@@ -1,0 +1,201 @@
+"""The live simulated robot of the robot-input conditions (interfaces.web.LiveRobot): dragging the
+page's handle hand-guides a real-time MujocoDriver on the chair cell; contacts above 3 N reach
+the TaskModel as robot input, on the seat; none in free air; no thread outlives the step."""
+
+from __future__ import annotations
+
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import robot
+import workpieces
+from interfaces import get_condition
+from interfaces.participant import ContactInput, Done, View
+from interfaces.task import TaskConfig, TaskModel
+from interfaces.web import BrowserParticipant, LiveRobot, SessionAborted, Tokens, WebServer
+from interfaces.web.robot_input import DRAW_THREAD
+from workpieces.chair import seat_height
+
+UP = np.array([0.0, 0.0, 1.0])
+THREADS = ("MujocoDriver", DRAW_THREAD)
+
+
+def _seat(x: float, y: float) -> np.ndarray:
+    return np.array([x, y, float(seat_height(np.array([x]), np.array([y]))[0])])
+
+
+def _ours() -> list[str]:
+    return [t.name for t in threading.enumerate() if t.name in THREADS and t.is_alive()]
+
+
+@pytest.fixture(scope="module")
+def chair():
+    wp = workpieces.get("chair")
+    return wp, robot.build_cell(wp, target="seat_area"), wp.scan("rgbd", seed=0).points
+
+
+@pytest.fixture
+def setup(chair):
+    wp, cell, cloud = chair
+
+    def make():
+        cell.reset()
+        return robot.MujocoDriver(cell)
+
+    server = WebServer(Tokens("P01"))
+    live = LiveRobot(server, make, world_mesh=wp.mesh()[:2])
+    bp = BrowserParticipant(server, live_robot=live, poll_s=0.02)
+    pool = ThreadPoolExecutor(1)
+    yield live, bp, pool, cloud
+    live.close()
+    pool.shutdown(wait=False, cancel_futures=True)
+    server.stop()
+
+
+def _wait(cond, timeout, what):
+    t0 = time.monotonic()
+    while not cond():
+        assert time.monotonic() - t0 < timeout, what
+        time.sleep(0.02)
+
+
+def test_dragging_the_handle_onto_the_seat_gives_the_task_contacts_above_3_n_on_the_seat(setup):
+    live, bp, pool, cloud = setup
+    view = View("contacts", get_condition("R-T"), np.empty((0, 3)), object_points=cloud)
+    fut = pool.submit(bp.contacts, view)
+    _wait(lambda: live.active and bp.page.get("step") == "contacts", 30, "the driver starts")
+    assert sorted(_ours()) == sorted(THREADS)  # real-time stepping and drawing
+    centre = live.centre
+    np.testing.assert_allclose(centre, bp._centre)  # the page's scene frame
+    # in the air, 5 cm above the seat (the hand walks there at 0.1 m/s): no contact
+    above = _seat(0.1, 0.0) + 0.05 * UP
+    live.move_handle(above - centre)
+    _wait(lambda: np.linalg.norm(live.driver.state().tcp_position - above) < 0.01, 20, "follow")
+    time.sleep(1.0)
+    assert not fut.done() and live.driver.contacts() == []
+    # the arm is drawn from the MuJoCo state (line segments through the joints)
+    frames = live.frames
+    drawn = np.asarray(live._handles["arm"].points)
+    links = live.driver.state().link_positions - centre
+    np.testing.assert_allclose(drawn[:, 0], links[:-1], atol=0.01)  # the arm hardly moves now
+    time.sleep(1.0)
+    assert live.frames - frames >= 8  # ~25 Hz asked; a busy 2-core machine draws fewer
+    # the handle 2 cm below the seat: the hand's spring presses the pad on (about 8 N)
+    live.move_handle(_seat(0.1, 0.0) - 0.02 * UP - centre)
+    act = fut.result(30)
+    assert isinstance(act, ContactInput) and act.source == "robot" and not act.strokes
+    pts = act.points
+    assert pts is not None and len(pts) >= 5
+    assert act.meta["force_min_n"] > 3.0 and act.meta["force_mean_n"] > 3.0
+    assert act.meta["recorded"] == len(pts)
+    # on the seat surface (the pad centre, within a few mm) near where the handle went
+    heights = pts[:, 2] - seat_height(pts[:, 0], pts[:, 1])
+    assert heights.min() > -0.005 and heights.max() < 0.01
+    assert np.abs(pts[:, :2] - [0.1, 0.0]).max() < 0.02
+    task = TaskModel(cloud, TaskConfig(tau=0.005, seed=0))
+    task.add_contact_points(pts)
+    np.testing.assert_allclose(task.contact_points, pts)
+    # lift the handle: the rest of the stroke comes in, then nothing more; the runner asks
+    # again after every input and the driver keeps running through the step
+    live.move_handle(above - centre)
+    _wait(lambda: live.driver.state().tcp_position[2] > above[2] - 0.01, 20, "lift off")
+    n = len(live.driver.contacts())
+    time.sleep(1.0)
+    assert len(live.driver.contacts()) == n  # in the air again: no contact
+    view2 = View("contacts", get_condition("R-T"), pts, object_points=cloud)
+    rest = pool.submit(bp.contacts, view2).result(10)  # the stroke's last contacts
+    assert isinstance(rest, ContactInput) and rest.meta["force_min_n"] > 3.0
+    assert len(pts) + len(rest.points) == n
+    fut = pool.submit(bp.contacts, view2)
+    _wait(lambda: "done" in bp.page.get("buttons", []), 10, "the Done button")
+    time.sleep(0.5)
+    assert live.active and not fut.done()
+    bp.skip()  # the console's "next" presses Done
+    assert isinstance(fut.result(10), Done)
+    assert not live.active and _ours() == []
+    assert "handle" not in live._handles
+
+
+def test_the_handle_in_the_air_records_nothing_and_abort_leaves_no_thread(setup):
+    live, bp, pool, _ = setup
+    view = View("contacts", get_condition("R-X"), np.empty((0, 3)))  # R-X: no display
+    fut = pool.submit(bp.contacts, view)
+    _wait(lambda: live.active, 30, "the driver starts")
+    assert "world" in live._handles  # the workpiece is drawn in place of the (hidden) cloud
+    assert "demonstrate" not in bp.page["buttons"]  # no fallback given to this participant
+    start = live.driver.state().tcp_position
+    live.move_handle(
+        start + np.array([0.0, 0.08, 0.05]) - live.centre
+    )  # free air, away from the seat
+    _wait(lambda: live.driver.state().tcp_position[1] > start[1] + 0.05, 20, "the arm follows")
+    time.sleep(0.5)
+    assert live.driver.contacts() == [] and live.poll() is None and not fut.done()
+    bp.abort("the experimenter stopped it")
+    with pytest.raises(SessionAborted):
+        fut.result(10)
+    assert not live.active and _ours() == [] and live._handles == {}
+
+
+def test_a_step_change_ends_the_live_robot_and_the_fallback_button_stays(chair):
+    _, cell, cloud = chair
+
+    def make():
+        cell.reset()
+        return robot.MujocoDriver(cell)
+
+    server = WebServer(Tokens("P01"))
+    live = LiveRobot(server, make)
+    stroke = ContactInput("robot", strokes=(robot.Stroke(cloud[:2]),))
+    bp = BrowserParticipant(server, live_robot=live, demonstrate=lambda i: stroke, poll_s=0.02)
+    pool = ThreadPoolExecutor(1)
+    try:
+        view = View("contacts", get_condition("R-H"), np.empty((0, 3)), object_points=cloud)
+        fut = pool.submit(bp.contacts, view)
+        _wait(lambda: "demonstrate" in bp.page.get("buttons", []), 30, "the fallback button")
+        assert live.active
+        server.participant_actions.put(
+            {"type": "action", "name": "demonstrate", "seq": bp.page["seq"]}
+        )
+        assert fut.result(10) is stroke
+        assert live.active  # still the contact step
+        fut = pool.submit(bp.answer, "understanding", ["q1"])  # the runner moves on
+        _wait(lambda: bp.page.get("page") == "questionnaire", 10, "the questionnaire")
+        assert not live.active and _ours() == []
+        bp.abort("end")
+        with pytest.raises(SessionAborted):
+            fut.result(10)
+        # a tablet condition never starts the robot
+        fut = pool.submit(bp.contacts, View("contacts", get_condition("T-T"), np.empty((0, 3))))
+        _wait(lambda: bp.page.get("step") == "contacts", 10, "T-T contacts")
+        assert not live.active
+        bp.abort("end")
+        with pytest.raises(SessionAborted):
+            fut.result(10)
+    finally:
+        live.close()
+        pool.shutdown(wait=False, cancel_futures=True)
+        server.stop()
+    assert _ours() == []
+
+
+def test_bad_input_is_refused_with_what_was_wrong(chair):
+    server = WebServer(Tokens("P01"))
+    try:
+        with pytest.raises(ValueError, match="rate_hz must be > 0"):
+            LiveRobot(server, lambda: None, rate_hz=0)  # type: ignore[arg-type, return-value]
+        live = LiveRobot(server, lambda: robot.MujocoDriver(chair[1]))
+        with pytest.raises(RuntimeError, match="only in a robot-input contact step"):
+            live.move_handle([0.0, 0.0, 0.0])
+        live.guide_to([0.0, 0.0, 0.0])  # a late drag after the step: ignored
+        live.begin(np.zeros(3))
+        with pytest.raises(ValueError, match="finite"):
+            live.guide_to([np.nan, 0.0, 0.0])
+        live.end()
+        live.end()  # repeatable
+    finally:
+        server.stop()
+    assert _ours() == []
