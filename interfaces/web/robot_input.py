@@ -84,6 +84,8 @@ class LiveRobot:
         self._stop = threading.Event()
         self._draw_thread: threading.Thread | None = None
         self.frames = 0  # arm frames drawn (the drawing rate is checked in the tests)
+        self._tree: tuple[Any, NDArray[np.float64]] | None = None  # the cell's surface samples
+        self._tree_cell: Any = None
 
     @property
     def active(self) -> bool:
@@ -102,7 +104,6 @@ class LiveRobot:
         driver.set_mode("hand_guiding")
         with self._lock:
             self._inbox = []
-        self.driver = driver
         start = getattr(driver, "start", None)
         if start is not None:
             start()
@@ -126,6 +127,7 @@ class LiveRobot:
         )
         handle.on_update(self.on_handle)
         self._handles["handle"] = handle
+        self.driver = driver  # live: drags, polls and drawing act on it from now on
         self._draw_arm(create=True)
         self._stop.clear()
         self._draw_thread = threading.Thread(target=self._draw_loop, name=DRAW_THREAD, daemon=True)
@@ -158,7 +160,7 @@ class LiveRobot:
     def on_handle(self, event: Any) -> None:
         """The handle's callback (viser's ``TransformControlsEvent``: ``event.target.position``
         in the scene frame): the hand moves to that point, the tool axis onto the inward
-        normal of the nearest surface point."""
+        normal of the nearest surface point that faces the pad."""
         self.guide_to(np.asarray(event.target.position, dtype=float) + self.centre)
 
     def move_handle(self, scene_position: ArrayLike) -> None:
@@ -180,9 +182,39 @@ class LiveRobot:
         p = np.asarray(world_point, dtype=float).reshape(3)
         if not np.isfinite(p).all():
             raise ValueError(f"handle position must be finite; got {p}")
-        normals = getattr(getattr(driver, "cell", None), "surface_normals", None)
-        n = None if normals is None else np.asarray(normals(p[None]), dtype=float).reshape(3)
-        driver.guide(p, normal=n)
+        driver.guide(p, normal=self._facing_normal(p, driver.state().tcp_position))
+
+    def _facing_normal(
+        self, target: NDArray[np.float64], tcp: NDArray[np.float64]
+    ) -> NDArray[np.float64] | None:
+        """The outward normal of the surface point nearest ``target`` among those facing the
+        pad (normal towards the TCP): a handle pushed below a thin seat must not find the
+        seat's underside and flip the tool. None (keep the tool axis) without surface samples
+        or when none of the nearby ones faces the pad."""
+        tree = self._surface()
+        if tree is None:
+            return None
+        kd, normals = tree
+        k = min(256, len(normals))
+        _, idx = kd.query(target, k=k)
+        idx = np.atleast_1d(idx)
+        faces = ((tcp - kd.data[idx]) * normals[idx]).sum(axis=1) > 0
+        if not faces.any():
+            return None
+        return np.asarray(normals[idx[np.argmax(faces)]], dtype=float)
+
+    def _surface(self) -> tuple[Any, NDArray[np.float64]] | None:
+        cell = getattr(self.driver, "cell", None)
+        if self._tree is None or self._tree_cell is not cell:
+            samples = getattr(cell, "dense_samples", None)
+            if samples is None:
+                return None
+            from scipy.spatial import cKDTree
+
+            s = samples()
+            self._tree = (cKDTree(np.asarray(s.points, dtype=float)), np.asarray(s.normals))
+            self._tree_cell = cell
+        return self._tree
 
     def _contact(self, contact: DriverContact) -> None:  # on the driver's stepping thread
         now = self._clock()

@@ -87,6 +87,8 @@ def test_dragging_the_handle_onto_the_seat_gives_the_task_contacts_above_3_n_on_
     # the handle 2 cm below the seat: the hand's spring presses the pad on (about 8 N)
     live.move_handle(_seat(0.1, 0.0) - 0.02 * UP - centre)
     act = fut.result(30)
+    # the tool stays on the seat's top (the handle is nearer the seat's underside there)
+    assert live.driver.state().tcp_rotation[2, 2] < -0.95
     assert isinstance(act, ContactInput) and act.source == "robot" and not act.strokes
     pts = act.points
     assert pts is not None and len(pts) >= 5
