@@ -153,15 +153,25 @@ class HmdBridge:
     new and refuses every request. Picks -> ``ContactInput("hmd", points)``; crops -> the
     `CropEdit`; step ``next`` -> ``Done`` (in S1 only once there is a contact, as on the page),
     ``undo`` -> ``UndoContacts`` (S1) / ``UndoCrop`` (S2), ``clear`` -> ``ClearContacts`` (S1).
-    Hand-guiding needs a live robot driver, which this session does not have: refused.
+    ``guide`` hand-guides the live robot (``live``, `interfaces.web.LiveRobot`) in the contact
+    step of a robot-input HMD condition (R-H, R-H/D, R-H/M), whose arm state goes to the
+    device as ``robot`` messages; refused elsewhere and without a live robot.
     """
 
     def __init__(
-        self, browser: Any, token: str, pid: str, *, host: str, port: int, viewpoint: Any
+        self,
+        browser: Any,
+        token: str,
+        pid: str,
+        *,
+        host: str,
+        port: int,
+        viewpoint: Any,
+        live: Any = None,
     ) -> None:
         from interfaces.hmd import HmdServer
 
-        self.browser, self.pid = browser, pid
+        self.browser, self.pid, self.live = browser, pid, live
         self.condition: Any = None
         self._stage: str | None = None
         self._contacts = 0
@@ -169,6 +179,8 @@ class HmdBridge:
             token, host=host, port=port, viewpoint=viewpoint, session=pid, on_action=self._act
         )
         browser.add_view_listener(self._show)
+        if live is not None:
+            live.add_state_listener(self._robot_state)
 
     def start(self) -> HmdBridge:
         self.server.start()
@@ -189,6 +201,12 @@ class HmdBridge:
         self._stage, self._contacts = view.stage, len(view.contact_points)
         self.server.show(view)
 
+    def _robot_state(self, state: Any) -> None:
+        if self.condition is not None and self.condition.input_device == "robot":
+            rtf = getattr(self.live.driver, "real_time_factor", float("nan"))
+            extra = {"real_time_factor": float(rtf)} if np.isfinite(rtf) else {}
+            self.server.show_robot(state, **extra)
+
     def _act(self, action: Any) -> dict[str, Any]:
         from interfaces.hmd import CropAction, GuideAction, PickAction, StepAction
         from interfaces.participant import (
@@ -208,10 +226,21 @@ class HmdBridge:
         elif isinstance(action, CropAction) and stage == "edit":
             act = action.edit
         elif isinstance(action, GuideAction):
-            raise ValueError(
-                "hand-guiding through the HMD needs a live robot driver, and this session has "
-                "none; use the tablet's Demonstrate button"
+            live = self.live
+            if self.condition.input_device != "robot" or stage != "contacts":
+                raise ValueError(
+                    "guide is hand-guiding input: only in the contact step of a robot-input "
+                    f"condition; this is {self.condition.name}, stage {stage!r}"
+                )
+            if live is None or not live.active:
+                raise ValueError(
+                    "this session has no live robot (surfstudy session --no-robot); use the "
+                    "tablet's Demonstrate button"
+                )
+            ack: dict[str, Any] = live.guide_request(
+                action.target, press_force_n=action.press_force_n, release=action.release
             )
+            return ack
         elif isinstance(action, StepAction) and stage in ("contacts", "edit"):
             cmd = action.command
             if cmd == "next" and stage == "contacts" and not self._contacts:
@@ -330,7 +359,13 @@ def serve(
     if any(_uses_hmd(planned[name]) for name in mine if name in planned):
         vp = wp.viewpoints[0]
         hmd = HmdBridge(
-            browser, tokens.participant, pid, host=host, port=hmd_port, viewpoint=_viewpoint(vp)
+            browser,
+            tokens.participant,
+            pid,
+            host=host,
+            port=hmd_port,
+            viewpoint=_viewpoint(vp),
+            live=live,
         )
         try:
             hmd.start()

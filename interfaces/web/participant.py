@@ -9,10 +9,11 @@ the view in the browser and blocks until the page sends the input:
   (the runner's `build_view` leaves them out as the condition's feedback timing says), the
   fitted primitive drawn (purple: the cloud near the inliers projected onto it) only with a
   model overlay. Tablet input: a tap is picked server-side (`scene.pick_point`) and returned
-  as one `ContactInput`; robot input: the contacts come from ``contact_source`` (the robot
-  driver: a queue or a poll function giving `ContactInput` / `Done`), or, without a driver,
-  from ``demonstrate`` (a "Demonstrate" button running a simulated hand-guided stroke); a
-  tap is not accepted.
+  as one `ContactInput`; robot input: the contacts come from ``live_robot`` (a
+  `LiveRobot`: the simulated arm hand-guided through the scene's handle, started for the
+  contact step and ended with it), from ``contact_source`` (a queue or a poll function giving
+  `ContactInput` / `Done`), or from ``demonstrate`` (the "Demonstrate (simulated stroke)"
+  fallback button); a tap is not accepted.
 - edit (S2): the yellow Poisson surface; a rectangle drag returns ``CropEdit(screen_rect=...,
   camera=...)`` with the client's camera at that moment.
 - plan_validate (S3): the path on the surface, a tool marker running along it, approve or

@@ -86,6 +86,7 @@ class LiveRobot:
         self.frames = 0  # arm frames drawn (the drawing rate is checked in the tests)
         self._tree: tuple[Any, NDArray[np.float64]] | None = None  # the cell's surface samples
         self._tree_cell: Any = None
+        self._state_listeners: list[Callable[[Any], None]] = []
 
     @property
     def active(self) -> bool:
@@ -216,6 +217,45 @@ class LiveRobot:
             self._tree_cell = cell
         return self._tree
 
+    def guide_request(
+        self,
+        target: ArrayLike | None,
+        *,
+        press_force_n: float = 0.0,
+        release: bool = False,
+        hover_m: float = 0.02,
+        lift_m: float = 0.05,
+    ) -> dict[str, Any]:
+        """A hand-guiding request of another front-end (the HMD's ``guide``, docs/HMD.md, with
+        `interfaces.hmd.RobotLink`'s meaning): without a press the hand holds the pad
+        ``hover_m`` above ``target`` along the surface normal, with ``press_force_n`` > 0 it
+        presses there; ``release`` (or no target) lifts the pad ``lift_m``. Returns the ack."""
+        driver = self.driver
+        if driver is None:
+            raise ValueError(
+                "the robot is live only in the contact step of a robot-input condition"
+            )
+        state = driver.state()
+        tcp = state.tcp_position
+        press = float(press_force_n)
+        if release or target is None:  # back along the tool axis
+            n = -np.asarray(state.tcp_rotation, dtype=float)[:, 2]
+            p, press = tcp + lift_m * n, 0.0
+        else:
+            t = np.asarray(target, dtype=float).reshape(3)
+            if not np.isfinite(t).all():
+                raise ValueError(f"guide target must be finite; got {t}")
+            facing = self._facing_normal(t, tcp)
+            n = np.array([0.0, 0.0, 1.0]) if facing is None else facing
+            p = t + (0.0 if press > 0 else hover_m) * n
+        driver.guide(p, normal=n, press_force_n=press)
+        return {"mode": "hand_guiding", "target": p.tolist(), "press_force_n": press}
+
+    def add_state_listener(self, callback: Callable[[Any], None]) -> None:
+        """Call ``callback(robot_state)`` with every drawn frame (e.g. the HMD bridge's
+        ``show_robot``), from the drawing thread."""
+        self._state_listeners.append(callback)
+
     def _contact(self, contact: DriverContact) -> None:  # on the driver's stepping thread
         now = self._clock()
         with self._lock:
@@ -239,16 +279,13 @@ class LiveRobot:
         return act
 
     # ------------------------------------------------------------------ drawing
-    def _segments(self) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
-        assert self.driver is not None
-        s = self.driver.state()
-        pts = np.asarray(s.link_positions, dtype=float) - self.centre
-        return np.stack([pts[:-1], pts[1:]], axis=1).astype(np.float32), pts[-1]
-
     def _draw_arm(self, *, create: bool = False) -> None:
-        if self.driver is None:
+        driver = self.driver
+        if driver is None:
             return
-        segments, tcp = self._segments()
+        state = driver.state()
+        pts = np.asarray(state.link_positions, dtype=float) - self.centre
+        segments, tcp = np.stack([pts[:-1], pts[1:]], axis=1).astype(np.float32), pts[-1]
         scene = self.server.tablet.scene
         if create:
             self._handles["arm"] = scene.add_line_segments(
@@ -263,6 +300,8 @@ class LiveRobot:
                 self._handles["pad"].position = tuple(tcp)
         self.server.tablet.flush()
         self.frames += 1
+        for cb in self._state_listeners:
+            cb(state)
 
     def _draw_loop(self) -> None:
         period = 1.0 / self.rate_hz

@@ -201,3 +201,49 @@ def test_bad_input_is_refused_with_what_was_wrong(chair):
     finally:
         server.stop()
     assert _ours() == []
+
+
+def test_the_hmd_bridge_guides_the_live_robot_in_r_h_and_gets_the_arm_state(setup):
+    from interfaces.hmd import GuideAction
+    from study.cli_session import HmdBridge
+
+    live, bp, pool, cloud = setup
+    vp = (np.array([0.8, 0.0, 0.9]), np.array([0.1, 0.0, 0.2]), UP)
+    bridge = HmdBridge(bp, "t" * 32, "P01", host="127.0.0.1", port=0, viewpoint=vp, live=live)
+    bridge.start()
+    try:
+        bridge.begin(get_condition("R-H"))
+        fut = pool.submit(
+            bp.contacts,
+            View("contacts", get_condition("R-H"), np.empty((0, 3)), object_points=cloud),
+        )
+        _wait(lambda: live.active and bridge._stage == "contacts", 30, "R-H contact step")
+        seat = _seat(0.1, 0.0)
+        ack = bridge._act(GuideAction(seat, 0.0, False))  # hover 2 cm above the seat point
+        np.testing.assert_allclose(ack["target"], seat + 0.02 * UP, atol=1e-3)  # curved seat
+        _wait(
+            lambda: np.linalg.norm(live.driver.state().tcp_position - ack["target"]) < 0.01,
+            20,
+            "hover",
+        )
+        assert live.driver.contacts() == []
+        assert '"robot"' in bridge.server._state.get("robot", "")  # the arm goes to the device
+        bridge._act(GuideAction(seat, 8.0, False))  # press 8 N there
+        act = fut.result(30)
+        assert act.source == "robot" and act.meta["force_min_n"] > 3.0
+        heights = act.points[:, 2] - seat_height(act.points[:, 0], act.points[:, 1])
+        assert np.abs(heights).max() < 0.01
+        ack = bridge._act(GuideAction(None, 0.0, True))  # release: lift along the tool axis
+        assert ack["target"][2] > seat[2] + 0.04
+        bridge.begin(get_condition("H-H"))  # HMD input: picks, not guiding
+        with pytest.raises(ValueError, match="only in the contact step of a robot-input"):
+            bridge._act(GuideAction(seat, 0.0, False))
+        bridge.begin(get_condition("T-T"))  # no HMD at all
+        with pytest.raises(ValueError, match="uses no HMD"):
+            bridge._act(GuideAction(seat, 0.0, False))
+        bp.abort("end")
+        with pytest.raises(SessionAborted):
+            pool.submit(bp.contacts, View("contacts", get_condition("R-H"), act.points)).result(10)
+    finally:
+        bridge.stop()
+    assert _ours() == []
