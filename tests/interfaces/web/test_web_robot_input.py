@@ -247,3 +247,77 @@ def test_the_hmd_bridge_guides_the_live_robot_in_r_h_and_gets_the_arm_state(setu
     finally:
         bridge.stop()
     assert _ours() == []
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+def test_a_mouse_drag_of_the_handle_in_chromium_presses_the_pad_onto_the_seat(setup, tmp_path):
+    import shutil
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    from chromium import ARGS, CHROMIUM
+
+    from interfaces.participant import display_camera
+    from interfaces.web.scene import client_camera
+
+    if shutil.which(CHROMIUM) is None:
+        pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
+    live, bp, pool, cloud = setup
+    cond = get_condition("R-T")
+    camera = display_camera(cond, workpieces.get("chair"))
+    view = View("contacts", cond, np.empty((0, 3)), object_points=cloud, camera=camera)
+    fut = pool.submit(bp.contacts, view)
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        page = browser.new_page(viewport={"width": 900, "height": 700})
+        page.goto(bp.server.url())
+        page.wait_for_function("document.body.dataset.step === 'contacts'", timeout=60_000)
+        cam = None
+        for _ in range(300):
+            clients = bp.server.tablet.get_clients()
+            try:
+                if clients and next(iter(clients.values())).camera.image_height > 0:
+                    cam = next(iter(clients.values())).camera
+                    break
+            except AssertionError:
+                pass
+            page.wait_for_timeout(100)
+        assert cam is not None and live.active
+        page.wait_for_timeout(2000)  # the gizmo is drawn
+        c = client_camera(
+            np.asarray(cam.position) + live.centre,
+            cam.wxyz,
+            cam.fov,
+            cam.image_width,
+            cam.image_height,
+        )
+        tcp = live.driver.state().tcp_position
+        # grab the gizmo's z arrow (9 cm up the handle) and pull it 10 cm down: 2 cm below
+        # the seat under the pad
+        uv, _ = c.project(np.array([tcp + 0.09 * UP, tcp - 0.01 * UP]))
+        box = page.locator("#scene").bounding_box()
+        sx, sy = box["width"] / cam.image_width, box["height"] / cam.image_height
+        (x0, y0), (x1, y1) = ((box["x"] + u * sx, box["y"] + v * sy) for u, v in uv)
+        h0 = np.array(live._handles["handle"].position)
+        page.mouse.move(x0, y0)
+        page.mouse.down()
+        for i in range(1, 11):
+            page.mouse.move(x0 + (x1 - x0) * i / 10, y0 + (y1 - y0) * i / 10)
+            page.wait_for_timeout(50)
+        page.mouse.up()
+        act = fut.result(30)
+        moved = np.array(live._handles["handle"].position) - h0
+        page.screenshot(path=str(tmp_path / "drag.png"))
+        browser.close()
+    # viser fired the handle's callback from the browser: straight down, about 10 cm
+    assert np.abs(moved[:2]).max() < 1e-6 and -0.13 < moved[2] < -0.07, moved
+    assert isinstance(act, ContactInput) and act.source == "robot"
+    assert act.meta["force_min_n"] > 3.0
+    pts = act.points
+    heights = pts[:, 2] - seat_height(pts[:, 0], pts[:, 1])
+    assert heights.min() > -0.005 and heights.max() < 0.01
+    assert np.linalg.norm(pts[:, :2] - tcp[:2], axis=1).max() < 0.02  # under the pad
+    from PIL import Image
+
+    img = np.asarray(Image.open(tmp_path / "drag.png").convert("RGB"))
+    assert img.std() > 10  # not blank
