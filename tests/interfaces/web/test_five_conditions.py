@@ -5,9 +5,9 @@ browser session, then ``surfstudy analyze DIR`` reports on their answers.
 protocols/chair_sanding.yaml as it is (its plan order, all four questionnaires after each
 condition). In Chromium: T-T and H-H by taps on the tablet page (H-H: the tablet stands in for the
 headset's air taps while no HMD client is connected, docs/WEB.md); the robot conditions hand-guide
-the live simulated robot (R-H, R-T: the page's handle dragged along the seat by its callback, the
-arm in real time on the MuJoCo cell) or, R-X, the labelled "Demonstrate (simulated stroke)"
-fallback button; every S2 ends without a crop, every S3 is approved; every questionnaire is
+the live simulated robot (R-T: mouse drags of the handle's gizmo in the page; R-H: the handle's
+callback, as a drag fires it; the arm in real time on the MuJoCo cell) or, R-X, the labelled
+"Demonstrate (simulated stroke)" fallback button; every S2 ends without a crop, every S3 is approved; every questionnaire is
 answered in the page. The store then holds five done sessions with exactly these answers, and
 the analysis report names the five conditions with this participant's scores.
 """
@@ -124,7 +124,9 @@ def test_one_participant_runs_all_five_chair_conditions_in_the_browser(tmp_path)
                 elif cond == "R-X":  # the piloting fallback, in the page
                     page.click("#btn-demonstrate")
                     page.wait_for_selector("#btn-done", timeout=120_000)
-                else:
+                elif cond == "R-T":  # the handle's gizmo dragged with the mouse
+                    _drag_stroke(page, server, live)
+                else:  # R-H: the handle's callback, as the drag fires it
                     _guide_stroke(page, live)
                 page.screenshot(path=str(tmp_path / f"{cond.replace('/', '_')}_s1.png"))
                 _click_until(page, "#btn-done", "document.body.dataset.step !== 'contacts'")
@@ -252,10 +254,7 @@ def _tap(page, server, taps) -> None:
 def _guide_stroke(page, live) -> None:
     """A hand-guided stroke across the seat through the handle's callback: down onto the seat,
     along it, up again; the arm follows in real time."""
-    t0 = time.monotonic()
-    while not live.active:
-        assert time.monotonic() - t0 < 60, "the live robot did not start"
-        time.sleep(0.05)
+    _wait_live(live)
     a, b = _seat(0.06, -0.04), _seat(0.14, 0.04)
 
     def reach(p, tol=0.01, timeout=20.0):
@@ -276,3 +275,51 @@ def _guide_stroke(page, live) -> None:
     assert n > 0, "the stroke pressed nothing"
     page.wait_for_selector("#btn-done", timeout=120_000)
     time.sleep(1.0)  # the stroke's last contacts reach the runner
+
+
+def _wait_live(live) -> None:
+    t0 = time.monotonic()
+    while not live.active:
+        assert time.monotonic() - t0 < 60, "the live robot did not start"
+        time.sleep(0.05)
+
+
+def _drag_axis(page, server, live, axis: np.ndarray, dist: float) -> None:
+    """Drag the gizmo's arrow along ``axis`` (a world unit axis) by ``dist`` metres: grab it
+    9 cm out from the handle, pull it along the axis as projected on the screen."""
+    cam = next(iter(server.tablet.get_clients().values())).camera
+    c = client_camera(
+        np.asarray(cam.position) + live.centre, cam.wxyz, cam.fov, cam.image_width, cam.image_height
+    )
+    h = np.asarray(live._handles["handle"].position) + live.centre
+    uv, _ = c.project(np.array([h + 0.09 * axis, h + (0.09 + dist) * axis]))
+    box = page.locator("#scene").bounding_box()
+    sx, sy = box["width"] / cam.image_width, box["height"] / cam.image_height
+    (x0, y0), (x1, y1) = ((box["x"] + u * sx, box["y"] + v * sy) for u, v in uv)
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    for i in range(1, 11):
+        page.mouse.move(x0 + (x1 - x0) * i / 10, y0 + (y1 - y0) * i / 10)
+        page.wait_for_timeout(40)
+    page.mouse.up()
+    moved = np.asarray(live._handles["handle"].position) + live.centre - h
+    assert (
+        abs(moved @ axis - dist) < 0.03 and np.linalg.norm(moved - (moved @ axis) * axis) < 1e-6
+    ), f"the gizmo drag moved the handle by {moved}, not {dist} m along {axis}"
+
+
+def _drag_stroke(page, server, live) -> None:
+    """A stroke with the mouse: the gizmo's z arrow pulled down to 2 cm below the seat (the
+    hand's spring presses the pad on), its x arrow along the seat, z up again."""
+    _wait_live(live)
+    page.wait_for_timeout(2000)  # the gizmo is drawn
+    h = np.asarray(live._handles["handle"].position) + live.centre
+    _drag_axis(page, server, live, UP, float(_seat(h[0], h[1])[2] - 0.02 - h[2]))
+    time.sleep(1.5)
+    _drag_axis(page, server, live, np.array([1.0, 0.0, 0.0]), 0.06)
+    time.sleep(1.5)
+    _drag_axis(page, server, live, UP, 0.08)
+    time.sleep(1.5)
+    assert len(live.driver.contacts()) > 0, "the mouse stroke pressed nothing"
+    page.wait_for_selector("#btn-done", timeout=120_000)
+    time.sleep(1.0)
