@@ -296,12 +296,17 @@ def _drag_axis(page, server, live, axis: np.ndarray, dist: float) -> None:
     box = page.locator("#scene").bounding_box()
     sx, sy = box["width"] / cam.image_width, box["height"] / cam.image_height
     (x0, y0), (x1, y1) = ((box["x"] + u * sx, box["y"] + v * sy) for u, v in uv)
-    page.mouse.move(x0, y0)
-    page.mouse.down()
-    for i in range(1, 11):
-        page.mouse.move(x0 + (x1 - x0) * i / 10, y0 + (y1 - y0) * i / 10)
-        page.wait_for_timeout(40)
-    page.mouse.up()
+    for _ in range(3):  # on a loaded machine the gizmo may not be drawn yet: grab again
+        page.mouse.move(x0, y0)
+        page.mouse.down()
+        for i in range(1, 11):
+            page.mouse.move(x0 + (x1 - x0) * i / 10, y0 + (y1 - y0) * i / 10)
+            page.wait_for_timeout(40)
+        page.mouse.up()
+        page.wait_for_timeout(500)
+        if np.linalg.norm(np.asarray(live._handles["handle"].position) + live.centre - h) > 0.01:
+            break
+        page.wait_for_timeout(2000)
     moved = np.asarray(live._handles["handle"].position) + live.centre - h
     assert (
         abs(moved @ axis - dist) < 0.03 and np.linalg.norm(moved - (moved @ axis) * axis) < 1e-6

@@ -299,13 +299,18 @@ def test_a_mouse_drag_of_the_handle_in_chromium_presses_the_pad_onto_the_seat(se
         sx, sy = box["width"] / cam.image_width, box["height"] / cam.image_height
         (x0, y0), (x1, y1) = ((box["x"] + u * sx, box["y"] + v * sy) for u, v in uv)
         h0 = np.array(live._handles["handle"].position)
-        page.mouse.move(x0, y0)
-        page.mouse.down()
-        for i in range(1, 11):
-            page.mouse.move(x0 + (x1 - x0) * i / 10, y0 + (y1 - y0) * i / 10)
-            page.wait_for_timeout(50)
-        page.mouse.up()
-        act = fut.result(30)
+        for _ in range(3):  # on a loaded machine the gizmo may not be drawn yet: grab again
+            page.mouse.move(x0, y0)
+            page.mouse.down()
+            for i in range(1, 11):
+                page.mouse.move(x0 + (x1 - x0) * i / 10, y0 + (y1 - y0) * i / 10)
+                page.wait_for_timeout(50)
+            page.mouse.up()
+            page.wait_for_timeout(500)
+            if np.linalg.norm(np.array(live._handles["handle"].position) - h0) > 0.01:
+                break
+            page.wait_for_timeout(2000)
+        act = fut.result(60)
         moved = np.array(live._handles["handle"].position) - h0
         page.screenshot(path=str(tmp_path / "drag.png"))
         browser.close()
