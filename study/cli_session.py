@@ -9,9 +9,13 @@ token, are printed, the participant's also as a QR code for the tablet. Each ses
 when the experimenter presses Start (or at once with ``--autostart``); an abort marks the
 session aborted (its events stay) and Resume restarts it.
 
-Robot-input conditions take their contacts from the robot driver when one is connected; until
-then a "Demonstrate" button runs a simulated hand-guided stroke over the target on the MuJoCo
-cell (`demonstration_stroke`).
+Robot-input conditions (R-X, R-H, R-T, R-H/D, R-H/M) hand-guide the simulated robot live
+(`interfaces.web.LiveRobot`): in their contact step a `robot.MujocoDriver` on the session's own
+work cell runs in hand-guiding mode in real time, the page's handle moves the hand, and the
+contacts above 3 N on the flange sensor go to the runner as robot `ContactInput`s. The
+"Demonstrate (simulated stroke)" button stays as the fallback for piloting: it runs a simulated
+hand-guided stroke over the target on the MuJoCo cell (`demonstration_stroke`). ``--no-robot``
+leaves the live robot out (the button only).
 
 When the participant's plan has a condition with an HMD display or HMD input, the HMD bridge
 (`interfaces.hmd.HmdServer`, docs/HMD.md) is served too, with the participant's token
@@ -65,6 +69,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--autostart", action="store_true", help="start each session without the console"
     )
     parser.add_argument("--no-qr", action="store_true", help="do not print the QR code")
+    parser.add_argument(
+        "--no-robot",
+        action="store_true",
+        help="no live simulated robot in robot-input conditions (the Demonstrate button only)",
+    )
 
 
 def demonstration_stroke(workpiece: Any, target: str, index: int, *, seed: int) -> Any:
@@ -145,15 +154,25 @@ class HmdBridge:
     `CropEdit`; step ``next`` -> ``Done`` (in S1 only once there is a contact, as on the page),
     ``undo`` -> ``UndoContacts`` (S1) / ``UndoCrop`` (S2), ``clear`` -> ``ClearContacts`` (S1),
     ``approve`` / ``reject`` -> the S3 decision (HMD-display conditions only).
-    Hand-guiding needs a live robot driver, which this session does not have: refused.
+    ``guide`` hand-guides the live robot (``live``, `interfaces.web.LiveRobot`) in the contact
+    step of a robot-input HMD condition (R-H, R-H/D, R-H/M), whose arm state goes to the
+    device as ``robot`` messages; refused elsewhere and without a live robot.
     """
 
     def __init__(
-        self, browser: Any, token: str, pid: str, *, host: str, port: int, viewpoint: Any
+        self,
+        browser: Any,
+        token: str,
+        pid: str,
+        *,
+        host: str,
+        port: int,
+        viewpoint: Any,
+        live: Any = None,
     ) -> None:
         from interfaces.hmd import HmdServer
 
-        self.browser, self.pid = browser, pid
+        self.browser, self.pid, self.live = browser, pid, live
         self.condition: Any = None
         self._stage: str | None = None
         self._contacts = 0
@@ -161,6 +180,8 @@ class HmdBridge:
             token, host=host, port=port, viewpoint=viewpoint, session=pid, on_action=self._act
         )
         browser.add_view_listener(self._show)
+        if live is not None:
+            live.add_state_listener(self._robot_state)
 
     def start(self) -> HmdBridge:
         self.server.start()
@@ -181,6 +202,12 @@ class HmdBridge:
         self._stage, self._contacts = view.stage, len(view.contact_points)
         self.server.show(view)
 
+    def _robot_state(self, state: Any) -> None:
+        if self.condition is not None and self.condition.input_device == "robot":
+            rtf = getattr(self.live.driver, "real_time_factor", float("nan"))
+            extra = {"real_time_factor": float(rtf)} if np.isfinite(rtf) else {}
+            self.server.show_robot(state, **extra)
+
     def _act(self, action: Any) -> dict[str, Any]:
         from interfaces.hmd import CropAction, GuideAction, PickAction, StepAction
         from interfaces.participant import (
@@ -200,10 +227,21 @@ class HmdBridge:
         elif isinstance(action, CropAction) and stage == "edit":
             act = action.edit
         elif isinstance(action, GuideAction):
-            raise ValueError(
-                "hand-guiding through the HMD needs a live robot driver, and this session has "
-                "none; use the tablet's Demonstrate button"
+            live = self.live
+            if self.condition.input_device != "robot" or stage != "contacts":
+                raise ValueError(
+                    "guide is hand-guiding input: only in the contact step of a robot-input "
+                    f"condition; this is {self.condition.name}, stage {stage!r}"
+                )
+            if live is None or not live.active:
+                raise ValueError(
+                    "this session has no live robot (surfstudy session --no-robot); use the "
+                    "tablet's Demonstrate button"
+                )
+            ack: dict[str, Any] = live.guide_request(
+                action.target, press_force_n=action.press_force_n, release=action.release
             )
+            return ack
         elif isinstance(action, StepAction) and action.command in ("approve", "reject"):
             # the server takes these only in S3 of a condition whose display is the HMD
             if stage != "plan_validate" or self.condition.feedback_display != "hmd":
@@ -243,6 +281,7 @@ def run(args: argparse.Namespace) -> int:
         autostart=args.autostart,
         on_ready=lambda server: _print_access(server, qr=not args.no_qr),
         on_hmd=_print_hmd,
+        live_robot=not args.no_robot,
     )
 
 
@@ -258,13 +297,17 @@ def serve(
     autostart: bool = False,
     on_ready: Callable[[Any], None] | None = None,
     on_hmd: Callable[[Any], None] | None = None,
+    live_robot: bool = True,
+    on_robot: Callable[[Any], None] | None = None,
 ) -> int:
     """Run participant ``pid``'s unfinished sessions of the study in ``directory`` in the
     browser; ``on_ready(server)`` is called once the pages are served, ``on_hmd(hmd_server)``
-    once the HMD bridge is (only when the plan has a condition using the HMD). Returns 0 when
+    once the HMD bridge is (only when the plan has a condition using the HMD). ``live_robot``:
+    robot-input conditions hand-guide a live simulated robot (`interfaces.web.LiveRobot`,
+    given to ``on_robot`` when it is made), else only the Demonstrate button. Returns 0 when
     every planned session is done."""
     from interfaces.participant import ContactInput
-    from interfaces.web import BrowserParticipant, SessionAborted, Tokens, WebServer
+    from interfaces.web import BrowserParticipant, LiveRobot, SessionAborted, Tokens, WebServer
     from interfaces.web.console import SessionConsole
     from study import Store
     from study.runner import run_participant
@@ -302,14 +345,33 @@ def serve(
         server = WebServer(tokens, host=host, port=port)
     except OSError as exc:
         raise CommandError(f"cannot listen on {host}:{port}: {exc}") from None
-    browser = BrowserParticipant(server, demonstrate=demonstrate, projector=projector, seed=seed)
     planned = {c.name: c for c in protocol.conditions}
     mine = set(plan[plan["participant"] == pid]["condition"])
+    live: LiveRobot | None = None
+    if live_robot and any(
+        planned[name].input_device == "robot" for name in mine if name in planned
+    ):
+        live = LiveRobot(
+            server,
+            _driver_factory(wp, target, protocol.task.get("tool")),
+            world_mesh=wp.mesh()[:2],
+        )
+        if on_robot is not None:
+            on_robot(live)
+    browser = BrowserParticipant(
+        server, demonstrate=demonstrate, live_robot=live, projector=projector, seed=seed
+    )
     hmd: HmdBridge | None = None
     if any(_uses_hmd(planned[name]) for name in mine if name in planned):
         vp = wp.viewpoints[0]
         hmd = HmdBridge(
-            browser, tokens.participant, pid, host=host, port=hmd_port, viewpoint=_viewpoint(vp)
+            browser,
+            tokens.participant,
+            pid,
+            host=host,
+            port=hmd_port,
+            viewpoint=_viewpoint(vp),
+            live=live,
         )
         try:
             hmd.start()
@@ -352,12 +414,31 @@ def serve(
         print("stopped; the running session is marked aborted (surfstudy session resumes it)")
         return 130
     finally:
+        if live is not None:
+            live.close()  # the driver's and the drawing's threads
         console.stop()
         if hmd is not None:
             hmd.stop()
         server.stop()
     print(f"{pid}: every planned session is done")
     return 0
+
+
+def _driver_factory(workpiece: Any, target: str, tool: str | None) -> Callable[[], Any]:
+    """Make a `robot.MujocoDriver` at home on the session's own work cell (built on first use,
+    a few seconds; apart from the runner's cell, which validation resets)."""
+    cells: dict[str, Any] = {}
+
+    def make() -> Any:
+        import robot
+
+        if "cell" not in cells:
+            cells["cell"] = robot.build_cell(workpiece, tool=tool, target=target, seed=0)
+        cell = cells["cell"]
+        cell.reset()
+        return robot.MujocoDriver(cell)
+
+    return make
 
 
 def _viewpoint(vp: Any) -> tuple[Any, Any, Any]:
