@@ -70,6 +70,8 @@ def with_final_weights(
                 "accepted: one or the other (remove one set)"
             )
         ratings = clean.loc[clean["questionnaire"].isin(rated)]
+        if ratings.empty:
+            continue  # weights without the ratings they weight (no tlx asked): nothing to weight
         cells = ratings.drop_duplicates(["participant", "condition"])
         # Check the final weights as answers of their own (condition "final"), each with one
         # set of the ratings they weight, which `validate_responses` asks for.

@@ -194,6 +194,7 @@ class HmdBridge:
         """A new session of ``condition`` starts (the bridge serves it only if it uses the HMD)."""
         self.condition = condition if _uses_hmd(condition) else None
         self._stage = None
+        self.server.reset()
         self.server.session = f"{self.pid}/{condition.name}"
 
     def _show(self, view: Any) -> None:

@@ -207,6 +207,12 @@ class HmdServer:
             return self._scene.cloud_idx.copy()
 
     # -- session -> device ------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget what was shown: a new session starts, and a device connecting now must not be
+        replayed the previous session's stage (its S3 would look open before this one's is)."""
+        with self._broadcast, self._lock:
+            self._state.clear()
+
     def show(self, view: Any) -> None:
         """Send the device what ``view`` carries (see the module docstring); only changes go out.
 
