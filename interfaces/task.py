@@ -309,6 +309,14 @@ class TaskModel:
         """
         if "surface" not in self._cache.values:
             inliers = self.inlier_points
+            if len(inliers) < segmentation.MIN_SURFACE_POINTS:
+                # Else the noise estimate below is the median of nothing (NaN) or of a few.
+                raise TaskError(
+                    f"the fitted {type(self.model).__name__} keeps only {len(inliers)} object "
+                    f"points of the scan (a surface needs {segmentation.MIN_SURFACE_POINTS}): "
+                    "the contact points do not lie on the scanned surface; place them on "
+                    "the target (or raise tau)"
+                )
             on_model, normals = self.model.project(inliers)
             config = self.config
             grid: dict[str, Any] = {}

@@ -343,3 +343,14 @@ def test_explicit_depth_or_cell_is_passed_on(monkeypatch: pytest.MonkeyPatch) ->
     assert _grid_asked(config, 0.0005, monkeypatch) == {"cell_m": 0.01, "subdivisions": 0}
     config = TaskConfig(iterations_per_update=30, seed=1, poisson_subdivisions=1)
     assert _grid_asked(config, 0.0005, monkeypatch)["subdivisions"] == 1
+
+
+def test_a_model_keeping_too_few_scan_points_is_refused_in_the_users_terms() -> None:
+    # Contacts 5 cm above the patch fit a plane no scan point is near: the surface's noise
+    # estimate had been the median of nothing (NaN) and failed inside segmentation.
+    t = TaskModel(_table_with_wall(), TaskConfig(iterations_per_update=30, seed=1))
+    with pytest.warns(segmentation.ContactPointsFarWarning):
+        t.add_contact_points(CONTACTS + np.array([0.0, 0.0, 0.05]))
+    assert int(t.segmentation.object_inliers.sum()) < segmentation.MIN_SURFACE_POINTS
+    with pytest.raises(TaskError, match=r"keeps only 0 object points .* needs 30"):
+        _ = t.surface
