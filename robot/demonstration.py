@@ -74,7 +74,8 @@ class Stroke:
 class Demonstration:
     """Recorded contacts (force on the workpiece above the threshold) and the full sensor log."""
 
-    points: np.ndarray  # (k, 3) pad centre (TCP) on the workpiece at each recorded contact
+    points: np.ndarray  # (k, 3) the touching point: pad centre projected along the tool axis
+    pad_centers: np.ndarray  # (k, 3) the pad centre (TCP) at each recorded contact
     contact_centers: np.ndarray  # (k, 3) MuJoCo's contact positions weighted by normal force
     times: np.ndarray  # (k,) s
     forces: np.ndarray  # (k,) F/T sensor force along the surface normal, N
@@ -196,11 +197,15 @@ def record_demonstration(
     """Simulate hand-guiding in gravity compensation along ``strokes`` and record contacts.
 
     At each sample the F/T sensor's force (tool load removed) is projected on the surface
-    normal; above ``force_threshold_n`` the pad's contact location is recorded — the pad centre
-    (the robot's TCP), which is what a real cell logs — with the sensor force and, as a
-    cross-check, the solver's contact force (``mj_contactForce``) and pressure centre. (On a
-    concave seat a flat 125 mm pad bears on its rim, so the pressure centre can lie up to a pad
-    radius from the patch centre.) ``seed`` (default: the
+    normal; above ``force_threshold_n``, while the pad touches the workpiece, the contact
+    point is recorded: the pad centre (the robot's TCP) projected along the tool axis onto the
+    workpiece (a ray, `mujoco.mj_ray`). On a convex dome a flat pad touches at one point and,
+    tilted a little off the normal, its centre rides up to centimetres above the surface; on a
+    concave seat it bears on its rim and the pressure centre lies in the air between; the point
+    under the pad centre is on the surface in both. Samples where the force comes from anything
+    but the pad on the workpiece (the tool body against a neighbouring part) are not contacts.
+    Kept with each: the pad centre, the sensor force and, as a cross-check, the solver's contact
+    force (``mj_contactForce``) and pressure centre. ``seed`` (default: the
     cell's) drives the hand's wobble and uneven pressing: same seed, same demonstration.
     """
     wall0 = time.perf_counter()
@@ -243,6 +248,8 @@ def record_demonstration(
     sensor = FTSensor(cell)
     rec = ContactRecorder(cell)  # contacts of the recorded samples, classified after the run
     pad = d.site_xpos[ids.pad_site]
+    axis = d.site_xmat[ids.pad_site].reshape(3, 3)[:, 2]  # the tool axis, into the workpiece
+    on_surface: list[np.ndarray] = []
     for k in range(n_tick):
         st = pad_state(cell, vbuf)
         hand_wrench(cell, tgt[k], nrm[k], float(prs[k]), gains, st, pressing=bool(pressing[k]))
@@ -257,6 +264,7 @@ def record_demonstration(
         if fn > thr:
             rec.record(len(pts))
             pts.append(pad.copy())
+            on_surface.append(_under_pad(cell, pad, axis))
             tms.append(t)
             frc.append(fn)
             sti.append(int(sidx[k]))
@@ -264,16 +272,18 @@ def record_demonstration(
     d.xfrc_applied[:] = 0.0
     log = rec.log()
     P = np.array(pts).reshape(-1, 3)
-    # The pressure centre where the solver has pad contact, else the pad centre.
-    ctr = np.where((log.pad_force_n > 0)[:, None], log.pad_center, P)
+    S = np.array(on_surface).reshape(-1, 3)
+    # A contact: the pad presses on the workpiece (solver) and a surface lies under its centre.
+    keep = (log.pad_force_n > 0) & np.isfinite(S).all(axis=1)
     fsv = np.einsum("ij,ij->i", log.pad_force_world, nrm[np.asarray(at, dtype=int)])
     return Demonstration(
-        points=P,
-        contact_centers=ctr.reshape(-1, 3),
-        times=np.array(tms),
-        forces=np.array(frc),
-        solver_forces=fsv,
-        stroke_index=np.array(sti, dtype=np.int64),
+        points=S[keep],
+        pad_centers=P[keep],
+        contact_centers=log.pad_center[keep].reshape(-1, 3),
+        times=np.array(tms)[keep],
+        forces=np.array(frc)[keep],
+        solver_forces=fsv[keep],
+        stroke_index=np.array(sti, dtype=np.int64)[keep],
         sample_times=np.array(s_t),
         sample_forces=np.array(s_f),
         sample_hz=1.0 / (every * dt),
@@ -282,6 +292,27 @@ def record_demonstration(
         wall_time_s=float(time.perf_counter() - wall0),
         seed=seed,
     )
+
+
+UNDER_PAD_REACH_M = 0.05
+"""How far along the tool axis (from 1 cm behind the pad face) the workpiece is looked for:
+beyond it nothing is under the pad centre (a flat pad tilted on a Ø12 cm dome rides at most
+~2 cm above it)."""
+
+
+def _under_pad(cell: WorkCell, pad: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """The workpiece point under the pad centre along the tool axis (NaN when none).
+
+    The ray starts 1 cm behind the face (inside the pad, which is not in geom group 0) in case
+    the pad sinks into the surface under the press."""
+    back = 0.01
+    start = pad - axis * back
+    geomid = np.full(1, -1, dtype=np.int32)
+    group = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)  # group 0: table and workpiece
+    dist = mujoco.mj_ray(cell.model, cell.data, start, axis, group, 1, -1, geomid)
+    if dist < 0 or dist > UNDER_PAD_REACH_M or int(geomid[0]) not in cell.ids.workpiece_geoms:
+        return np.full(3, np.nan)
+    return start + axis * dist
 
 
 def guide_to(

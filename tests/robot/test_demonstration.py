@@ -133,3 +133,39 @@ def test_bad_strokes_are_rejected(kwargs, message):
     args = {"waypoints": np.array([[0.1, 0.0, 0.2]])} | kwargs
     with pytest.raises(robot.RobotError, match=message):
         robot.Stroke(**args)
+
+
+DOME_CENTER, DOME_R = np.array([0.07, -0.065, 0.02]), 0.06  # workpieces.test_object's dome
+
+
+def _on_dome(polar_deg: np.ndarray, azimuth_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points of the test object's sphere cap and their outward normals."""
+    t, a = np.radians(polar_deg), math.radians(azimuth_deg)
+    n = np.column_stack([np.sin(t) * math.cos(a), np.sin(t) * math.sin(a), np.cos(t)])
+    return DOME_CENTER + DOME_R * n, n
+
+
+@pytest.fixture(scope="module")
+def dome_cell() -> robot.WorkCell:
+    return robot.build_cell(
+        workpieces.get("test_object"), seed=0, tool="detail50", target="sphere_cap"
+    )
+
+
+def test_contacts_on_a_dome_are_the_touching_points_not_the_tilted_pads_centre(dome_cell):
+    # The hand holds the Ø50 mm pad 40 degrees off the dome's normal (the press turns it part
+    # of the way back): a flat pad on a sphere then touches off its centre, and the centre
+    # rides above the surface (measured: 7-10 mm; the points: within 0.01 mm).
+    w, n = _on_dome(np.linspace(-20.0, 20.0, 6), 0.0)
+    tilt = math.radians(40.0)
+    held = n * math.cos(tilt) + np.array([0.0, math.sin(tilt), 0.0])
+    stroke = robot.Stroke(w, normals=held, speed_m_s=0.03)
+    demo = robot.record_demonstration(dome_cell, [stroke], noise_m=0.0, seed=0)
+    assert len(demo) > 20
+    off_points = np.linalg.norm(demo.points - DOME_CENTER, axis=1) - DOME_R
+    off_centres = np.linalg.norm(demo.pad_centers - DOME_CENTER, axis=1) - DOME_R
+    # the dome is a 2 mm mesh: its chords lie up to ~0.01 mm inside the sphere
+    assert np.abs(off_points).max() < 0.002, np.abs(off_points).max()
+    assert np.median(off_centres) > 0.004, np.median(off_centres)
+    # each point is under its pad's centre (along the tool axis, within the pad)
+    assert np.linalg.norm(demo.points - demo.pad_centers, axis=1).max() < 0.025
