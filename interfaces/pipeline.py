@@ -33,6 +33,7 @@ __all__ = [
     "demonstration_strokes",
     "failed_checks",
     "iou",
+    "pad_fits",
     "run_pipeline",
     "simulated_crop",
 ]
@@ -196,20 +197,80 @@ def simulated_crop(task: TaskModel, wp: AnyWorkpiece, target: str) -> CropEdit |
     return CropEdit(vertices=remove)
 
 
+PAD_FIT_MARGIN_M = 0.005
+"""Beyond the pad's rim, how far the rest of the workpiece must stay out of a stroke's pad."""
+PAD_FIT_CLEARANCE_M = 0.003
+"""How far below the pad's face (the tangent plane at a waypoint) the rest must stay."""
+_PAD_FIT_HEIGHT_M = 0.05  # above the face, parts within this height still meet the tool
+
+
+def pad_fits(
+    wp: AnyWorkpiece,
+    target: str,
+    points: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    pad_radius_m: float,
+    *,
+    seed: int = 0,
+) -> NDArray[np.bool_]:
+    """Whether a flat pad laid on the surface at each point (tangent there) touches only the
+    target: no surface of another region lies in its footprint (pad radius +
+    `PAD_FIT_MARGIN_M`) higher than `PAD_FIT_CLEARANCE_M` below its face.
+
+    A person sweeping a Ø50 mm pad over a Ø11 cm dome keeps off its steep rim, where the
+    tilted pad would meet the slab or the neighbouring part instead of the dome.
+    """
+    from scipy.spatial import cKDTree
+
+    if not (math.isfinite(pad_radius_m) and pad_radius_m >= 0.0):
+        raise TaskError(f"pad_radius_m must be a finite length >= 0 metres; got {pad_radius_m!r}")
+    sample = wp.sample_surface(0.005, seed=seed)
+    others = sample.points[~sample.mask(target)]
+    fits = np.ones(len(points), dtype=bool)
+    if len(others) == 0 or len(points) == 0:
+        return fits
+    reach = pad_radius_m + PAD_FIT_MARGIN_M
+    near = cKDTree(others).query_ball_point(points, math.hypot(reach, _PAD_FIT_HEIGHT_M))
+    for i, idx in enumerate(near):
+        if not idx:
+            continue
+        d = others[idx] - points[i]
+        h = d @ normals[i]
+        radial = np.linalg.norm(d - h[:, None] * normals[i], axis=1)
+        fits[i] = not bool(np.any((radial < reach) & (h > -PAD_FIT_CLEARANCE_M)))
+    return fits
+
+
 def demonstration_strokes(
-    wp: AnyWorkpiece, target: str, *, n_strokes: int = 3, seed: int = 0, press_force_n: float = 10.0
+    wp: AnyWorkpiece,
+    target: str,
+    *,
+    n_strokes: int = 3,
+    seed: int = 0,
+    press_force_n: float = 10.0,
+    pad_radius_m: float = 0.0,
 ) -> list[robot.Stroke]:
     """Hand-guided strokes a person would make: parallel sweeps across the target region.
 
-    The target's surface samples are put in their PCA frame; ``n_strokes`` lines along the
-    long axis at evenly spaced offsets across it (inset from the rim), each through the
-    nearest surface samples, with a little seeded jitter of the offsets.
+    The target's surface samples where the pad fits (`pad_fits`, for a pad of
+    ``pad_radius_m``) are put in their PCA frame; ``n_strokes`` lines along the long axis at
+    evenly spaced offsets across it (inset from the rim), each through the nearest surface
+    samples, with a little seeded jitter of the offsets.
     """
     rng = workpieces.as_rng(seed)
     sample = wp.sample_surface(0.01, seed=seed)
-    pts = sample.points[sample.mask(target)]
+    mask = sample.mask(target)
+    pts, normals = sample.points[mask], sample.normals[mask]
     if len(pts) < 10:
         raise TaskError(f"target region {target!r} has too few surface samples to demonstrate on")
+    fits = pad_fits(wp, target, pts, normals, pad_radius_m, seed=seed)
+    if int(fits.sum()) < 10:
+        raise TaskError(
+            f"a pad of radius {pad_radius_m * 1000:.0f} mm fits on only {int(fits.sum())} of "
+            f"{len(pts)} surface samples of target region {target!r} (the rest of the "
+            "workpiece is in its way): demonstrate with a smaller pad"
+        )
+    pts = pts[fits]
     center = pts.mean(axis=0)
     _, _, vt = np.linalg.svd(pts - center, full_matrices=False)
     uv = (pts - center) @ vt[:2].T
@@ -364,7 +425,9 @@ def run_pipeline(
 
     if contacts is None and demonstrate:
         assert wp is not None  # a built-in workpiece: checked above
-        strokes = demonstration_strokes(wp, target, seed=config.seed)
+        strokes = demonstration_strokes(
+            wp, target, seed=config.seed, pad_radius_m=config.tool_radius_m
+        )
         demo = robot.record_demonstration(cells["cell"], strokes, seed=config.seed)
         if len(demo) == 0:
             raise TaskError("the demonstration recorded no contact above the force threshold")

@@ -499,3 +499,32 @@ def test_labels_and_polygon_of_a_millimetre_cloud_give_the_same_iou_as_in_metres
     assert mm.iou == pytest.approx(metres.iou, abs=1e-3) and metres.iou == pytest.approx(
         0.5, abs=0.05
     )
+
+
+def test_demonstration_strokes_keep_the_pad_where_it_rests_on_the_dome_alone() -> None:
+    # The test object's dome: sphere centre (0.07, -0.065, 0.02), R = 0.06, on the slab's
+    # top at z = 0.04. A pad of radius r tangent at polar angle t has its lowest rim point
+    # r sin t below the touching point; where that is under the slab, the pad meets the slab.
+    wp = workpieces.get("test_object")
+    centre, radius, slab = np.array([0.07, -0.065, 0.02]), 0.06, 0.04
+    pad = 0.025
+    strokes = pipeline.demonstration_strokes(wp, "sphere_cap", seed=3, pad_radius_m=pad)
+    w = np.vstack([s.waypoints for s in strokes])
+    n = (w - centre) / np.linalg.norm(w - centre, axis=1, keepdims=True)
+    sin_t = np.linalg.norm(n[:, :2], axis=1)
+    reach = pad + pipeline.PAD_FIT_MARGIN_M
+    lowest_rim = w[:, 2] - reach * sin_t
+    assert (lowest_rim > slab - pipeline.PAD_FIT_CLEARANCE_M - 1e-3).all(), lowest_rim.min()
+    # without a pad (radius 0) the sweeps reach further down the dome's sides
+    bare = np.vstack(
+        [s.waypoints for s in pipeline.demonstration_strokes(wp, "sphere_cap", seed=3)]
+    )
+    assert bare[:, 2].min() < w[:, 2].min() - 0.01
+
+
+def test_a_pad_that_fits_nowhere_on_the_target_is_refused_naming_its_size() -> None:
+    wp = workpieces.get("test_object")
+    with pytest.raises(TaskError, match=r"a pad of radius 200 mm fits on only \d+ of"):
+        pipeline.demonstration_strokes(wp, "sphere_cap", pad_radius_m=0.2)
+    with pytest.raises(TaskError, match=r"pad_radius_m must be a finite length >= 0"):
+        pipeline.demonstration_strokes(wp, "sphere_cap", pad_radius_m=float("nan"))
