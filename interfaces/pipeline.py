@@ -201,6 +201,8 @@ PAD_FIT_MARGIN_M = 0.005
 """Beyond the pad's rim, how far the rest of the workpiece must stay out of a stroke's pad."""
 PAD_FIT_CLEARANCE_M = 0.003
 """How far below the pad's face (the tangent plane at a waypoint) the rest must stay."""
+STROKE_SAMPLE_M = 0.005
+"""Spacing of the surface samples strokes are laid through and pads are checked against."""
 _PAD_FIT_HEIGHT_M = 0.05  # above the face, parts within this height still meet the tool
 
 
@@ -224,7 +226,7 @@ def pad_fits(
 
     if not (math.isfinite(pad_radius_m) and pad_radius_m >= 0.0):
         raise TaskError(f"pad_radius_m must be a finite length >= 0 metres; got {pad_radius_m!r}")
-    sample = wp.sample_surface(0.005, seed=seed)
+    sample = wp.sample_surface(STROKE_SAMPLE_M, seed=seed)
     others = sample.points[~sample.mask(target)]
     fits = np.ones(len(points), dtype=bool)
     if len(others) == 0 or len(points) == 0:
@@ -252,13 +254,14 @@ def demonstration_strokes(
 ) -> list[robot.Stroke]:
     """Hand-guided strokes a person would make: parallel sweeps across the target region.
 
-    The target's surface samples where the pad fits (`pad_fits`, for a pad of
+    The target's surface samples (5 mm apart) where the pad fits (`pad_fits`, for a pad of
     ``pad_radius_m``) are put in their PCA frame; ``n_strokes`` lines along the long axis at
     evenly spaced offsets across it (inset from the rim), each through the nearest surface
-    samples, with a little seeded jitter of the offsets.
+    samples, with a little seeded jitter of the offsets. (At 1 cm the nearest samples of a
+    small area zigzagged by a centimetre, and sweeps 2 cm apart met.)
     """
     rng = workpieces.as_rng(seed)
-    sample = wp.sample_surface(0.01, seed=seed)
+    sample = wp.sample_surface(STROKE_SAMPLE_M, seed=seed)
     mask = sample.mask(target)
     pts, normals = sample.points[mask], sample.normals[mask]
     if len(pts) < 10:

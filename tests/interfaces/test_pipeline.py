@@ -506,7 +506,7 @@ def test_demonstration_strokes_keep_the_pad_where_it_rests_on_the_dome_alone() -
     # top at z = 0.04. A pad of radius r tangent at polar angle t has its lowest rim point
     # r sin t below the touching point; where that is under the slab, the pad meets the slab.
     wp = workpieces.get("test_object")
-    centre, radius, slab = np.array([0.07, -0.065, 0.02]), 0.06, 0.04
+    centre, slab = np.array([0.07, -0.065, 0.02]), 0.04
     pad = 0.025
     strokes = pipeline.demonstration_strokes(wp, "sphere_cap", seed=3, pad_radius_m=pad)
     w = np.vstack([s.waypoints for s in strokes])
