@@ -21,6 +21,7 @@ __all__ = [
     "PEDESTAL_Z_MAX_M",
     "TABLE_MARGIN_M",
     "BasePose",
+    "arm_clearance",
     "as_base_pose",
     "candidate_layouts",
     "choose_base_pose",
@@ -200,35 +201,102 @@ def choose_base_pose(
         return _place(workpiece, (target,), tool, min_margin_m)
 
 
+def _elbow_up(
+    wrist: np.ndarray, shoulder: np.ndarray, track: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """(shoulders, elbows) (K, 3) of the arm reaching each wrist point with its elbow up: the
+    elbow in the vertical plane through shoulder and wrist, above their line (the posture the
+    IK's pull toward the home posture keeps; on a track the carriage follows the wrist's x)."""
+    s = np.repeat(shoulder[None, :], len(wrist), axis=0)
+    if track:
+        s[:, 0] = wrist[:, 0]
+    d = wrist - s
+    dist = np.linalg.norm(d, axis=1)
+    u = d / dist[:, None]
+    v = np.array([0.0, 0.0, 1.0]) - u[:, 2:3] * u
+    vn = np.linalg.norm(v, axis=1)
+    v = np.where(vn[:, None] > 1e-9, v / np.maximum(vn, 1e-9)[:, None], np.array([1.0, 0.0, 0.0]))
+    a, b = IIWA14.d_shoulder_elbow_m, IIWA14.d_elbow_wrist_m
+    cos_a = np.clip((a * a + dist * dist - b * b) / (2.0 * a * dist), -1.0, 1.0)
+    elbow = s + a * (cos_a[:, None] * u + np.sqrt(1.0 - cos_a * cos_a)[:, None] * v)
+    return s, elbow
+
+
+def arm_clearance(
+    wrist: np.ndarray, shoulder: np.ndarray, track: bool, surface: cKDTree, n_steps: int = 24
+) -> float:
+    """Smallest gap (metres, negative: overlap) between the workpiece's surface samples
+    (``surface``, a tree of points) and the elbow-up upper arm and forearm (`_elbow_up`)
+    reaching the ``wrist`` points: segments of the link radius (links 3 and 4), each ending
+    one radius short of the elbow, the forearm also one short of the wrist (as the cell's
+    capsules do)."""
+    s, e = _elbow_up(wrist, shoulder, track)
+    gaps = []
+    for start, end, r, skip in (
+        (s, e, IIWA14.link_radius_m[3], 0.0),
+        (wrist, e, IIWA14.link_radius_m[4], IIWA14.link_radius_m[4]),
+    ):
+        length = np.linalg.norm(end - start, axis=1)[:, None]
+        t = skip + np.linspace(0.0, 1.0, n_steps)[None, :] * np.maximum(length - r - skip, 0.0)
+        pts = start[:, None, :] + (t / length)[:, :, None] * (end - start)[:, None, :]
+        dist, _ = surface.query(pts.reshape(-1, 3))
+        gaps.append(float(dist.min()) - r)
+    return min(gaps)
+
+
 def _best_layout(
-    wrist: np.ndarray, edge_y: float, track: bool, z_range: tuple[float, float] = BASE_Z_RANGE_M
+    wrist: np.ndarray,
+    edge_y: float,
+    track: bool,
+    z_range: tuple[float, float] = BASE_Z_RANGE_M,
+    *,
+    surface: cKDTree | None = None,
+    min_margin_m: float = 0.0,
 ) -> tuple[float, np.ndarray, float]:
-    """(worst-case margin, shoulder position, base z) of the best base on the search grid."""
-    best: tuple[float, np.ndarray, float] | None = None
+    """(worst-case reach margin, shoulder position, base z) of the best base on the search grid.
+
+    Without ``surface``: the largest reach margin. With it (the workpiece's surface samples):
+    of the bases keeping ``min_margin_m``, the one whose smaller margin, the reach's or the
+    elbow-up arm's clearance from the surface (`arm_clearance`), is largest: both are how
+    far the arm may stray before it fails (stretched out, or touching the part; the box's
+    front-top edge under the upper arm on the far row).
+    """
+    grid: list[tuple[float, np.ndarray, float]] = []
     x = float(0.5 * (wrist[:, 0].min() + wrist[:, 0].max()))
     for dy in np.arange(BASE_CLEARANCE_M, 0.9, 0.025):
         for z in np.arange(z_range[0], z_range[1] + 1e-4, 0.025):
             s = np.array([x, edge_y - dy, z + IIWA14.d_base_shoulder_m])
-            m = _reach_margin(wrist, s, track)
-            if best is None or m > best[0]:
-                best = (m, s, float(z))
-    assert best is not None
-    return best
+            grid.append((_reach_margin(wrist, s, track), s, float(z)))
+    best = max(grid, key=lambda g: g[0])
+    if surface is None or best[0] < min_margin_m:
+        return best
+    thin = wrist[:: max(1, len(wrist) // 400)]  # the clearance on at most ~800 wrist points
+    ok = [g for g in grid if g[0] >= min_margin_m]
+    return max(ok, key=lambda g: min(g[0], arm_clearance(thin, g[1], track, surface)))
 
 
 def _place(
     workpiece: WorkpieceLike, targets: tuple[str, ...], tool: ToolSpec, min_margin_m: float
 ) -> BasePose:
-    pts, nrm = target_samples(workpiece, targets=targets)
+    # The reach on the points the pad centre can be on (the raster keeps it `PAD_CENTRE_INSET`
+    # pad radii inside the region): the rim beyond them is never planned.
+    pts, nrm = pad_centre_samples(
+        workpiece, targets=targets, inset_m=PAD_CENTRE_INSET * tool.pad_radius_m
+    )
     wrist = pts + nrm * wrist_offset_m(tool)
+    surface = cKDTree(np.asarray(workpiece.sample_surface(0.01, seed=0).points, dtype=float))
     lo, _ = footprint(workpiece)
     edge_y = lo[1] - TABLE_MARGIN_M
     for track in (False, True):
-        margin, s, z = _best_layout(wrist, edge_y, track)
+        margin, s, z = _best_layout(
+            wrist, edge_y, track, surface=surface, min_margin_m=min_margin_m
+        )
         if margin >= min_margin_m:
             track_m = None
             if track:
-                track_m = (float(wrist[:, 0].min() - 0.1), float(wrist[:, 0].max() + 0.1))
+                all_pts, all_nrm = target_samples(workpiece, targets=targets)
+                wx = (all_pts + all_nrm * wrist_offset_m(tool))[:, 0]
+                track_m = (float(wx.min() - 0.1), float(wx.max() + 0.1))
             return BasePose(xyz=(float(s[0]), float(s[1]), z), yaw_rad=math.pi / 2, track_m=track_m)
     raise RobotError(_placement_failure(workpiece, targets, tool, s, min_margin_m))
 
