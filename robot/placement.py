@@ -271,8 +271,16 @@ def _best_layout(
     if surface is None or best[0] < min_margin_m:
         return best
     thin = wrist[:: max(1, len(wrist) // 400)]  # the clearance on at most ~800 wrist points
-    ok = [g for g in grid if g[0] >= min_margin_m]
-    return max(ok, key=lambda g: min(g[0], arm_clearance(thin, g[1], track, surface)))
+    # Largest reach first; a base whose reach margin is below the best smaller margin so far
+    # cannot beat it (its score is at most its reach margin), so the search stops there.
+    chosen, score = best, -math.inf
+    for g in sorted((g for g in grid if g[0] >= min_margin_m), key=lambda g: -g[0]):
+        if g[0] <= score:
+            break
+        m = min(g[0], arm_clearance(thin, g[1], track, surface))
+        if m > score:
+            chosen, score = g, m
+    return chosen
 
 
 def _place(
