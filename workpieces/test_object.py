@@ -89,7 +89,13 @@ def make_test_object() -> Workpiece:
         default_target="freeform",
         # its regions are 8-15 cm across: narrower than the Ø125 mm pad needs room for
         default_tool="detail50",
-        # ~0.8 m in front of and above the object, looking down at ~58 degrees.
-        viewpoints=(Viewpoint((0.0, -0.4, 0.75), (0.0, 0.0, 0.07)),),
+        # A camera moved to two stands ~0.8 m from the object, looking down at ~58 degrees:
+        # in front (the view of the study's participant), then behind on the left. From the
+        # front alone the block shades a strip of the slope (~10 % of it unseen); the second
+        # view sees it, so every target region is scanned whole (tests/workpieces/test_scan.py).
+        viewpoints=(
+            Viewpoint((0.0, -0.4, 0.75), (0.0, 0.0, 0.07)),
+            Viewpoint((-0.3, 0.3, 0.75), (0.0, 0.0, 0.07)),
+        ),
         description="test object 28 x 26 x 10 cm of shape primitives (segmentation evaluation)",
     )

@@ -306,7 +306,14 @@ class Workpiece:
         profile's sigma is added, and uniform outliers in the bounding box make up
         `outlier_fraction` of the result. Points are returned in random order. Same seed,
         same scan. Viewpoints default to the workpiece's own (in front, looking down at the
-        target from a working distance).
+        target from a working distance; the test object's are three, as a camera moved around
+        it).
+
+        Several viewpoints give one merged cloud, as a registered multi-view scan: a later
+        view adds only the hits farther than its nominal point spacing at that range
+        (`SensorProfile.spacing_at`) from every hit already kept, so a surface seen twice keeps
+        about the density of one view instead of doubling, and what an earlier view could not
+        see is filled in. Noise is added once, per point, after the merge.
         """
         profile = resolve_sensor(sensor)
         views = self.viewpoints if viewpoints is None else resolve_viewpoints(viewpoints)
@@ -315,7 +322,10 @@ class Workpiece:
         )
         rng = as_rng(seed, error=WorkpieceError)
         _, _, pids, fids = self._mesh
-        hits, pid, fid, view = [], [], [], []
+        hits: list[FloatArray] = []
+        pid: list[IntArray] = []
+        fid: list[IntArray] = []
+        view: list[IntArray] = []
         for k, vp in enumerate(views):
             rays = o3d.t.geometry.RaycastingScene.create_rays_pinhole(
                 fov_deg=profile.fov_deg,
@@ -333,6 +343,8 @@ class Workpiece:
             p = r[ok, :3] + t[ok, None] * r[ok, 3:]
             dist = np.linalg.norm(p - np.asarray(vp.eye), axis=1)
             near = dist <= profile.max_range_m
+            if hits and near.any():
+                near[near] = _adds_to(hits, p[near], profile, dist[near])
             hits.append(p[near])
             pid.append(pids[tri[ok]][near])
             fid.append(fids[tri[ok]][near])
@@ -419,6 +431,16 @@ class Workpiece:
             noise_m=noise_m,
             band=self._bands[name],
         )
+
+
+def _adds_to(
+    kept: Sequence[FloatArray], hits: FloatArray, profile: SensorProfile, dist: FloatArray
+) -> np.ndarray:
+    """(M,) bool: which of a later view's `hits` (at ranges `dist`) lie farther than that
+    view's nominal spacing from every hit of the views before it (the multi-view merge)."""
+    radius = np.fromiter((profile.spacing_at(x) for x in dist.tolist()), float, len(dist))
+    d, _ = cKDTree(np.concatenate(kept)).query(hits, distance_upper_bound=float(radius.max()))
+    return np.asarray(d > radius)
 
 
 def _one_per_voxel(points: FloatArray, voxel_m: float) -> IntArray:

@@ -196,3 +196,45 @@ def test_a_viewpoint_looking_away_is_reported():
         WorkpieceError, match=r"scan of workpiece 'box': no ray hit it within 3.0 m"
     ):
         workpieces.get("box").scan("rgbd", viewpoints=away)
+
+
+def _seen_fraction(wp, scan, region: str, within_m: float = 0.006) -> float:
+    """Share of exact surface samples of `region` with a scan point within `within_m`."""
+    truth = wp.sample_surface(0.003, seed=1)
+    d, _ = cKDTree(scan.points).query(truth.points[truth.mask(region)])
+    return float(np.mean(d < within_m))
+
+
+def test_the_test_objects_merged_scan_sees_every_target_region_whole():
+    # From the front alone the block shades a strip of the slope; the default scan merges a
+    # second view from behind on the left (a camera moved around the part).
+    wp = workpieces.get("test_object")
+    assert len(wp.viewpoints) >= 2
+    front = wp.scan("rgbd", viewpoints=wp.viewpoints[0], seed=0)
+    assert _seen_fraction(wp, front, "slope") < 0.93
+    merged = _scan("test_object")
+    for region in wp.targets:
+        assert _seen_fraction(wp, merged, region) > 0.995, region
+
+
+def test_a_view_repeated_adds_no_point_to_the_merged_scan():
+    # The merge keeps a later view's hit only farther than its point spacing from the cloud:
+    # the same view twice is the same scan (same seed, same noise).
+    vp = workpieces.get("box").viewpoints[0]
+    once = workpieces.get("box").scan("rgbd", viewpoints=vp, seed=3)
+    twice = workpieces.get("box").scan("rgbd", viewpoints=(vp, vp), seed=3)
+    np.testing.assert_array_equal(twice.points, once.points)
+    assert set(np.unique(twice.view)) == {0}
+
+
+def test_merged_views_keep_one_views_density_where_both_see():
+    # The block's flat top faces both test-object views; merged, it holds about as many points
+    # as from the first view alone (not twice as many), and each view alone would give a
+    # similar count.
+    wp = workpieces.get("test_object")
+    first, second = (
+        int(wp.scan("rgbd", viewpoints=v, seed=0).mask("flat_top").sum()) for v in wp.viewpoints
+    )
+    merged = int(_scan("test_object").mask("flat_top").sum())
+    assert 0.5 < second / first < 2.0
+    assert first <= merged <= 1.1 * first
