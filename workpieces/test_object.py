@@ -89,13 +89,15 @@ def make_test_object() -> Workpiece:
         default_target="freeform",
         # its regions are 8-15 cm across: narrower than the Ø125 mm pad needs room for
         default_tool="detail50",
-        # A camera moved to two stands ~0.8 m from the object, looking down at ~58 degrees:
-        # in front (the view of the study's participant), then behind on the left. From the
-        # front alone the block shades a strip of the slope (~10 % of it unseen); the second
+        # A camera moved to two stands: ~0.8 m in front of and above the object, looking down
+        # at ~58 degrees (the view of the study's participant), then nearly overhead. From the
+        # front alone the block shades a strip of the slope (~10 % of it unseen); the overhead
         # view sees it, so every target region is scanned whole (tests/workpieces/test_scan.py).
+        # (A second view from behind sees it too, but also the block's back wall, and Poisson
+        # then rounds the flat top's back edge: flat_top's planned coverage fell 0.97 -> 0.94.)
         viewpoints=(
             Viewpoint((0.0, -0.4, 0.75), (0.0, 0.0, 0.07)),
-            Viewpoint((-0.3, 0.3, 0.75), (0.0, 0.0, 0.07)),
+            Viewpoint((0.0, -0.1, 0.8), (0.0, 0.0, 0.07)),
         ),
         description="test object 28 x 26 x 10 cm of shape primitives (segmentation evaluation)",
     )

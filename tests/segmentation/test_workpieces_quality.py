@@ -19,11 +19,11 @@ SEEDS = range(10)
 CONTACTS, ITERATIONS, TAU = 12, 20, 0.005
 
 # Median IoU of the inliers with the contacted region over SEEDS, as measured (2026-12-15) on
-# the merged two-view scan (workpieces/test_object.py): flat_top 0.687, slope 0.689,
-# sphere_cap 0.645, freeform 0.604; asserted a little below. (On the earlier front-only scan:
-# 0.734, 0.702, 0.623, 0.632. The second view also sees the ramp's high end beside the block,
-# which the block shaded from the front and which lies within tau of the flat top's plane, and
-# more of the freeform part near z = 0.10: the flat top's inliers take those in.)
+# the merged two-view scan (front + overhead, workpieces/test_object.py): flat_top 0.710,
+# slope 0.748, sphere_cap 0.644, freeform 0.620; asserted a little below. (On the earlier
+# front-only scan, which missed a strip of the slope: 0.734, 0.702, 0.623, 0.632. The overhead
+# view also sees the ramp's high end beside the block, within tau of the flat top's plane,
+# which the flat top's inliers then take in.)
 # All four fall short of what a single right primitive reaches (a plane alone gets 0.75-0.93 on
 # slope and 0.85-0.96 on flat_top for most seeds). The cause is eq. 1, not a defect: at equal
 # D_M = 2 a poly3 or sphere that runs through the region and also through a band of the
@@ -31,7 +31,7 @@ CONTACTS, ITERATIONS, TAU = 12, 20, 0.005
 # published score prefers it; more iterations find such models more often. The slope's
 # precision is further capped by geometry: the ramp meets the slab 5 mm above it, within tau,
 # so even the exact plane takes in a strip of slab (precision 0.77 with a plane only).
-MEDIAN_IOU = {"flat_top": 0.65, "slope": 0.66, "sphere_cap": 0.61, "freeform": 0.57}
+MEDIAN_IOU = {"flat_top": 0.68, "slope": 0.72, "sphere_cap": 0.61, "freeform": 0.59}
 REGIONS = tuple(MEDIAN_IOU)
 
 

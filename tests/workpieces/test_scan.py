@@ -207,7 +207,7 @@ def _seen_fraction(wp, scan, region: str, within_m: float = 0.006) -> float:
 
 def test_the_test_objects_merged_scan_sees_every_target_region_whole():
     # From the front alone the block shades a strip of the slope; the default scan merges a
-    # second view from behind on the left (a camera moved around the part).
+    # second, nearly overhead view (a camera moved over the part).
     wp = workpieces.get("test_object")
     assert len(wp.viewpoints) >= 2
     front = wp.scan("rgbd", viewpoints=wp.viewpoints[0], seed=0)
