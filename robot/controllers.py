@@ -168,6 +168,11 @@ class ImpedanceGains:
     axial_stiffness_nm_rad: float = 5.0
     posture_stiffness_nm_rad: float = 30.0
     posture_damping_nms_rad: float = 4.0
+    # The pad's damping (translation, tilt, spin, the contact's normal damping) applied
+    # implicitly over the control period (see CartesianForceController._add_implicit_damping);
+    # False: the explicit damping wrench of the period's first instant, held (the former rule,
+    # which made A6 chatter at 1.2-2.9 x its speed limit on the test object's detail pad).
+    implicit_damping: bool = True
 
 
 @dataclass(frozen=True)
@@ -273,6 +278,56 @@ class CartesianForceController:
         self._objtype = int(mujoco.mjtObj.mjOBJ_SITE)
         self._lo, self._hi = ids.ctrl_low, ids.ctrl_high
         self._ctrl = d.ctrl[self._act] if isinstance(self._act, slice) else None
+        self._M = np.zeros((nv, nv))
+        self._A = np.zeros((n, n))
+        self._D = np.zeros((n, n))
+        self._x = np.zeros(n)
+        self._taud = np.zeros(n)
+
+    def _add_implicit_damping(
+        self,
+        J: np.ndarray,
+        qd: np.ndarray,
+        normal: tuple[float, float, float] | None,
+        dt: float,
+    ) -> None:
+        """The pad's damping as joint torques that stay stable over the held control period.
+
+        The Cartesian damping C (tangential / normal translation, tilt / spin rotation) is
+        D = Jᵀ·C·J in joint space. Applied explicitly, τ = −D·q̇ of the period's first instant
+        is held for the whole period dt; where dt·eig(M⁻¹D) > 2 (the wrist's small inertia
+        under the 120 N·s/m pad damping: 2.3-2.9 at the 18 ms period) each period overshoots
+        the last, and the joints chatter. Backward Euler, τ = −D·(M + dt·D)⁻¹·M·q̇ (the damping
+        of the velocity at the period's end, as MuJoCo integrates joint damping), damps every
+        mode without overshoot and equals −D·q̇ as dt → 0.
+        """
+        imp, m, d = self.imp, self.cell.model, self.cell.data
+        jp, jr = J[:3], J[3:]
+        z = self._xmat[2::3]  # the tool axis (third column of the site's rotation)
+        c, cr, ca = imp.damping_ns_m, imp.rot_damping_nms_rad, imp.axial_damping_nms_rad
+        D = self._D
+        np.dot(jp.T, jp, out=D)
+        D *= c
+        D += cr * (jr.T @ jr)
+        jz = z @ jr
+        D += (ca - cr) * np.outer(jz, jz)
+        if normal is not None:
+            jn = np.asarray(normal) @ jp
+            D += (self.fg.damping_ns_m - c) * np.outer(jn, jn)
+        mujoco.mj_fullM(m, d, self._M)
+        Ma = (
+            self._M[self._dof, self._dof]
+            if isinstance(self._dof, slice)
+            else (self._M[np.ix_(self._dof, self._dof)])
+        )
+        A = self._A
+        np.multiply(D, dt, out=A)
+        A += Ma
+        mujoco.mju_cholFactor(A, 0.0)
+        y = Ma @ qd
+        mujoco.mju_cholSolve(self._x, A, y)
+        np.dot(D, self._x, out=self._taud)
+        self._taud *= -1.0
 
     def reset(self) -> None:
         self.integral = 0.0
@@ -304,25 +359,24 @@ class CartesianForceController:
         k, c = imp.stiffness_n_m, imp.damping_ns_m
         if in_contact:
             en = ex * nx + ey * ny + ez * nz
-            vn = vx * nx + vy * ny + vz * nz
             err = force_n - measured_normal_n
             self.integral = min(
                 max(self.integral + fg.ki * err * dt, -fg.integral_limit_n), fg.integral_limit_n
             )
             # tangential spring–damper, and along the normal the commanded push + PI + damping
-            push = force_n + fg.kp * err + self.integral + fg.damping_ns_m * vn
-            fx = k * (ex - en * nx) - c * (vx - vn * nx) - push * nx
-            fy = k * (ey - en * ny) - c * (vy - vn * ny) - push * ny
-            fz = k * (ez - en * nz) - c * (vz - vn * nz) - push * nz
+            # (the velocity damping, tangential c and normal fg.damping_ns_m, comes below)
+            push = force_n + fg.kp * err + self.integral
+            fx = k * (ex - en * nx) - push * nx
+            fy = k * (ey - en * ny) - push * ny
+            fz = k * (ez - en * nz) - push * nz
         else:
             self.integral = 0.0
-            fx, fy, fz = k * ex - c * vx, k * ey - c * vy, k * ez - c * vz
+            fx, fy, fz = k * ex, k * ey, k * ez
         _, _, zx, _, _, zy, _, _, zz = self._xmat.tolist()
         # tilt = z × (−n): rotation that brings the tool axis onto the inward normal.
         # Damping: the tilt rate (ω off the tool axis) with rot_damping, the spin about the
         # axis (ω·z) with the smaller axial damping (little inertia turns there: A7 and the tool).
         kr, cr = imp.rot_stiffness_nm_rad, imp.rot_damping_nms_rad
-        spin = (cr - imp.axial_damping_nms_rad) * (wx * zx + wy * zy + wz * zz)
         if self._jview:
             J, q, qd, bias = self._jdof, self._qpos, self._qvel, self._bias
         else:
@@ -330,18 +384,31 @@ class CartesianForceController:
             qd, bias = d.qvel[self._dof], d.qfrc_bias[self._dof]
         t0, tmp = self._t0, self._tmp
         np.subtract(q_ref, q, out=t0)
+        spin = 0.0
         if imp.axial_stiffness_nm_rad:
             gx, gy, gz = (J[3:] @ t0).tolist()  # rotation toward the reference posture
-            spin += imp.axial_stiffness_nm_rad * (gx * zx + gy * zy + gz * zz)
+            spin = imp.axial_stiffness_nm_rad * (gx * zx + gy * zy + gz * zz)
         wr = self._wrench
         wr[:] = (
             fx,
             fy,
             fz,
-            kr * (zz * ny - zy * nz) - cr * wx + spin * zx,
-            kr * (zx * nz - zz * nx) - cr * wy + spin * zy,
-            kr * (zy * nx - zx * ny) - cr * wz + spin * zz,
+            kr * (zz * ny - zy * nz) + spin * zx,
+            kr * (zx * nz - zz * nx) + spin * zy,
+            kr * (zy * nx - zx * ny) + spin * zz,
         )
+        if imp.implicit_damping:
+            self._add_implicit_damping(J, qd, (nx, ny, nz) if in_contact else None, dt)
+        else:
+            # explicit: the damping wrench of the velocity at the period's start, held
+            ca, cn = imp.axial_damping_nms_rad, fg.damping_ns_m
+            sz = (cr - ca) * (wx * zx + wy * zy + wz * zz)
+            if in_contact:
+                vn = (cn - c) * (vx * nx + vy * ny + vz * nz)
+                wr[:3] -= (c * vx + vn * nx, c * vy + vn * ny, c * vz + vn * nz)
+            else:
+                wr[:3] -= (c * vx, c * vy, c * vz)
+            wr[3:] -= (cr * wx - sz * zx, cr * wy - sz * zy, cr * wz - sz * zz)
         # τ₀ = Kq·(q_ref − q) − Dq·q̇, in place (t0 holds q_ref − q).
         t0 *= imp.posture_stiffness_nm_rad
         np.multiply(qd, imp.posture_damping_nms_rad, out=tmp)
@@ -363,6 +430,8 @@ class CartesianForceController:
         tau = self._tau
         np.dot(wr, J, out=tau)  # Jᵀ·(w − (JJᵀ+λI)⁻¹J·τ₀)
         tau += t0
+        if imp.implicit_damping:
+            tau += self._taud
         tau += bias
         np.maximum(tau, self._lo, out=tau)
         if self._ctrl is not None:
