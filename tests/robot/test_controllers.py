@@ -157,3 +157,95 @@ def test_the_spin_about_the_tool_axis_is_pulled_back_to_the_reference(chair_cell
     # tool axis) that is k · 0.1 rad, restoring
     assert tau[-1] - tau0[-1] == pytest.approx(-k_spin * 0.1, rel=0.05, abs=1e-9)
     cell.reset()
+
+
+def _worst_damping_mode(cell):
+    """The joint-velocity mode the pad's damping acts on most, relative to the arm's inertia:
+    the top generalised eigenvector of D v = λ M v, D = Jᵀ C J the Cartesian damping of
+    `ImpedanceGains` (translation, tilt, spin) in joint space."""
+    import scipy.linalg
+
+    m, d, ids = cell.model, cell.data, cell.ids
+    jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    mujoco.mj_jacSite(m, d, jp, jr, ids.pad_site)
+    M = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, M)
+    dof = ids.dof
+    jp, jr, M = jp[:, dof], jr[:, dof], M[np.ix_(dof, dof)]
+    z = d.site_xmat[ids.pad_site].reshape(3, 3)[:, 2]
+    g = robot.ImpedanceGains()
+    C_rot = g.rot_damping_nms_rad * (np.eye(3) - np.outer(z, z))
+    C_rot += g.axial_damping_nms_rad * np.outer(z, z)
+    D = g.damping_ns_m * jp.T @ jp + jr.T @ C_rot @ jr
+    lam, V = scipy.linalg.eigh(D, M)
+    return lam[-1], V[:, -1], M
+
+
+def _mode_amplitudes(cell, implicit, periods=8, dt=0.018):
+    """Start at home in free air moving along the worst mode; hold the pose with the
+    controller for ``periods`` control periods; the mode's amplitude after each, relative."""
+    from robot.controllers import CartesianForceController, ImpedanceGains
+
+    m, d, ids = cell.model, cell.data, cell.ids
+    cell.reset()
+    mujoco.mj_forward(m, d)
+    lam, v, M = _worst_damping_mode(cell)
+    pad = d.site_xpos[ids.pad_site].copy()
+    axis = d.site_xmat[ids.pad_site].reshape(3, 3)[:, 2].copy()
+    q = d.qpos[ids.qpos].copy()
+    v0 = 0.05 * v / np.abs(v).max()
+    d.qvel[ids.dof] = v0
+    mujoco.mj_forward(m, d)
+    ctl = CartesianForceController(cell, ImpedanceGains(implicit_damping=implicit))
+    nstep = round(dt / m.opt.timestep)
+    amp = []
+    for _ in range(periods):
+        ctl(pad, -axis, q, 0.0, False, 0.0, nstep * m.opt.timestep)
+        mujoco.mj_step(m, d, nstep)
+        amp.append(float(v @ M @ d.qvel[ids.dof]) / float(v @ M @ v0))
+    cell.reset()
+    return lam * nstep * m.opt.timestep, np.array(amp)
+
+
+@pytest.fixture(scope="module")
+def test_object_cell() -> robot.WorkCell:
+    import workpieces
+
+    return robot.build_cell(workpieces.get("test_object"))  # its default tool: detail50
+
+
+@pytest.mark.parametrize("which", ["chair_cell", "test_object_cell"])
+def test_the_pad_damping_does_not_overshoot_over_a_control_period(which, request):
+    """The damping wrench held over the 18 ms period: where dt·eig(M⁻¹D) > 2 (the wrist's
+    small inertia, lighter still with the detail pad) the explicit rule reverses and grows
+    the worst mode every period (1 − dt·λ < −1: A6 chattered at 2-2.9 x its speed limit on
+    the test object's freeform). Applied implicitly, the mode decays at most like backward
+    Euler's 1 / (1 + dt·λ) (the joints' own damping takes a little more) and has died out
+    after 8 periods."""
+    cell = request.getfixturevalue(which)
+    dt_lam, amp = _mode_amplitudes(cell, implicit=True)
+    assert dt_lam > 2.0  # the regime where the explicit rule overshoots
+    assert 0.0 <= amp[0] <= 1.0 / (1.0 + dt_lam) + 0.05, amp
+    assert np.abs(amp[-1]) < 0.1, amp
+    _, old = _mode_amplitudes(cell, implicit=False)
+    assert old[0] < -1.0 and np.abs(old[-1]) > 0.5, old  # the former rule: reversed, alive
+
+
+def test_the_implicit_damping_equals_the_explicit_one_for_a_short_period(chair_cell):
+    """As dt → 0 backward Euler's −D·(M + dt·D)⁻¹·M·q̇ is −D·q̇, the explicit damping wrench
+    mapped by Jᵀ: in free air and in contact (where the normal damping is ForceGains')."""
+    from robot.controllers import CartesianForceController, ImpedanceGains
+
+    cell = chair_cell
+    rng = np.random.default_rng(3)
+    for in_contact in (False, True):
+        cell.reset()
+        cell.data.qvel[cell.ids.dof] = rng.normal(0.0, 0.3, len(cell.ids.dof))
+        mujoco.mj_forward(cell.model, cell.data)
+        pad = cell.data.site_xpos[cell.ids.pad_site].copy()
+        axis = cell.data.site_xmat[cell.ids.pad_site].reshape(3, 3)[:, 2].copy()
+        args = (pad, -axis, cell.q_home.copy(), 10.0, in_contact, 9.0, 1e-9)
+        new = CartesianForceController(cell, ImpedanceGains(implicit_damping=True))(*args)
+        old = CartesianForceController(cell, ImpedanceGains(implicit_damping=False))(*args)
+        np.testing.assert_allclose(new, old, atol=1e-5)
+    cell.reset()
