@@ -44,17 +44,8 @@ from interfaces import get_condition  # noqa: E402
 from interfaces.participant import ContactInput, Done, View, look_at_camera  # noqa: E402
 from interfaces.web import BrowserParticipant, Tokens, WebServer  # noqa: E402
 from interfaces.web.scene import client_camera, point_colours  # noqa: E402
+from tests.chromium import ARGS, CHROMIUM  # noqa: E402  (the tests' one launch definition)
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = [
-    "--headless=new",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 BIG = 150_000  # bytes: a message this large is the colour update (100k x 3 bytes)
 INIT = """
 (() => {
