@@ -15,7 +15,13 @@ state; it handles the page's commands:
 - ``note``: a timestamped note, appended to ``notes/<participant>.jsonl`` in the study
   directory (written at once) and shown on the page.
 
-The console page has its own token (`Tokens.console`).
+While the participant's robot-input contact step runs (the live simulated robot,
+`interfaces.web.LiveRobot`), the page shows the console's own robot scene
+(``/console/scene/``, `WebServer.console_scene`): the workpiece, the arm and the hand-guiding
+handle, so the experimenter can guide the robot as the participant does (issue 9 §4); the state's
+``robot`` says when it is live.
+
+The console page and its scene have their own token (`Tokens.console`).
 """
 
 from __future__ import annotations
@@ -162,6 +168,7 @@ class SessionConsole:
                 for e in ev.itertuples()
             ]
         page = self.participant.page
+        live = getattr(self.participant, "live_robot", None)
         return {
             "participant": self.participant_id,
             "plan": rows,
@@ -171,4 +178,5 @@ class SessionConsole:
             "state": self.run_state,
             "events": events,
             "notes": self.notes,
+            "robot": bool(live is not None and live.active),  # the console scene is live
         }

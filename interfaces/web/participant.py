@@ -122,6 +122,7 @@ class BrowserParticipant:
         self.replay_s = replay_s
         self.last_camera: Any = None
         self._view_listeners: list[Callable[[View], None]] = []
+        self._done_after_stroke = False  # Done came with the live robot's last stroke
         server.add_action_check(self._check)
         server.tablet.scene.on_click()(self._on_click)
         server.projector.on_client_connect(self._fix_projector_camera)
@@ -156,6 +157,9 @@ class BrowserParticipant:
         device = view.condition.input_device
         tablet = self._taps_accepted(device)
         live = self.live_robot if device == "robot" else None
+        if self._done_after_stroke:  # the last stroke was handed over first: now Done
+            self._done_after_stroke = False
+            return Done()
         if live is not None:  # hand-guiding the simulated arm through the page's handle
             live.begin(self._centre, show_world=view.object_points is None)
         buttons = []
@@ -182,7 +186,10 @@ class BrowserParticipant:
                 live.end()
             raise
         if live is not None and isinstance(act, Done):  # the step ends
-            live.end()
+            rest = live.end()  # the robot stopped: contacts it recorded but not handed over
+            if rest is not None:
+                self._done_after_stroke = True  # the runner adds them, asks again: Done
+                return rest
         return act
 
     def _contact_input(
@@ -302,6 +309,7 @@ class BrowserParticipant:
     def abort(self, reason: str) -> None:
         """Make the blocked call raise `SessionAborted` (the console's abort)."""
         self._abort = reason or "aborted by the experimenter"
+        self._done_after_stroke = False
         self.server.participant_actions.put({"type": "wake"})
 
     def skip(self) -> None:

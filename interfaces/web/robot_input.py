@@ -9,10 +9,18 @@ depth). Every control period in which the flange F/T sensor reads more than the 
 threshold (3 N) along the surface normal gives a contact; the session hands them to the study
 runner as one `ContactInput.from_robot` per stroke (when the pad has lifted off, or every
 ``flush_s`` while it stays down), which adds them to the `TaskModel`. The arm is drawn from the
-MuJoCo state ``rate_hz`` times a second (a polyline through the joints, the pad as a disc).
+MuJoCo state ``rate_hz`` times a second: every robot geom (links, F/T sensor, sander, pad) as a
+mesh of its shape, posed by MuJoCo forward kinematics of the driver's joints
+(`robot.geom_poses`, as the S3 replay); a polyline through the joints for a driver without a
+MuJoCo model (a real arm).
+
+The experimenter console gets the same handle and arm in its own scene
+(`WebServer.console_scene`, console token), with the workpiece in grey: a drag there guides
+the robot exactly as the participant's does, and each handle follows the other's drags.
 
 `end` (on every step change, abort and shutdown) stops the drawing and the driver's threads and
-removes the handle: no thread outlives the contact step.
+removes the handles, and returns the contacts recorded but not handed over yet (the last
+stroke when Done is pressed while the pad is down): no thread outlives the contact step.
 """
 
 from __future__ import annotations
@@ -27,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from interfaces.participant import ContactInput
+from interfaces.web.scene import geom_mesh, quaternion_from_matrix
 from interfaces.web.server import WebServer
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only (robot imports MuJoCo)
@@ -87,6 +96,7 @@ class LiveRobot:
         self._tree: tuple[Any, NDArray[np.float64]] | None = None  # the cell's surface samples
         self._tree_cell: Any = None
         self._state_listeners: list[Callable[[Any], None]] = []
+        self._geoms: tuple[Any, ...] = ()  # the robot geoms drawn as meshes (none: polyline)
 
     @property
     def active(self) -> bool:
@@ -108,35 +118,66 @@ class LiveRobot:
         start = getattr(driver, "start", None)
         if start is not None:
             start()
-        scene = self.server.tablet.scene
         tcp = driver.state().tcp_position - self.centre
-        if show_world and self.world_mesh is not None:
-            v, t = self.world_mesh
-            self._handles["world"] = scene.add_mesh_simple(
-                "/robot/world",
-                (np.asarray(v, dtype=float) - self.centre).astype(np.float32),
-                np.asarray(t).astype(np.uint32),
-                color=WORLD,
-                side="double",
+        self._geoms = _robot_geoms(driver)
+        for prefix, scene in self._scenes():
+            world = prefix == "console/" or show_world  # the experimenter sees the workpiece
+            if world and self.world_mesh is not None:
+                v, t = self.world_mesh
+                self._handles[prefix + "world"] = scene.add_mesh_simple(
+                    "/robot/world",
+                    (np.asarray(v, dtype=float) - self.centre).astype(np.float32),
+                    np.asarray(t).astype(np.uint32),
+                    color=WORLD,
+                    side="double",
+                )
+            handle = scene.add_transform_controls(
+                "/robot/handle",
+                scale=0.12,
+                disable_rotations=True,
+                position=tuple(tcp),
+                depth_test=False,
             )
-        handle = scene.add_transform_controls(
-            "/robot/handle",
-            scale=0.12,
-            disable_rotations=True,
-            position=tuple(tcp),
-            depth_test=False,
-        )
-        handle.on_update(self.on_handle)
-        self._handles["handle"] = handle
+            handle.on_update(self.on_handle)
+            self._handles[prefix + "handle"] = handle
+        self._aim_console_camera(tcp)
         self.driver = driver  # live: drags, polls and drawing act on it from now on
         self._draw_arm(create=True)
         self._stop.clear()
         self._draw_thread = threading.Thread(target=self._draw_loop, name=DRAW_THREAD, daemon=True)
         self._draw_thread.start()
 
-    def end(self) -> None:
-        """Stop drawing and the driver (its thread joined), remove the handle and the arm.
-        Contacts not yet handed over are dropped. Safe to call at any time, repeatedly."""
+    def _scenes(self) -> list[tuple[str, Any]]:
+        """(handle-name prefix, viser scene) of every page the robot is drawn in."""
+        out: list[tuple[str, Any]] = [("", self.server.tablet.scene)]
+        console = getattr(self.server, "console_scene", None)
+        if console is not None:
+            out.append(("console/", console.scene))
+        return out
+
+    def _aim_console_camera(self, tcp: NDArray[np.float64]) -> None:
+        """The console's camera looks at the workpiece (or the pad) from the front, above."""
+        console = getattr(self.server, "console_scene", None)
+        if console is None:
+            return
+        if self.world_mesh is not None:
+            v = np.asarray(self.world_mesh[0], dtype=float) - self.centre
+            lo, hi = v.min(axis=0), v.max(axis=0)
+            look, size = (lo + hi) / 2, float(max(np.max(hi - lo), 0.3))
+        else:
+            look, size = np.asarray(tcp, dtype=float), 0.6
+        eye = look + size * np.array([0.0, -1.6, 1.1])
+        iv = console.initial_camera
+        iv.position, iv.look_at, iv.up = tuple(eye), tuple(look), (0.0, 0.0, 1.0)
+        for client in console.get_clients().values():
+            client.camera.position = eye
+            client.camera.look_at = look
+            client.camera.up_direction = np.array([0.0, 0.0, 1.0])
+
+    def end(self) -> ContactInput | None:
+        """Stop drawing and the driver (its thread joined), remove the handles and the arm.
+        Returns the contacts recorded but not handed over yet as one last robot
+        `ContactInput` (as `poll` would have), or None. Safe to call at any time, repeatedly."""
         thread, self._draw_thread = self._draw_thread, None
         if thread is not None:
             self._stop.set()
@@ -145,7 +186,7 @@ class LiveRobot:
         if driver is not None:
             stop = getattr(driver, "stop", None)
             if stop is not None:
-                stop()
+                stop()  # no contact comes after this
             driver.set_mode("hold")
         for name in list(self._handles):
             try:
@@ -153,21 +194,35 @@ class LiveRobot:
             except Exception:  # the server is already shutting down
                 pass
         with self._lock:
-            self._inbox = []
+            batch, self._inbox = self._inbox, []
+        return _stroke(batch) if batch else None
 
-    close = end
+    def close(self) -> None:
+        """`end`, dropping what it returns (shutdown)."""
+        self.end()
 
     # ------------------------------------------------------------------ input
     def on_handle(self, event: Any) -> None:
         """The handle's callback (viser's ``TransformControlsEvent``: ``event.target.position``
         in the scene frame): the hand moves to that point, the tool axis onto the inward
-        normal of the nearest surface point that faces the pad."""
-        self.guide_to(np.asarray(event.target.position, dtype=float) + self.centre)
+        normal of the nearest surface point that faces the pad. The other page's handle is
+        put there too (the tablet's and the console's handle are one hand)."""
+        position = np.asarray(event.target.position, dtype=float)
+        for name in ("handle", "console/handle"):
+            other = self._handles.get(name)
+            if other is not None and other is not event.target:
+                try:
+                    other.position = tuple(position)
+                except Exception:  # removed at the end of the step
+                    pass
+        self.guide_to(position + self.centre)
 
-    def move_handle(self, scene_position: ArrayLike) -> None:
-        """Put the handle at ``scene_position`` and fire the callback a drag in the page fires
-        (scripted hands and tests)."""
-        handle = self._handles.get("handle")
+    def move_handle(self, scene_position: ArrayLike, *, page: str = "tablet") -> None:
+        """Put the handle of ``page`` ("tablet" or "console") at ``scene_position`` and fire
+        the callback a drag in that page fires (scripted hands and tests)."""
+        if page not in ("tablet", "console"):
+            raise ValueError(f"page must be 'tablet' or 'console'; got {page!r}")
+        handle = self._handles.get("handle" if page == "tablet" else "console/handle")
         if handle is None:
             raise RuntimeError("no handle: the live robot runs only in a robot-input contact step")
         pos = np.asarray(scene_position, dtype=float).reshape(3)
@@ -274,9 +329,7 @@ class LiveRobot:
             if now - self._latest < self.lift_off_s and now - self._first < self.flush_s:
                 return None
             batch, self._inbox = self._inbox, []
-        act = ContactInput.from_robot(batch)
-        act.meta["force_min_n"] = round(min(float(c.force_n) for c in batch), 3)
-        return act
+        return _stroke(batch)
 
     # ------------------------------------------------------------------ drawing
     def _draw_arm(self, *, create: bool = False) -> None:
@@ -285,20 +338,45 @@ class LiveRobot:
             return
         state = driver.state()
         pts = np.asarray(state.link_positions, dtype=float) - self.centre
-        segments, tcp = np.stack([pts[:-1], pts[1:]], axis=1).astype(np.float32), pts[-1]
-        scene = self.server.tablet.scene
-        if create:
-            self._handles["arm"] = scene.add_line_segments(
-                "/robot/arm", segments, ARM, thickness=0.03
-            )
-            self._handles["pad"] = scene.add_icosphere(
-                "/robot/pad", radius=0.025, color=PAD, position=tuple(tcp)
-            )
-        else:
-            with self.server.tablet.atomic():
-                self._handles["arm"].points = segments
-                self._handles["pad"].position = tuple(tcp)
-        self.server.tablet.flush()
+        tcp = pts[-1]
+        poses = _poses(driver, state, self._geoms) if self._geoms else None
+        for prefix, scene in self._scenes():
+            server = self.server.tablet if prefix == "" else self.server.console_scene
+            if poses is not None:
+                position = poses.position[0] - self.centre.astype(np.float32)
+                wxyz = poses.wxyz[0]
+                if create:
+                    for j, g in enumerate(self._geoms):
+                        verts, tris = geom_mesh(g.shape, g.size)
+                        self._handles[f"{prefix}arm/{g.name}"] = scene.add_mesh_simple(
+                            f"/robot/arm/{g.name}",
+                            verts,
+                            tris,
+                            color=tuple(int(255 * c) for c in g.rgba[:3]),
+                            flat_shading=False,
+                            position=tuple(position[j]),
+                            wxyz=tuple(wxyz[j]),
+                        )
+                else:
+                    with server.atomic():
+                        for j, g in enumerate(self._geoms):
+                            handle = self._handles[f"{prefix}arm/{g.name}"]
+                            handle.position = position[j]
+                            handle.wxyz = wxyz[j]
+            else:  # no MuJoCo model (a real arm): line segments through the joints
+                segments = np.stack([pts[:-1], pts[1:]], axis=1).astype(np.float32)
+                if create:
+                    self._handles[prefix + "arm"] = scene.add_line_segments(
+                        "/robot/arm", segments, ARM, thickness=0.03
+                    )
+                    self._handles[prefix + "pad"] = scene.add_icosphere(
+                        "/robot/pad", radius=0.025, color=PAD, position=tuple(tcp)
+                    )
+                else:
+                    with server.atomic():
+                        self._handles[prefix + "arm"].points = segments
+                        self._handles[prefix + "pad"].position = tuple(tcp)
+            server.flush()
         self.frames += 1
         for cb in self._state_listeners:
             cb(state)
@@ -312,3 +390,39 @@ class LiveRobot:
                 if self._stop.is_set():
                     return
                 raise
+
+
+def _stroke(batch: list[DriverContact]) -> ContactInput:
+    """A stroke's contacts as one robot `ContactInput` (``meta`` with the minimum force)."""
+    act = ContactInput.from_robot(batch)
+    act.meta["force_min_n"] = round(min(float(c.force_n) for c in batch), 3)
+    return act
+
+
+def _robot_geoms(driver: Any) -> tuple[Any, ...]:
+    """The robot geoms of a MuJoCo driver's cell (`robot.robot_geoms`); () without a model."""
+    model = getattr(getattr(driver, "cell", None), "model", None)
+    if model is None:
+        return ()
+    from robot.replay import robot_geoms
+
+    return robot_geoms(model)
+
+
+def _poses(driver: Any, state: Any, geoms: tuple[Any, ...]) -> Any:
+    """The geoms' world poses now: MuJoCo forward kinematics of the driver's joints, by
+    `robot.geom_poses` on a one-frame record (the S3 replay's code; the cell is untouched)."""
+    import robot
+
+    cell = driver.cell
+    qpos = np.array(cell.model.qpos0, dtype=float)
+    qpos[cell.ids.qpos] = state.q
+    record = robot.ExecutionRecord(
+        time_s=np.array([state.time_s], dtype=np.float32),
+        qpos=qpos[None].astype(np.float32),
+        pad_position=np.asarray(state.tcp_position, dtype=np.float32)[None],
+        pad_wxyz=quaternion_from_matrix(state.tcp_rotation).astype(np.float32)[None],
+        rate_hz=1.0,
+        model=cell.model,
+    )
+    return robot.geom_poses(record)

@@ -14,6 +14,7 @@ token. Routes:
     GET  /projector/  viser client for the projector scene   WS /projector  -> projector viser
     WS   /api         participant state (JSON) and actions (buttons, questionnaire submits)
     GET  /console     experimenter console                  WS /console/api console state and commands
+    GET  /console/scene/  viser client for the console's robot scene  WS /console/scene -> console viser
 
 One server serves one participant (one ``surfstudy session``), so a page can never show another
 participant's data; another session's token is just a wrong token here.
@@ -52,12 +53,14 @@ PAGES: dict[str, tuple[Role, Path]] = {
     "/scene/": ("participant", VISER_INDEX),
     "/projector/": ("participant", VISER_INDEX),
     "/console": ("console", STATIC / "console.html"),
+    "/console/scene/": ("console", VISER_INDEX),
 }
 SOCKETS: dict[str, Role] = {
     "/scene": "participant",
     "/projector": "participant",
     "/api": "participant",
     "/console/api": "console",
+    "/console/scene": "console",
 }
 
 
@@ -92,7 +95,9 @@ class WebServer:
         self.host = host
         self.tablet = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
         self.projector = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-        for srv in (self.tablet, self.projector):
+        # the console's scene: the live robot's handle and arm for the experimenter
+        self.console_scene = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+        for srv in (self.tablet, self.projector, self.console_scene):
             srv.gui.configure_theme(show_logo=False, show_share_button=False)
         self.participant_actions: queue.Queue[dict[str, Any]] = queue.Queue()
         self.console_actions: queue.Queue[dict[str, Any]] = queue.Queue()
@@ -101,7 +106,11 @@ class WebServer:
         self._validators: list[Callable[[dict[str, Any]], str | None]] = []
         self.rejected = 0  # requests refused for a missing or wrong token
         self._pages = {path: file.read_bytes() for path, (_, file) in PAGES.items()}
-        for page, css in (("/scene/", SCENE_CSS), ("/projector/", PROJECTOR_CSS)):
+        for page, css in (
+            ("/scene/", SCENE_CSS),
+            ("/projector/", PROJECTOR_CSS),
+            ("/console/scene/", SCENE_CSS),
+        ):
             self._pages[page] = self._pages[page].replace(b"</head>", css + b"</head>", 1)
         self._loop = asyncio.new_event_loop()
         self._ready = threading.Event()
@@ -140,7 +149,7 @@ class WebServer:
         if self._stop is not None:
             self._loop.call_soon_threadsafe(self._stop.set)
         self._thread.join(5)
-        for srv in (self.tablet, self.projector):
+        for srv in (self.tablet, self.projector, self.console_scene):
             srv.stop()
 
     # ------------------------------------------------------------------ internals
@@ -187,7 +196,7 @@ class WebServer:
                 self.rejected += 1
                 return _forbidden()
             return None
-        if path in ("/scene", "/projector"):
+        if path in ("/scene", "/projector", "/console/scene"):
             path += "/"
         page = PAGES.get(path)
         if page is None or not self._authorised(request, page[0]):
@@ -209,6 +218,8 @@ class WebServer:
             await self._proxy(connection, self.tablet.get_port())
         elif path == "/projector":
             await self._proxy(connection, self.projector.get_port())
+        elif path == "/console/scene":
+            await self._proxy(connection, self.console_scene.get_port())
         elif path == "/api":
             await self._serve_json(connection, "participant", self.participant_actions)
         elif path == "/console/api":

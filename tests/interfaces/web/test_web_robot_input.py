@@ -77,11 +77,11 @@ def test_dragging_the_handle_onto_the_seat_gives_the_task_contacts_above_3_n_on_
     _wait(lambda: np.linalg.norm(live.driver.state().tcp_position - above) < 0.01, 20, "follow")
     time.sleep(1.0)
     assert not fut.done() and live.driver.contacts() == []
-    # the arm is drawn from the MuJoCo state (line segments through the joints)
+    # the arm is drawn from the MuJoCo state (its geoms' meshes; poses checked in
+    # test_robot_input_live.py): the pad's mesh is at the TCP
     frames = live.frames
-    drawn = np.asarray(live._handles["arm"].points)
-    links = live.driver.state().link_positions - centre
-    np.testing.assert_allclose(drawn[:, 0], links[:-1], atol=0.01)  # the arm hardly moves now
+    pad = np.asarray(live._handles["arm/pad"].position)
+    np.testing.assert_allclose(pad, live.driver.state().tcp_position - centre, atol=0.01)
     time.sleep(1.0)
     assert live.frames - frames >= 8  # ~25 Hz asked; a busy 2-core machine draws fewer
     # the handle 2 cm below the seat: the hand's spring presses the pad on (about 8 N)

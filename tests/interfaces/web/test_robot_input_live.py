@@ -1,0 +1,144 @@
+"""The live robot's loose ends (issue 9): the arm drawn from its MuJoCo geoms posed by the
+driver's state, the contacts still pending when Done is pressed handed over (not dropped), and
+the console's own handle guiding the same arm."""
+
+from __future__ import annotations
+
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import robot
+import workpieces
+from interfaces import get_condition
+from interfaces.participant import ContactInput, Done, View
+from interfaces.web import BrowserParticipant, LiveRobot, Tokens, WebServer
+from interfaces.web.robot_input import DRAW_THREAD
+from workpieces.chair import seat_height
+
+UP = np.array([0.0, 0.0, 1.0])
+THREADS = ("MujocoDriver", DRAW_THREAD)
+
+
+def _seat(x: float, y: float) -> np.ndarray:
+    return np.array([x, y, float(seat_height(np.array([x]), np.array([y]))[0])])
+
+
+def _ours() -> list[str]:
+    return [t.name for t in threading.enumerate() if t.name in THREADS and t.is_alive()]
+
+
+def _wait(cond, timeout, what):
+    t0 = time.monotonic()
+    while not cond():
+        assert time.monotonic() - t0 < timeout, what
+        time.sleep(0.02)
+
+
+@pytest.fixture(scope="module")
+def chair():
+    wp = workpieces.get("chair")
+    return wp, robot.build_cell(wp, target="seat_area"), wp.scan("rgbd", seed=0).points
+
+
+@pytest.fixture
+def live_setup(chair):
+    """A session whose strokes are handed over only after 60 s: every contact stays pending."""
+    wp, cell, cloud = chair
+
+    def make():
+        cell.reset()
+        return robot.MujocoDriver(cell)
+
+    server = WebServer(Tokens("P01"))
+    live = LiveRobot(server, make, world_mesh=wp.mesh()[:2], lift_off_s=60.0, flush_s=60.0)
+    bp = BrowserParticipant(server, live_robot=live, poll_s=0.02)
+    pool = ThreadPoolExecutor(1)
+    yield live, bp, pool, cloud, cell
+    live.close()
+    pool.shutdown(wait=False, cancel_futures=True)
+    server.stop()
+
+
+def _drawn_poses(live, prefix=""):
+    names = [g.name for g in live._geoms]
+    pos = np.array([live._handles[f"{prefix}arm/{n}"].position for n in names])
+    wxyz = np.array([live._handles[f"{prefix}arm/{n}"].wxyz for n in names])
+    return names, pos, wxyz
+
+
+def test_done_hands_over_the_pending_contacts_and_the_arm_is_its_mujoco_geoms(live_setup):
+    live, bp, pool, cloud, cell = live_setup
+    cond = get_condition("R-T")
+    first = _seat(0.0, 0.0)[None]  # a contact the runner has already: the Done button shows
+    fut = pool.submit(bp.contacts, View("contacts", cond, first, object_points=cloud))
+    _wait(lambda: live.active and "done" in bp.page.get("buttons", []), 30, "the driver starts")
+    centre = live.centre
+    # the arm: every robot geom of the cell (links, sensor, sander, pad) as a mesh, in both
+    # the tablet's and the console's scene
+    geoms = robot.robot_geoms(cell.model)
+    assert [g.name for g in live._geoms] == [g.name for g in geoms] and len(geoms) >= 10
+    assert "arm" not in live._handles  # no polyline for a MuJoCo driver
+    # in the air 5 cm above the seat: drawn poses = MuJoCo's own geom poses of the cell
+    above = _seat(0.1, 0.0) + 0.05 * UP
+    live.move_handle(above - centre)
+    _wait(lambda: np.linalg.norm(live.driver.state().tcp_position - above) < 0.01, 20, "follow")
+    time.sleep(0.6)  # at rest: the drawing (25 Hz) has caught up
+    ids = [g.id for g in geoms]
+    truth_pos = cell.data.geom_xpos[ids] - centre
+    for prefix in ("", "console/"):
+        _, pos, wxyz = _drawn_poses(live, prefix)
+        np.testing.assert_allclose(pos, truth_pos, atol=3e-3)
+        for j, g in enumerate(ids):
+            R = cell.data.geom_xmat[g].reshape(3, 3)
+            w, x, y, z = wxyz[j] / np.linalg.norm(wxyz[j])
+            Rq = np.array(
+                [
+                    [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                    [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                    [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+                ]
+            )
+            np.testing.assert_allclose(Rq, R, atol=0.02)
+    assert live.driver.contacts() == []
+    # press (handle 2 cm below the seat) and press Done while the pad is still down: the
+    # stroke is not handed over yet (60 s) and must not be dropped
+    live.move_handle(_seat(0.1, 0.0) - 0.02 * UP - centre)
+    _wait(lambda: len(live.driver.contacts()) >= 10, 30, "the pad presses on the seat")
+    assert not fut.done()
+    driver = live.driver
+    bp.skip()  # the console's "next" presses Done
+    act = fut.result(10)
+    assert not live.active and _ours() == []  # the robot stopped: nothing comes after
+    recorded = driver.contacts()
+    assert isinstance(act, ContactInput) and act.source == "robot"
+    np.testing.assert_allclose(act.points, np.array([c.point for c in recorded]))
+    assert act.meta["force_min_n"] > 3.0
+    heights = act.points[:, 2] - seat_height(act.points[:, 0], act.points[:, 1])
+    assert heights.min() > -0.005 and heights.max() < 0.01
+    # the runner adds them and asks again: Done at once, and the robot stays off
+    pts = np.vstack([first, act.points])
+    done = pool.submit(bp.contacts, View("contacts", cond, pts, object_points=cloud)).result(5)
+    assert isinstance(done, Done) and not live.active and live._handles == {}
+
+
+def test_done_without_pending_contacts_is_done_and_console_drags_guide_the_arm(live_setup):
+    live, bp, pool, _, _ = live_setup
+    cond = get_condition("R-X")  # no display for the participant; the console sees the part
+    fut = pool.submit(bp.contacts, View("contacts", cond, _seat(0.0, 0.0)[None]))
+    _wait(lambda: live.active and "done" in bp.page.get("buttons", []), 30, "the driver starts")
+    assert "console/world" in live._handles and "console/handle" in live._handles
+    start = live.driver.state().tcp_position
+    target = start + np.array([0.0, 0.08, 0.05])  # free air
+    live.move_handle(target - live.centre, page="console")
+    # the participant's handle follows the console's (one hand)
+    np.testing.assert_allclose(live._handles["handle"].position, target - live.centre, atol=1e-6)
+    _wait(lambda: np.linalg.norm(live.driver.state().tcp_position - target) < 0.01, 20, "follow")
+    with pytest.raises(ValueError, match="page must be 'tablet' or 'console'"):
+        live.move_handle(target, page="projector")
+    bp.skip()
+    assert isinstance(fut.result(10), Done)  # nothing pending: Done at once
+    assert not live.active and _ours() == []
