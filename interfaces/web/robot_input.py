@@ -46,6 +46,9 @@ __all__ = ["LiveRobot"]
 ARM = (90, 90, 100)
 PAD = (230, 140, 30)
 WORLD = (200, 200, 200)
+UP = np.array([0.0, 0.0, 1.0])
+#: the arm is redrawn when a joint moved more than this (0.1 mm at 1 m)
+MOVED_RAD = 1e-4
 #: thread names (the test checks none is left behind)
 DRAW_THREAD = "LiveRobotDraw"
 
@@ -92,7 +95,8 @@ class LiveRobot:
         self._handles: dict[str, Any] = {}
         self._stop = threading.Event()
         self._draw_thread: threading.Thread | None = None
-        self.frames = 0  # arm frames drawn (the drawing rate is checked in the tests)
+        self.frames = 0  # arm states read and published (the rate is checked in the tests)
+        self._drawn_q: NDArray[np.float64] | None = None  # the joints the scenes show
         self._tree: tuple[Any, NDArray[np.float64]] | None = None  # the cell's surface samples
         self._tree_cell: Any = None
         self._state_listeners: list[Callable[[Any], None]] = []
@@ -140,7 +144,7 @@ class LiveRobot:
             )
             handle.on_update(self.on_handle)
             self._handles[prefix + "handle"] = handle
-        self._aim_console_camera(tcp)
+        self._aim_console_camera(tcp, driver.state().link_positions[0] - self.centre)
         self.driver = driver  # live: drags, polls and drawing act on it from now on
         self._draw_arm(create=True)
         self._stop.clear()
@@ -155,8 +159,9 @@ class LiveRobot:
             out.append(("console/", console.scene))
         return out
 
-    def _aim_console_camera(self, tcp: NDArray[np.float64]) -> None:
-        """The console's camera looks at the workpiece (or the pad) from the front, above."""
+    def _aim_console_camera(self, tcp: NDArray[np.float64], base: NDArray[np.float64]) -> None:
+        """The console's camera looks at the workpiece (or the pad) from the side, above: at a
+        right angle to the line from the robot's base, so the arm does not hide the part."""
         console = getattr(self.server, "console_scene", None)
         if console is None:
             return
@@ -166,13 +171,21 @@ class LiveRobot:
             look, size = (lo + hi) / 2, float(max(np.max(hi - lo), 0.3))
         else:
             look, size = np.asarray(tcp, dtype=float), 0.6
-        eye = look + size * np.array([0.0, -1.6, 1.1])
+        reach = look - base
+        reach[2] = 0.0
+        norm = float(np.linalg.norm(reach))
+        side = (
+            np.array([1.0, 0.0, 0.0])
+            if norm < 1e-6
+            else np.array([-reach[1], reach[0], 0.0]) / norm
+        )
+        eye = look + size * (1.3 * side + 0.9 * UP - 0.4 * reach / max(norm, 1e-6))
         iv = console.initial_camera
-        iv.position, iv.look_at, iv.up = tuple(eye), tuple(look), (0.0, 0.0, 1.0)
+        iv.position, iv.look_at, iv.up = tuple(eye), tuple(look), tuple(UP)
         for client in console.get_clients().values():
             client.camera.position = eye
             client.camera.look_at = look
-            client.camera.up_direction = np.array([0.0, 0.0, 1.0])
+            client.camera.up_direction = UP
 
     def end(self) -> ContactInput | None:
         """Stop drawing and the driver (its thread joined), remove the handles and the arm.
@@ -337,6 +350,17 @@ class LiveRobot:
         if driver is None:
             return
         state = driver.state()
+        q = np.asarray(state.q, dtype=float)
+        if create or self._drawn_q is None or np.abs(q - self._drawn_q).max() > MOVED_RAD:
+            self._drawn_q = q.copy()
+            self._update_scenes(driver, state, create=create)
+        self.frames += 1
+        for cb in self._state_listeners:
+            cb(state)
+
+    def _update_scenes(self, driver: Any, state: Any, *, create: bool) -> None:
+        """Create or move the arm in every scene (only when it moved: an update makes each
+        page render a frame, and a software-rendered frame costs a tablet's browser)."""
         pts = np.asarray(state.link_positions, dtype=float) - self.centre
         tcp = pts[-1]
         poses = _poses(driver, state, self._geoms) if self._geoms else None
@@ -377,9 +401,6 @@ class LiveRobot:
                         self._handles[prefix + "arm"].points = segments
                         self._handles[prefix + "pad"].position = tuple(tcp)
             server.flush()
-        self.frames += 1
-        for cb in self._state_listeners:
-            cb(state)
 
     def _draw_loop(self) -> None:
         period = 1.0 / self.rate_hz
