@@ -15,7 +15,7 @@ import robot
 import workpieces
 from interfaces import get_condition
 from interfaces.participant import ContactInput, Done, View
-from interfaces.web import BrowserParticipant, LiveRobot, Tokens, WebServer
+from interfaces.web import BrowserParticipant, LiveRobot, SessionAborted, Tokens, WebServer
 from interfaces.web.robot_input import DRAW_THREAD
 from workpieces.chair import seat_height
 
@@ -142,3 +142,79 @@ def test_done_without_pending_contacts_is_done_and_console_drags_guide_the_arm(l
     bp.skip()
     assert isinstance(fut.result(10), Done)  # nothing pending: Done at once
     assert not live.active and _ours() == []
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+def test_the_tablet_picture_of_the_arm_changes_when_the_arm_moves(live_setup, tmp_path):
+    import io
+    import shutil
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    pytest.importorskip("PIL")
+    from chromium import ARGS, CHROMIUM
+    from PIL import Image
+
+    from interfaces.participant import display_camera
+
+    if shutil.which(CHROMIUM) is None:
+        pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
+    live, bp, pool, _, _ = live_setup
+    # R-X: no cloud on the page, the workpiece's mesh in grey (a lighter page to render)
+    cond = get_condition("R-X")
+    camera = display_camera(get_condition("R-T"), workpieces.get("chair"))
+    T = camera.T_world_camera  # the participant's view (R-X draws no cloud to aim it by)
+    iv = bp.server.tablet.initial_camera
+    iv.position, iv.look_at, iv.up = tuple(T[:3, 3]), tuple(T[:3, 3] + T[:3, 2]), tuple(-T[:3, 1])
+    fut = pool.submit(bp.contacts, View("contacts", cond, np.empty((0, 3)), camera=camera))
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        try:
+            # a small page: SwiftShader renders on the page's main thread, which every
+            # Playwright call waits for
+            page = browser.new_page(viewport={"width": 640, "height": 480})
+            page.set_default_timeout(90_000)
+            page.goto(bp.server.url())
+            page.wait_for_function("document.body.dataset.step === 'contacts'", timeout=60_000)
+            box = page.locator("#scene").bounding_box()
+            cam = None
+            for _ in range(300):
+                clients = bp.server.tablet.get_clients()
+                try:
+                    if clients and next(iter(clients.values())).camera.image_height > 0:
+                        cam = next(iter(clients.values())).camera
+                        break
+                except AssertionError:
+                    pass
+                page.wait_for_timeout(100)
+            assert cam is not None and live.active
+            page.wait_for_timeout(1500)  # the arm's meshes are drawn
+            clip = {k: box[k] for k in ("x", "y", "width", "height")}
+
+            def shot(name):
+                png = page.screenshot(clip=clip, path=str(tmp_path / name))
+                return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+            still = shot("arm_still.png")
+            page.wait_for_timeout(1000)
+            before = shot("arm_before.png")  # the arm at rest: the same picture
+            start = live.driver.state().tcp_position
+            target = start + np.array([0.0, 0.15, 0.1])  # free air, away from the seat
+            live.move_handle(target - live.centre)
+            _wait(
+                lambda: np.linalg.norm(live.driver.state().tcp_position - target) < 0.01,
+                20,
+                "follow",
+            )
+            page.wait_for_timeout(1500)
+            after = shot("arm_after.png")
+        finally:
+            browser.close()
+    assert not fut.done() and live.driver.contacts() == []
+    bp.abort("end")  # no contacts call left waiting
+    with pytest.raises(SessionAborted):
+        fut.result(10)
+    changed = int((np.abs(after - before).sum(axis=2) > 60).sum())
+    unchanged = int((np.abs(before - still).sum(axis=2) > 60).sum())
+    assert before.std() > 10 and changed > 2000, changed  # the picture moved with the arm
+    assert unchanged < changed / 20, (unchanged, changed)  # and only because the arm moved
