@@ -31,6 +31,7 @@ __all__ = [
     "VERSION",
     "ClientMessage",
     "HmdProtocolError",
+    "browser_definitions",
     "decode_f32",
     "decode_mask",
     "decode_u32",
@@ -38,6 +39,7 @@ __all__ = [
     "encode_mask",
     "encode_u32",
     "parse_client_message",
+    "protocol_js",
 ]
 
 PROTOCOL = "surfstudy-hmd"
@@ -78,6 +80,31 @@ ERROR_CODES = (
 MAX_PICK_POINTS = 100
 MAX_PRESS_N = 100.0
 MAX_RADIUS_DEG = 10.0
+
+
+def browser_definitions() -> dict[str, Any]:
+    """The protocol's names and limits for a browser client (the HMD emulator page), from
+    this module's one definition: the page says the version it was given and checks what it
+    sends against the same lists the server parses with."""
+    return {
+        "protocol": PROTOCOL,
+        "version": VERSION,
+        "supported_versions": list(SUPPORTED_VERSIONS),
+        "server_types": list(SERVER_TYPES),
+        "client_types": list(CLIENT_TYPES),
+        "step_commands": list(STEP_COMMANDS),
+        "v2_step_commands": list(V2_STEP_COMMANDS),
+        "error_codes": list(ERROR_CODES),
+        "max_pick_points": MAX_PICK_POINTS,
+        "max_press_n": MAX_PRESS_N,
+        "max_radius_deg": MAX_RADIUS_DEG,
+    }
+
+
+def protocol_js() -> str:
+    """`browser_definitions` as a script (``/hmd/protocol.js``): ``window.SURFSTUDY_HMD``."""
+    text = json.dumps(browser_definitions(), indent=1)
+    return f"// generated from interfaces/hmd/protocol.py\nwindow.SURFSTUDY_HMD = Object.freeze({text});\n"
 
 
 class HmdProtocolError(ValueError):

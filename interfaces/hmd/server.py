@@ -60,6 +60,7 @@ from interfaces.hmd.protocol import (
     HmdProtocolError,
     encode_f32,
     parse_client_message,
+    protocol_js,
 )
 from interfaces.hmd.scene import Scene, dump
 from interfaces.task import CropEdit
@@ -269,6 +270,10 @@ class HmdServer:
                 return _http(HTTPStatus.FORBIDDEN, "text/plain", b"wrong or missing token\n")
             page = resources.files("interfaces.hmd").joinpath("static/emulator.html").read_bytes()
             return _http(HTTPStatus.OK, "text/html; charset=utf-8", page)
+        if parts.path == "/hmd/protocol.js":  # the page's copy of the one definition
+            return _http(
+                HTTPStatus.OK, "text/javascript; charset=utf-8", protocol_js().encode("utf-8")
+            )
         if parts.path in ("/hmd/emulator.js",):
             js = resources.files("interfaces.hmd").joinpath("static/emulator.js").read_bytes()
             return _http(HTTPStatus.OK, "text/javascript; charset=utf-8", js)

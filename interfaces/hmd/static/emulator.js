@@ -2,8 +2,14 @@
 // speaking the surfstudy-hmd protocol (docs/HMD.md) to the session's bridge. Plain Canvas 2D:
 // no network, no libraries. Camera convention as segmentation.PinholeCamera (OpenCV: x right,
 // y down, z forward), so a crop rectangle drawn here is exactly the server's screen_rect.
+// Protocol version 2: the names, version and limits come from /hmd/protocol.js, generated from
+// interfaces/hmd/protocol.py (the one definition the server parses with); in S3 the validation's
+// recorded states (``execution``) replay the arm, and Approve / Edit again answer in the headset.
 "use strict";
 (function () {
+  const P = window.SURFSTUDY_HMD;
+  if (!P) throw new Error("/hmd/protocol.js did not load: no protocol definitions");
+  const V1_COMMANDS = P.step_commands.filter((c) => !P.v2_step_commands.includes(c));
   const FOV_H = 43.0, FOV_V = 29.0;
   const canvas = document.getElementById("view");
   const ctx = canvas.getContext("2d");
@@ -17,9 +23,10 @@
     connected: false, hello: null, stage: null, accepts: [], condition: null,
     cloud: new Float32Array(0), n: 0, inliers: null, contacts: [], model: null,
     mesh: null, path: null, robot: null, log: [], acks: 0, errors: 0, frames: 0,
+    commands: V1_COMMANDS.slice(), execution: null, replayFrame: -1, sent: [],
   };
   const head = { eye: [0, -1, 0.8], yaw: Math.PI / 2, pitch: -0.5, placed: false };
-  window.hmd = { state: S, head: head, camera: camera, send: (m) => send(m), project: project };
+  window.hmd = { state: S, head: head, camera: camera, send: (m) => send(m), project: project, protocol: P };
 
   // -- decoding ----------------------------------------------------------------------------
   function bytes(b64) {
@@ -33,6 +40,26 @@
     const b = bytes(b64), out = new Uint8Array(n);
     for (let i = 0; i < n; i++) out[i] = (b[i >> 3] >> (i & 7)) & 1;
     return out;
+  }
+
+  function execution(m) {
+    if (!m.n) return null;
+    const g = m.geoms.length;
+    const time = f32(m.time_s);
+    const t0 = time[0], t1 = time[m.n - 1];
+    return {
+      n: m.n, g: g, geoms: m.geoms, time: time, pad: f32(m.pad_position),
+      pos: f32(m.geom_position), wxyz: f32(m.geom_wxyz),
+      // real time, a run longer than 20 s sped up to fit, looping (as the tablet's replay)
+      speed: Math.max(1, (t1 - t0) / 20), wall0: performance.now(),
+    };
+  }
+  function replayFrame(E, now) {
+    const t0 = E.time[0], span = Math.max(E.time[E.n - 1] - t0, 1e-9);
+    const t = t0 + ((((now - E.wall0) / 1000) * E.speed) % span);
+    let lo = 0, hi = E.n - 1; // the last frame at or before t
+    while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (E.time[mid] <= t) lo = mid; else hi = mid - 1; }
+    return lo;
   }
 
   // -- head camera -------------------------------------------------------------------------
@@ -124,6 +151,7 @@
         ctx.beginPath(); ctx.moveTo(p[0], p[1]); ctx.lineTo(q[0], q[1]); ctx.stroke();
       }
     }
+    if (S.execution) drawReplay(S.execution, a);
     if (S.robot) {
       ctx.strokeStyle = "#ff9d2e"; ctx.lineWidth = 4; ctx.beginPath();
       let started = false;
@@ -150,6 +178,95 @@
     ctx.strokeStyle = "rgba(255,255,255,0.6)"; // gaze cursor
     ctx.beginPath(); ctx.arc(CX, CY, 6, 0, 2 * Math.PI); ctx.stroke();
   }
+  // The validation's replay: every robot geom at the recorded frame, far ones first (painter's
+  // order); capsules as round-capped strokes, cylinders and boxes as the hull of their
+  // projected rims / corners, spheres as discs; the pad's executed trace in orange.
+  function zAxis(q) {
+    const w = q[0], x = q[1], y = q[2], z = q[3];
+    return [2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)];
+  }
+  function rotate(q, v) {
+    const w = q[0], x = q[1], y = q[2], z = q[3];
+    const R = [
+      [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+      [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ];
+    return [0, 1, 2].map((i) => R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2]);
+  }
+  function hull(pts) { // 2D convex hull (monotone chain)
+    pts = pts.slice().sort((p, q) => p[0] - q[0] || p[1] - q[1]);
+    const cross = (o, p, q) => (p[0] - o[0]) * (q[1] - o[1]) - (p[1] - o[1]) * (q[0] - o[0]);
+    const lower = [], upper = [];
+    for (const p of pts) { while (lower.length >= 2 && cross(lower[lower.length - 2], lower[lower.length - 1], p) <= 0) lower.pop(); lower.push(p); }
+    for (let i = pts.length - 1; i >= 0; i--) { const p = pts[i]; while (upper.length >= 2 && cross(upper[upper.length - 2], upper[upper.length - 1], p) <= 0) upper.pop(); upper.push(p); }
+    return lower.slice(0, -1).concat(upper.slice(0, -1));
+  }
+  function fillHull(points3, a) {
+    const px = [];
+    for (const p of points3) { const q = project(p, a); if (!q) return; px.push(q); }
+    const h = hull(px);
+    ctx.beginPath(); ctx.moveTo(h[0][0], h[0][1]);
+    for (let i = 1; i < h.length; i++) ctx.lineTo(h[i][0], h[i][1]);
+    ctx.closePath(); ctx.fill(); ctx.stroke();
+  }
+  function drawReplay(E, a) {
+    const k = replayFrame(E, performance.now());
+    S.replayFrame = k;
+    ctx.strokeStyle = "#ff7800"; ctx.lineWidth = 2; ctx.beginPath(); // the pad's trace
+    let started = false;
+    for (let i = 0; i <= k; i++) {
+      const p = project([E.pad[3 * i], E.pad[3 * i + 1], E.pad[3 * i + 2]], a);
+      if (!p) { started = false; continue; }
+      if (started) ctx.lineTo(p[0], p[1]); else ctx.moveTo(p[0], p[1]);
+      started = true;
+    }
+    ctx.stroke();
+    const order = [];
+    for (let j = 0; j < E.g; j++) {
+      const o = 3 * (k * E.g + j), c = [E.pos[o], E.pos[o + 1], E.pos[o + 2]];
+      const p = project(c, a);
+      if (p) order.push([p[2], j, c]);
+    }
+    order.sort((u, v) => v[0] - u[0]);
+    for (const [depth, j, c] of order) {
+      const gm = E.geoms[j], o = 4 * (k * E.g + j);
+      const q = [E.wxyz[o], E.wxyz[o + 1], E.wxyz[o + 2], E.wxyz[o + 3]];
+      const rgb = gm.rgba.slice(0, 3).map((v) => Math.round(255 * v));
+      ctx.fillStyle = ctx.strokeStyle = "rgb(" + rgb.join(",") + ")";
+      const r = gm.size[0], h = gm.size[1];
+      if (gm.shape === "capsule") {
+        const z = zAxis(q);
+        const p0 = project(c.map((v, i) => v + h * z[i]), a), p1 = project(c.map((v, i) => v - h * z[i]), a);
+        if (!p0 || !p1) continue;
+        ctx.lineCap = "round"; ctx.lineWidth = Math.max(1, (2 * r * FX) / depth);
+        ctx.beginPath(); ctx.moveTo(p0[0], p0[1]); ctx.lineTo(p1[0], p1[1]); ctx.stroke();
+        ctx.lineCap = "butt";
+      } else if (gm.shape === "sphere") {
+        const p = project(c, a);
+        ctx.beginPath(); ctx.arc(p[0], p[1], Math.max(1, (r * FX) / depth), 0, 2 * Math.PI); ctx.fill();
+      } else {
+        const pts = [];
+        if (gm.shape === "box") {
+          for (const sx of [-1, 1]) for (const sy of [-1, 1]) for (const sz of [-1, 1]) {
+            const d = rotate(q, [sx * gm.size[0], sy * gm.size[1], sz * gm.size[2]]);
+            pts.push(c.map((v, i) => v + d[i]));
+          }
+        } else { // cylinder: its two rims
+          for (let i = 0; i < 16; i++) {
+            const t = (2 * Math.PI * i) / 16;
+            for (const sz of [-h, h]) {
+              const d = rotate(q, [r * Math.cos(t), r * Math.sin(t), sz]);
+              pts.push(c.map((v, m) => v + d[m]));
+            }
+          }
+        }
+        ctx.lineWidth = 1;
+        fillHull(pts, a);
+      }
+    }
+    ctx.lineWidth = 1;
+  }
   let pending = false;
   function redraw() {
     if (pending) return;
@@ -162,7 +279,14 @@
   const ws = new WebSocket((location.protocol === "https:" ? "wss://" : "ws://") + location.host + "/ws");
   let nextId = 1;
   function send(msg) {
+    // the client types and step commands of the one definition (protocol.py)
+    if (!P.client_types.includes(msg.type)) throw new Error("not a client message type: " + msg.type);
+    if (msg.type === "step" && !S.commands.includes(msg.command)) {
+      note("not available now: " + msg.command + " (now: " + S.commands.join(", ") + ")", "err");
+      return null;
+    }
     msg.id = nextId++;
+    S.sent.push(msg.type + (msg.command ? ":" + msg.command : ""));
     ws.send(JSON.stringify(msg));
     return msg.id;
   }
@@ -187,14 +311,24 @@
     $("nmesh").textContent = S.mesh ? S.mesh.t.length / 3 + " triangles" : "-";
     $("npath").textContent = S.path ? S.path.n + " poses" : "-";
     $("model").textContent = S.model || "-";
+    $("version").textContent = S.hello ? "v" + S.hello.version : "-";
+    $("replay").textContent = S.execution ? S.execution.n + " frames" : "-";
+    for (const cmd of P.step_commands) {
+      const b = $(cmd);
+      if (b) b.disabled = !S.connected || !S.commands.includes(cmd);
+    }
   }
-  ws.onopen = () => ws.send(JSON.stringify({ type: "hello", protocol: "surfstudy-hmd", version: 1, token: token, client: "emulator" }));
+  ws.onopen = () => ws.send(JSON.stringify({ type: "hello", protocol: P.protocol, version: P.version, token: token, client: "emulator" }));
   ws.onclose = (ev) => { S.connected = false; note("closed (" + ev.code + ")", "err"); status(); };
   ws.onmessage = (ev) => {
     const m = JSON.parse(ev.data);
     switch (m.type) {
       case "hello": S.hello = m; S.connected = true; note("hello: " + m.protocol + " v" + m.version); break;
-      case "stage": S.stage = m.stage; S.accepts = m.accepts; S.condition = m.condition; break;
+      case "stage":
+        S.stage = m.stage; S.accepts = m.accepts; S.condition = m.condition;
+        S.commands = m.commands || V1_COMMANDS.slice(); // v2 names the step commands allowed now
+        break;
+      case "execution": S.execution = execution(m); S.replayFrame = -1; break;
       case "cloud": S.n = m.n; S.cloud = m.n ? f32(m.points) : new Float32Array(0); S.inliers = null; placeHead(); break;
       case "inliers": S.inliers = m.mask === null ? null : mask(m.mask, m.n); break;
       case "contacts": S.contacts = m.points; break;
@@ -262,9 +396,12 @@
     }
     redraw();
   });
-  for (const cmd of ["next", "undo", "clear"]) {
-    $(cmd).addEventListener("click", () => send({ type: "step", command: cmd }));
+  for (const cmd of P.step_commands) {
+    const b = $(cmd);
+    if (b) b.addEventListener("click", () => send({ type: "step", command: cmd }));
   }
+  // the replay runs in real time: redraw while there is one
+  setInterval(() => { if (S.execution) redraw(); }, 50);
   window.addEventListener("keydown", (ev) => {
     const a = axes(), s = 0.03, k = ev.key.toLowerCase();
     const move = { w: a.f, s: a.f.map((v) => -v), d: a.r, a: a.r.map((v) => -v), e: [0, 0, 1], q: [0, 0, -1] }[k];
