@@ -206,10 +206,15 @@ def _next_page(page, seq: int) -> None:
 def _click_until(page, selector: str, done_js: str, tries: int = 4) -> None:
     """Click a step button until the page moves on (a click on a page the server republished
     meanwhile is refused as stale, and the fresh page offers the button again)."""
+    either = f"({done_js}) || document.querySelector({selector!r}) !== null"
     for _ in range(tries):
-        page.wait_for_selector(selector, timeout=240_000)
-        page.click(selector)
+        # A slow step (validation under load) may move on after the 15 s below: then the
+        # button is gone for good, and waiting for it again would only time out.
+        page.wait_for_function(either, timeout=240_000)
+        if page.evaluate(done_js):
+            return
         try:
+            page.click(selector, timeout=15_000)
             page.wait_for_function(done_js, timeout=15_000)
             return
         except Exception:  # playwright's TimeoutError: try again
