@@ -203,6 +203,9 @@ PAD_FIT_CLEARANCE_M = 0.003
 """How far below the pad's face (the tangent plane at a waypoint) the rest must stay."""
 STROKE_SAMPLE_M = 0.005
 """Spacing of the surface samples strokes are laid through and pads are checked against."""
+STROKE_EDGE_FRACTION = 0.1
+"""How far in from either side of the fitting area (a fraction of its width) the outer sweeps
+run."""
 _PAD_FIT_HEIGHT_M = 0.05  # above the face, parts within this height still meet the tool
 
 
@@ -255,10 +258,13 @@ def demonstration_strokes(
     """Hand-guided strokes a person would make: parallel sweeps across the target region.
 
     The target's surface samples (5 mm apart) where the pad fits (`pad_fits`, for a pad of
-    ``pad_radius_m``) are put in their PCA frame; ``n_strokes`` lines along the long axis at
-    evenly spaced offsets across it (inset from the rim), each through the nearest surface
-    samples, with a little seeded jitter of the offsets. (At 1 cm the nearest samples of a
-    small area zigzagged by a centimetre, and sweeps 2 cm apart met.)
+    ``pad_radius_m``) are put in their PCA frame; ``n_strokes`` sweeps along the long axis at
+    offsets spread evenly over the short axis (from `STROKE_EDGE_FRACTION` of the fitting
+    area's width in from either side, with a little seeded jitter). Each sweep runs the whole
+    chord of the fitting area at its offset (a person sanding an area goes from one side of it
+    to the other, not over its middle alone), through the nearest samples of that band.
+    (Sweeps between the 10 % and 90 % quantiles, 15-85 % across, kept the contacts of the
+    Ø11 cm dome in its middle third, where a flat poly3 through them extends over the slab.)
     """
     rng = workpieces.as_rng(seed)
     sample = wp.sample_surface(STROKE_SAMPLE_M, seed=seed)
@@ -277,16 +283,21 @@ def demonstration_strokes(
     center = pts.mean(axis=0)
     _, _, vt = np.linalg.svd(pts - center, full_matrices=False)
     uv = (pts - center) @ vt[:2].T
-    lo, hi = np.quantile(uv, [0.1, 0.9], axis=0)
+    lo, hi = uv.min(axis=0), uv.max(axis=0)
+    edge = STROKE_EDGE_FRACTION
     strokes = []
-    for i, frac in enumerate(np.linspace(0.15, 0.85, n_strokes)):
+    for i, frac in enumerate(np.linspace(edge, 1.0 - edge, n_strokes)):
         v = lo[1] + (hi[1] - lo[1]) * (frac + rng.normal(0, 0.02))
-        u = np.linspace(lo[0], hi[0], 8)
+        band = np.abs(uv[:, 1] - v) <= STROKE_SAMPLE_M
+        if band.sum() < 2:  # a gap in the fitting area: the samples nearest the offset
+            band = np.abs(uv[:, 1] - v) <= np.sort(np.abs(uv[:, 1] - v))[1] + 1e-12
+        u = np.linspace(uv[band, 0].min(), uv[band, 0].max(), 8)
         if i % 2:
             u = u[::-1]
+        cand = np.flatnonzero(band)
         waypoints = []
         for uu in u:
-            nearest = np.argmin((uv[:, 0] - uu) ** 2 + (uv[:, 1] - v) ** 2)
+            nearest = cand[np.argmin((uv[cand, 0] - uu) ** 2 + (uv[cand, 1] - v) ** 2)]
             waypoints.append(pts[nearest])
         strokes.append(robot.Stroke(np.asarray(waypoints), press_force_n=press_force_n))
     return strokes

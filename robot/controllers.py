@@ -94,20 +94,23 @@ def hand_wrench(
     state: PadState,
     *,
     pressing: bool = False,
+    target_velocity: np.ndarray | None = None,
 ) -> np.ndarray:
     """Apply the hand's wrench on the handle (``xfrc_applied``) and return it (6,).
 
     A spring–damper pulls the pad centre to ``target`` and tilts the tool axis onto
     −``normal``; on top the hand pushes with ``press_force_n`` along −normal. While
     ``pressing`` the spring acts only in the tangent plane, so along the normal the hand
-    applies just its press (a person regulates how hard they push, not a depth). The handle is
-    on the arm side of the F/T sensor (as on a sanding cell's media flange), so the sensor sees
-    the tool's contact, not the hand.
+    applies just its press (a person regulates how hard they push, not a depth). The damper
+    acts on the pad's velocity relative to the hand's, ``target_velocity`` (default: a hand at
+    rest). The handle is on the arm side of the F/T sensor (as on a sanding cell's media
+    flange), so the sensor sees the tool's contact, not the hand.
     """
     e = target - state.position
     if pressing:
         e = e - (e @ normal) * normal
-    f = gains.stiffness_n_m * e - gains.damping_ns_m * state.velocity
+    v = state.velocity if target_velocity is None else state.velocity - target_velocity
+    f = gains.stiffness_n_m * e - gains.damping_ns_m * v
     f -= press_force_n * normal
     tau = (
         gains.rot_stiffness_nm_rad * _cross(state.axis, -normal)

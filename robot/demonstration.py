@@ -35,8 +35,10 @@ class Stroke:
     pressing with ``press_force_n``; the press rises linearly from 0 over ``ramp_s`` at the
     first waypoint. The hand comes down from ``hover_m`` to ``gap_m`` above the first
     waypoint, then presses (the press, not a spring, brings the pad onto the surface).
-    ``normals`` (outward, per waypoint) default to the workpiece's surface normals at the
-    nearest dense surface sample."""
+    ``normals`` (outward, per waypoint): without them the hand comes down along the
+    workpiece's surface normal at the first waypoint and, while pressing, presses along the
+    normal of the surface it feels under the pad (`record_demonstration`); given, the hand
+    holds the pad on exactly those directions (a scripted hand)."""
 
     waypoints: np.ndarray
     speed_m_s: float = 0.05
@@ -45,6 +47,7 @@ class Stroke:
     normals: np.ndarray | None = None
     hover_m: float = 0.03
     gap_m: float = 0.005
+    max_turn_rad_s: float | None = 0.3
 
     def __post_init__(self) -> None:
         w = as_points(self.waypoints, "stroke waypoints", min_rows=1, error=RobotError)
@@ -53,6 +56,10 @@ class Stroke:
             v = float(getattr(self, name))
             if not math.isfinite(v) or v <= lo:
                 raise RobotError(f"stroke {name} must be > {lo}; got {v}")
+        if self.max_turn_rad_s is not None:
+            v = float(self.max_turn_rad_s)
+            if not math.isfinite(v) or v <= 0:
+                raise RobotError(f"stroke max_turn_rad_s must be > 0 or None; got {v}")
         for name in ("press_force_n", "ramp_s"):
             v = float(getattr(self, name))
             if not math.isfinite(v) or v < 0:
@@ -105,6 +112,36 @@ def _smooth_noise(rng: np.random.Generator, t: np.ndarray, amp: float, n: int = 
     return out
 
 
+def _segment_speeds(stroke: Stroke, normals: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """The hand's speed on each waypoint segment: ``speed_m_s``, slower where the surface's
+    normal turns faster than ``max_turn_rad_s`` at that speed (a person slows on a dome)."""
+    v = np.full(len(seg), stroke.speed_m_s)
+    if stroke.max_turn_rad_s is None:
+        return v
+    turn = np.arccos(np.clip(np.einsum("ij,ij->i", normals[:-1], normals[1:]), -1.0, 1.0))
+    rate = turn / np.maximum(seg, 1e-9)  # rad per metre of stroke
+    slow = rate * stroke.speed_m_s > stroke.max_turn_rad_s
+    v[slow] = stroke.max_turn_rad_s / rate[slow]
+    return v
+
+
+@dataclass(frozen=True)
+class _HandPlan:
+    """The hand's plan at every control tick: target, normal, press, pressing flag, stroke
+    index, whether the hand follows the surface it feels, and the ticks that end a stroke."""
+
+    target: np.ndarray
+    normal: np.ndarray
+    press: np.ndarray
+    pressing: np.ndarray
+    stroke: np.ndarray
+    feel: np.ndarray
+    end: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.target)
+
+
 def _plan_hand(
     cell: WorkCell,
     strokes: Sequence[Stroke],
@@ -112,46 +149,46 @@ def _plan_hand(
     rng: np.random.Generator,
     noise_m: float,
     force_noise: float,
-) -> tuple[np.ndarray, ...]:
-    """Hand target, normal, press force, pressing flag and stroke index at every control tick."""
-    tgt: list[np.ndarray] = []
-    nrm: list[np.ndarray] = []
-    prs: list[np.ndarray] = []
-    idx: list[np.ndarray] = []
-    on: list[np.ndarray] = []
+) -> _HandPlan:
+    """The hand's plan over all strokes (`_HandPlan`), tick by tick."""
+    surface = cell.surface_normals
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in _HandPlan.__dataclass_fields__}
+
+    def phase(tgt: np.ndarray, nrm: np.ndarray, prs: np.ndarray, si: int, on: bool) -> None:
+        m = len(tgt)
+        parts["target"].append(tgt)
+        parts["normal"].append(nrm)
+        parts["press"].append(prs)
+        parts["stroke"].append(np.full(m, si))
+        parts["pressing"].append(np.full(m, on))
+        parts["feel"].append(np.full(m, on and feels))
+        parts["end"].append(np.zeros(m, bool))
+
     for si, s in enumerate(strokes):
         w = s.waypoints
-        n = cell.surface_normals(w) if s.normals is None else s.normals
+        feels = s.normals is None
+        n = surface(w) if feels else s.normals
         hover0 = w[0] + n[0] * s.hover_m
-        if tgt:  # travel in the air from the previous stroke's lift point
-            prev = tgt[-1][-1]
+        if parts["target"]:  # travel in the air from the previous stroke's lift point
+            prev = parts["target"][-1][-1]
             L = float(np.linalg.norm(hover0 - prev))
             m = max(2, math.ceil(L / s.speed_m_s / dt))
             a = np.linspace(0, 1, m)[:, None]
-            tgt.append((1 - a) * prev + a * hover0)
-            nrm.append(np.repeat(n[:1], m, 0))
-            prs.append(np.zeros(m))
-            idx.append(np.full(m, -1))
-            on.append(np.zeros(m, bool))
+            phase((1 - a) * prev + a * hover0, np.repeat(n[:1], m, 0), np.zeros(m), -1, False)
         # Come down to just above the first waypoint, then ramp the press up there.
         m = max(2, math.ceil((s.hover_m - s.gap_m) / s.speed_m_s / dt))
         a = np.linspace(0, 1, m)[:, None]
-        tgt.append((1 - a) * hover0 + a * (w[0] + n[0] * s.gap_m))
-        nrm.append(np.repeat(n[:1], m, 0))
-        prs.append(np.zeros(m))
-        idx.append(np.full(m, si))
-        on.append(np.zeros(m, bool))
+        down = (1 - a) * hover0 + a * (w[0] + n[0] * s.gap_m)
+        phase(down, np.repeat(n[:1], m, 0), np.zeros(m), si, False)
         m = max(1, math.ceil(s.ramp_s / dt))
-        tgt.append(np.repeat(w[:1], m, 0))
-        nrm.append(np.repeat(n[:1], m, 0))
-        prs.append(s.press_force_n * np.arange(1, m + 1) / m)
-        idx.append(np.full(m, si))
-        on.append(np.ones(m, bool))
+        ramp = s.press_force_n * np.arange(1, m + 1) / m
+        phase(np.repeat(w[:1], m, 0), np.repeat(n[:1], m, 0), ramp, si, True)
         if len(w) > 1:
             seg = np.linalg.norm(np.diff(w, axis=0), axis=1)
             sc = np.r_[0.0, np.cumsum(seg)]
-            m = max(2, math.ceil(sc[-1] / s.speed_m_s / dt))
-            arc = np.linspace(0, sc[-1], m)
+            tc = np.r_[0.0, np.cumsum(seg / _segment_speeds(s, surface(w), seg))]
+            m = max(2, math.ceil(tc[-1] / dt))
+            arc = np.interp(np.linspace(0, tc[-1], m), tc, sc)
             p = np.column_stack([np.interp(arc, sc, w[:, k]) for k in range(3)])
             nn = np.column_stack([np.interp(arc, sc, n[:, k]) for k in range(3)])
             nn /= np.linalg.norm(nn, axis=1, keepdims=True)
@@ -160,26 +197,16 @@ def _plan_hand(
             side = np.cross(nn, np.gradient(p, axis=0))
             side /= np.maximum(np.linalg.norm(side, axis=1, keepdims=True), 1e-12)
             p = p + side * _smooth_noise(rng, t, noise_m)[:, None]
-            tgt.append(p)
-            nrm.append(nn)
-            prs.append(s.press_force_n * (1.0 + _smooth_noise(rng, t, force_noise)))
-            idx.append(np.full(m, si))
-            on.append(np.ones(m, bool))
-        last_n = nrm[-1][-1]
+            phase(p, nn, s.press_force_n * (1.0 + _smooth_noise(rng, t, force_noise)), si, True)
+        parts["end"][-1][-1] = True  # the person finishes the stroke here, then lifts
+        last_n = parts["normal"][-1][-1]
         m = max(2, math.ceil(s.hover_m / s.speed_m_s / dt))
         a = np.linspace(0, 1, m)[:, None]
-        tgt.append((1 - a) * w[-1] + a * (w[-1] + last_n * s.hover_m))
-        nrm.append(np.repeat(last_n[None], m, 0))
-        prs.append(np.zeros(m))
-        idx.append(np.full(m, si))
-        on.append(np.zeros(m, bool))
-    return (
-        np.vstack(tgt),
-        np.vstack(nrm),
-        np.clip(np.concatenate(prs), 0.0, None),
-        np.concatenate(on),
-        np.concatenate(idx),
-    )
+        lift = (1 - a) * w[-1] + a * (w[-1] + last_n * s.hover_m)
+        phase(lift, np.repeat(last_n[None], m, 0), np.zeros(m), si, False)
+    out = {k: np.concatenate(v) for k, v in parts.items()}
+    out["press"] = np.clip(out["press"], 0.0, None)
+    return _HandPlan(**out)
 
 
 def record_demonstration(
@@ -232,8 +259,10 @@ def record_demonstration(
     nstep = max(1, round(1.0 / (control_hz * m.opt.timestep)))
     dt = nstep * float(m.opt.timestep)
     every = max(1, round(1.0 / (sample_hz * dt)))
-    tgt, nrm, prs, pressing, sidx = _plan_hand(cell, strokes, dt, rng, noise_m, force_noise)
-    start = solve_pose(cell, tgt[0], nrm[0], q0=cell.q_home, iters=200)
+    plan = _plan_hand(cell, strokes, dt, rng, noise_m, force_noise)
+    felt_gain = dt / (FEEL_TIME_S + dt)  # the hand's first-order lag on what it feels
+    finish_ticks = math.ceil(FINISH_MAX_S / dt)
+    start = solve_pose(cell, plan.target[0], plan.normal[0], q0=cell.q_home, iters=200)
     cell.reset(start.q[0])
     gains = hand or HandGains()
     thr = float(force_threshold_n)
@@ -241,41 +270,63 @@ def record_demonstration(
     tms: list[float] = []
     frc: list[float] = []
     sti: list[int] = []
-    at: list[int] = []
+    pressed: list[np.ndarray] = []  # the normal the hand pressed along at each recorded sample
     s_t, s_f = [], []
-    n_tick = len(tgt)
     vbuf = np.zeros(6)
     sensor = FTSensor(cell)
     rec = ContactRecorder(cell)  # contacts of the recorded samples, classified after the run
     pad = d.site_xpos[ids.pad_site]
     axis = d.site_xmat[ids.pad_site].reshape(3, 3)[:, 2]  # the tool axis, into the workpiece
     on_surface: list[np.ndarray] = []
-    for k in range(n_tick):
+    hand_v = np.gradient(plan.target, dt, axis=0)  # the hand's velocity (its damper is relative)
+    felt = plan.normal[0]
+    j = tick = waited = 0  # plan tick, control tick, ticks waited at a stroke's end
+    while j < len(plan):
         st = pad_state(cell, vbuf)
-        hand_wrench(cell, tgt[k], nrm[k], float(prs[k]), gains, st, pressing=bool(pressing[k]))
+        if plan.feel[j]:
+            felt = felt + felt_gain * (cell.surface_normals(st.position)[0] - felt)
+            felt = felt / np.linalg.norm(felt)
+        else:
+            felt = plan.normal[j]
+        on = bool(plan.pressing[j])
+        vk = hand_v[j] if waited == 0 else np.zeros(3)
+        if on:
+            vk = vk - (vk @ felt) * felt
+        hand_wrench(
+            cell, plan.target[j], felt, float(plan.press[j]), gains, st,
+            pressing=on, target_velocity=vk,
+        )  # fmt: skip
         gravity_compensation(cell)
         mujoco.mj_step(m, d, nstep)
-        if k % every:
-            continue
-        t = float(d.time)
-        fn = sensor.normal_force(tuple(nrm[k].tolist()))
-        s_t.append(t)
-        s_f.append(fn)
-        if fn > thr:
-            rec.record(len(pts))
-            pts.append(pad.copy())
-            on_surface.append(_under_pad(cell, pad, axis))
-            tms.append(t)
-            frc.append(fn)
-            sti.append(int(sidx[k]))
-            at.append(k)
+        tick += 1
+        if (tick - 1) % every == 0:
+            t = float(d.time)
+            fn = sensor.normal_force(tuple(felt.tolist()))
+            s_t.append(t)
+            s_f.append(fn)
+            if fn > thr:
+                rec.record(len(pts))
+                pts.append(pad.copy())
+                on_surface.append(_under_pad(cell, pad, axis))
+                tms.append(t)
+                frc.append(fn)
+                sti.append(int(plan.stroke[j]))
+                pressed.append(felt.copy())
+        # At a stroke's end the person keeps the pad pressed and pulls it on until it is there.
+        if plan.end[j] and waited < finish_ticks:
+            lag = plan.target[j] - pad
+            if np.linalg.norm(lag - (lag @ felt) * felt) > FINISH_M:
+                waited += 1
+                continue
+        waited = 0
+        j += 1
     d.xfrc_applied[:] = 0.0
     log = rec.log()
     P = np.array(pts).reshape(-1, 3)
     S = np.array(on_surface).reshape(-1, 3)
     # A contact: the pad presses on the workpiece (solver) and a surface lies under its centre.
     keep = (log.pad_force_n > 0) & np.isfinite(S).all(axis=1)
-    fsv = np.einsum("ij,ij->i", log.pad_force_world, nrm[np.asarray(at, dtype=int)])
+    fsv = np.einsum("ij,ij->i", log.pad_force_world, np.array(pressed).reshape(-1, 3))
     return Demonstration(
         points=S[keep],
         pad_centers=P[keep],
@@ -293,6 +344,16 @@ def record_demonstration(
         seed=seed,
     )
 
+
+FINISH_M = 0.005
+"""A stroke is finished when the pad is this close (in the surface's tangent plane) to its
+last waypoint: until then the person keeps pressing and pulling there, at most
+`FINISH_MAX_S`."""
+FINISH_MAX_S = 1.5
+
+FEEL_TIME_S = 0.1
+"""Time constant of the hand's response to the surface it feels under the pad (a first-order
+lag on the felt normal; a person's haptic correction takes about a tenth of a second)."""
 
 UNDER_PAD_REACH_M = 0.05
 """How far along the tool axis (from 1 cm behind the pad face) the workpiece is looked for:
