@@ -280,6 +280,7 @@ def record_demonstration(
     on_surface: list[np.ndarray] = []
     hand_v = np.gradient(plan.target, dt, axis=0)  # the hand's velocity (its damper is relative)
     felt = plan.normal[0]
+    lead = np.zeros(3)  # how far the hand leads the planned target (in the tangent plane)
     j = tick = waited = 0  # plan tick, control tick, ticks waited at a stroke's end
     while j < len(plan):
         st = pad_state(cell, vbuf)
@@ -292,8 +293,17 @@ def record_demonstration(
         vk = hand_v[j] if waited == 0 else np.zeros(3)
         if on:
             vk = vk - (vk @ felt) * felt
+            # The person sees the pad lag and leads with the hand (integral action).
+            lag = plan.target[j] - st.position
+            lead += (lag - (lag @ felt) * felt) * (dt / LEAD_TIME_S)
+            lead -= (lead @ felt) * felt
+            size = float(np.linalg.norm(lead))
+            if size > LEAD_MAX_M:
+                lead *= LEAD_MAX_M / size
+        else:
+            lead[:] = 0.0
         hand_wrench(
-            cell, plan.target[j], felt, float(plan.press[j]), gains, st,
+            cell, plan.target[j] + lead, felt, float(plan.press[j]), gains, st,
             pressing=on, target_velocity=vk,
         )  # fmt: skip
         gravity_compensation(cell)
@@ -350,6 +360,11 @@ FINISH_M = 0.005
 last waypoint: until then the person keeps pressing and pulling there, at most
 `FINISH_MAX_S`."""
 FINISH_MAX_S = 1.5
+
+LEAD_TIME_S = 0.5
+"""Integral time of the person's visual correction: a pad lagging its planned place by 1 cm
+makes the hand lead by a further 1 cm every `LEAD_TIME_S` (at most `LEAD_MAX_M`)."""
+LEAD_MAX_M = 0.03
 
 FEEL_TIME_S = 0.1
 """Time constant of the hand's response to the surface it feels under the pad (a first-order
