@@ -17,7 +17,7 @@ import robot
 import workpieces
 from interfaces.cli import EXIT_VALIDATION_FAILED
 from interfaces.pipeline import PipelineSummary, failed_checks, run_pipeline
-from interfaces.task import TaskConfig, TaskError
+from interfaces.task import TaskConfig, TaskError, TaskModel
 from study.cli import main
 
 REQUIRED_KEYS = {
@@ -528,3 +528,51 @@ def test_a_pad_that_fits_nowhere_on_the_target_is_refused_naming_its_size() -> N
         pipeline.demonstration_strokes(wp, "sphere_cap", pad_radius_m=0.2)
     with pytest.raises(TaskError, match=r"pad_radius_m must be a finite length >= 0"):
         pipeline.demonstration_strokes(wp, "sphere_cap", pad_radius_m=float("nan"))
+
+
+def test_demonstration_strokes_sweep_the_whole_area_where_the_pad_fits() -> None:
+    # A person sanding an area goes from one side of it to the other. The strokes span the
+    # fitting area's extent along its long axis (each sweep its chord) and reach within 15 %
+    # of its width from either side; before, the sweeps ran between the 10 % and 90 %
+    # quantiles at 15-85 % across (measured on the dome, seed 3: 81 % of its length), and the
+    # contacts stayed in the dome's middle.
+    wp = workpieces.get("test_object")
+    pad = 0.025
+    sample = wp.sample_surface(pipeline.STROKE_SAMPLE_M, seed=3)
+    mask = sample.mask("sphere_cap")
+    pts = sample.points[mask]
+    pts = pts[pipeline.pad_fits(wp, "sphere_cap", pts, sample.normals[mask], pad, seed=3)]
+    centre = pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(pts - centre, full_matrices=False)
+    uv = (pts - centre) @ vt[:2].T
+    strokes = pipeline.demonstration_strokes(wp, "sphere_cap", seed=3, pad_radius_m=pad)
+    w = (np.vstack([s.waypoints for s in strokes]) - centre) @ vt[:2].T
+    extent = np.ptp(uv, axis=0)
+    assert np.ptp(w[:, 0]) > 0.9 * extent[0], (np.ptp(w[:, 0]), extent)
+    assert np.ptp(w[:, 1]) > 0.7 * extent[1], (np.ptp(w[:, 1]), extent)
+    # every sweep runs its chord: from the fitting area's edge to its edge at that offset
+    for s in strokes:
+        sw = (s.waypoints - centre) @ vt[:2].T
+        band = np.abs(uv[:, 1] - sw[:, 1].mean()) <= pipeline.STROKE_SAMPLE_M
+        assert np.ptp(sw[:, 0]) > 0.85 * np.ptp(uv[band, 0])
+
+
+def test_demonstrated_contacts_on_the_dome_select_a_surface_not_a_line() -> None:
+    # Session 3: every demonstrated sphere_cap seed selected a 1 cm strip (a line won
+    # Algorithm 1 with 68 % of the contacts within tau of it: they piled up where the pad
+    # stuck). With the hand following the surface, Algorithm 1 picks a surface that covers
+    # most of the dome (measured over seeds 0-4: poly3, recall 0.75-0.88).
+    wp = workpieces.get("test_object")
+    config = TaskConfig(seed=1, tool="detail50", iterations_per_update=200)  # as the pipeline
+    strokes = pipeline.demonstration_strokes(
+        wp, "sphere_cap", seed=1, pad_radius_m=config.tool_radius_m
+    )
+    cell = robot.build_cell(wp, seed=1, tool="detail50", target="sphere_cap")
+    demo = robot.record_demonstration(cell, strokes, seed=1)
+    scan = wp.scan("rgbd", seed=1)
+    task = TaskModel(scan.points, config)
+    seg = task.add_contact_points(demo.points)
+    assert seg is not None and seg.model != "line"
+    truth = scan.mask("sphere_cap")
+    recall = (seg.object_inliers & truth).sum() / truth.sum()
+    assert recall > 0.6, (seg.model, recall)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import robot
+from robot.controllers import PadState
 
 DRIFT_BOUND_M = 0.001  # stated bound: < 1 mm pad drift over 10 s simulated
 
@@ -249,3 +250,21 @@ def test_the_implicit_damping_equals_the_explicit_one_for_a_short_period(chair_c
         old = CartesianForceController(cell, ImpedanceGains(implicit_damping=False))(*args)
         np.testing.assert_allclose(new, old, atol=1e-5)
     cell.reset()
+
+
+def test_the_hands_damper_acts_on_the_pads_velocity_relative_to_the_hand(chair_cell):
+    # A hand moving with the pad adds no damping force; one at rest brakes the same pad by
+    # D · v. (A damper on the pad's absolute velocity dragged a demonstration's pad back by
+    # 60 N·s/m x 5 cm/s = 3 N: the pad lagged the hand by another 7.5 mm.)
+    cell = chair_cell
+    cell.reset()
+    gains = robot.HandGains()
+    st = robot.pad_state(cell)
+    v = np.array([0.05, -0.02, 0.0])
+    moving = PadState(st.position, st.rotation, v, np.zeros(3))
+    n = np.array([0.0, 0.0, 1.0])
+    with_hand = robot.hand_wrench(cell, st.position, n, 0.0, gains, moving, target_velocity=v)
+    at_rest = robot.hand_wrench(cell, st.position, n, 0.0, gains, moving)
+    np.testing.assert_allclose(with_hand[:3], 0.0, atol=1e-12)
+    np.testing.assert_allclose(at_rest[:3], -gains.damping_ns_m * v, atol=1e-12)
+    cell.data.xfrc_applied[:] = 0

@@ -169,3 +169,63 @@ def test_contacts_on_a_dome_are_the_touching_points_not_the_tilted_pads_centre(d
     assert np.median(off_centres) > 0.004, np.median(off_centres)
     # each point is under its pad's centre (along the tool axis, within the pad)
     assert np.linalg.norm(demo.points - demo.pad_centers, axis=1).max() < 0.025
+
+
+def _along(points: np.ndarray, w: np.ndarray) -> np.ndarray:
+    d = w[-1] - w[0]
+    return (points - w[0]) @ (d / np.linalg.norm(d))
+
+
+def test_the_pad_follows_a_stroke_over_the_dome_to_its_end(dome_cell):
+    # A stroke over the top of the dome, 35 degrees either side (7.3 cm of arc), the hand left
+    # to itself (no scripted normals). Before the hand pressed along the surface it feels, the
+    # pad stuck on the first flank (it pressed along the waypoint's normal, 38 degrees off the
+    # flank's, so the pull went into the slope): contacts covered 29 % of the stroke and ended
+    # 49 mm short. Now the hand presses along the felt normal, leads the lagging pad and
+    # finishes the stroke before lifting (measured: 95 %, 4.7 mm).
+    w, _ = _on_dome(np.linspace(-35.0, 35.0, 8), 90.0)
+    demo = robot.record_demonstration(
+        dome_cell, [robot.Stroke(w)], noise_m=0.0, force_noise=0.0, seed=0
+    )
+    s = _along(demo.points, w)
+    chord = float(np.linalg.norm(w[-1] - w[0]))
+    assert (s.max() - s.min()) / chord > 0.9, (s.min(), s.max(), chord)
+    assert np.linalg.norm(demo.points[-1] - w[-1]) < 0.01
+    # the recorded points are on the dome
+    off = np.linalg.norm(demo.points - DOME_CENTER, axis=1) - DOME_R
+    assert np.abs(off).max() < 0.002
+
+
+def test_the_hand_slows_where_the_surface_turns_and_keeps_its_speed_on_the_flat(
+    dome_cell, chair_cell
+):
+    # On the dome (R = 6 cm) the normal turns 1/R rad per metre: at 5 cm/s that is 0.83 rad/s,
+    # above the 0.3 rad/s the hand allows, so it moves at 0.3 R = 1.8 cm/s there.
+    w, _ = _on_dome(np.linspace(-30.0, 30.0, 13), 90.0)
+    arc = DOME_R * math.radians(60.0)
+    demo = robot.record_demonstration(dome_cell, [robot.Stroke(w)], noise_m=0.0, seed=0)
+    pressed = demo.times.max() - demo.times.min()
+    slow = arc / (0.3 * DOME_R)
+    assert pressed > 0.9 * slow, (pressed, slow)
+    fast = robot.record_demonstration(
+        dome_cell, [robot.Stroke(w, max_turn_rad_s=None)], noise_m=0.0, seed=0
+    )
+    assert fast.times.max() - fast.times.min() < 0.6 * pressed
+    # a gently curved stroke (the chair seat, 20 cm at 5 cm/s) keeps the speed asked for: the
+    # same run as without the limit
+    xs = np.linspace(0.0, 0.2, 5)
+    seat = [
+        robot.record_demonstration(
+            chair_cell,
+            [robot.Stroke(_on_seat(xs, np.zeros(5)), max_turn_rad_s=turn)],
+            noise_m=0.0,
+            seed=0,
+        )
+        for turn in (0.3, None)
+    ]
+    np.testing.assert_array_equal(seat[0].sample_times, seat[1].sample_times)
+
+
+def test_a_stroke_rejects_a_bad_turn_rate():
+    with pytest.raises(robot.RobotError, match=r"max_turn_rad_s must be > 0 or None; got 0.0"):
+        robot.Stroke(np.array([[0.1, 0.0, 0.2]]), max_turn_rad_s=0.0)
