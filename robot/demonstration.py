@@ -85,7 +85,7 @@ class Demonstration:
     pad_centers: np.ndarray  # (k, 3) the pad centre (TCP) at each recorded contact
     contact_centers: np.ndarray  # (k, 3) MuJoCo's contact positions weighted by normal force
     times: np.ndarray  # (k,) s
-    forces: np.ndarray  # (k,) F/T sensor force along the surface normal, N
+    forces: np.ndarray  # (k,) F/T sensor force along the pressed (surface) normal, N
     solver_forces: np.ndarray  # (k,) MuJoCo's contact force (mj_contactForce) along the normal, N
     stroke_index: np.ndarray  # (k,)
     sample_times: np.ndarray  # (S,) every sample, recorded or not
@@ -167,7 +167,7 @@ def _plan_hand(
     for si, s in enumerate(strokes):
         w = s.waypoints
         feels = s.normals is None
-        n = surface(w) if feels else s.normals
+        n = surface(w) if s.normals is None else s.normals
         hover0 = w[0] + n[0] * s.hover_m
         if parts["target"]:  # travel in the air from the previous stroke's lift point
             prev = parts["target"][-1][-1]
@@ -223,8 +223,14 @@ def record_demonstration(
 ) -> Demonstration:
     """Simulate hand-guiding in gravity compensation along ``strokes`` and record contacts.
 
-    At each sample the F/T sensor's force (tool load removed) is projected on the surface
-    normal; above ``force_threshold_n``, while the pad touches the workpiece, the contact
+    The hand (``hand``, a spring-damper on the pad) follows each stroke's plan; on strokes
+    without scripted normals it presses along the normal of the surface it feels under the
+    pad (`FEEL_TIME_S`), its damper acts relative to its own motion, it leads a pad that lags
+    (`LEAD_TIME_S`) and it finishes a stroke before lifting (`FINISH_M`): a hand that pressed
+    along the waypoint's normal wedged the pad on the dome's flanks, where it stuck.
+
+    At each sample the F/T sensor's force (tool load removed) is projected on the normal the
+    hand presses along (the surface's); above ``force_threshold_n``, while the pad touches the workpiece, the contact
     point is recorded: the pad centre (the robot's TCP) projected along the tool axis onto the
     workpiece (a ray, `mujoco.mj_ray`). On a convex dome a flat pad touches at one point and,
     tilted a little off the normal, its centre rides up to centimetres above the surface; on a
