@@ -108,17 +108,24 @@ def main() -> int:
     bp = BrowserParticipant(server, max_points=args.points, point_size_m=0.002, seed=0)
     contacts: list[np.ndarray] = []
     stamps: dict[str, list[float]] = {"click": [], "drawn": []}
-    on_click, draw = bp._on_click, bp._draw
+    on_click, pick_screen, draw = bp._on_click, bp._pick_screen, bp._draw
 
-    def timed_click(event):  # server-side stamps: where the time of the tap chain goes
+    # server-side stamps: where the time of the tap chain goes (the tap reaches the server
+    # through the page's own listener, or through viser's click if that listener is off)
+    def timed_click(event):
         stamps["click"].append(time.time() * 1000.0)
         on_click(event)
+
+    def timed_pick(u, v):
+        stamps["click"].append(time.time() * 1000.0)
+        return pick_screen(u, v)
 
     def timed_draw(view):
         draw(view)
         stamps["drawn"].append(time.time() * 1000.0)
 
     bp._draw = timed_draw  # type: ignore[method-assign]
+    bp._pick_screen = timed_pick  # type: ignore[method-assign]
     server.tablet.scene.remove_click_callback(on_click)
     server.tablet.scene.on_click()(timed_click)
     stop = threading.Event()

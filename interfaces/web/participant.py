@@ -121,9 +121,12 @@ class BrowserParticipant:
         self._arm_frame = 0  # the replay's frame last sent to the page
         self.replay_s = replay_s
         self.last_camera: Any = None
+        self._tap_since = 0  # first page seq of the current run of tap-taking contact pages
+        self._camera_client: int | None = None  # the tablet client whose camera moved last
         self._view_listeners: list[Callable[[View], None]] = []
         server.add_action_check(self._check)
         server.tablet.scene.on_click()(self._on_click)
+        server.tablet.on_client_connect(self._watch_camera)
         server.projector.on_client_connect(self._fix_projector_camera)
         server.projector.scene.set_background_image(
             np.zeros((16, 16, 3), dtype=np.uint8), format="png"
@@ -174,7 +177,9 @@ class BrowserParticipant:
             if tablet
             else "Select points in the headset.",
         }[device]
-        self._publish("scene", step="contacts", buttons=buttons, message=view.message or hint)
+        self._publish(
+            "scene", step="contacts", buttons=buttons, message=view.message or hint, taps=tablet
+        )
         try:
             act = self._contact_input(tablet, device, live)
         except BaseException:  # SessionAborted, shutdown: no driver thread left behind
@@ -195,7 +200,13 @@ class BrowserParticipant:
             if kind == "source":
                 return msg["input"]  # type: ignore[no-any-return]
             if kind == "tap" and tablet:
-                return ContactInput(device, points=msg["point"][None, :], meta=msg["meta"])
+                if "point" in msg:  # picked in viser's click callback (`_on_click`)
+                    return ContactInput(device, points=msg["point"][None, :], meta=msg["meta"])
+                u, v = float(msg["u"]), float(msg["v"])
+                picked = self._pick_screen(u, v)
+                if picked is not None:
+                    meta = {"screen_u": u, "screen_v": v}
+                    return ContactInput(device, points=picked[None, :], meta=meta)
             if kind == "action":
                 if msg["name"] == "done":
                     return Done()
@@ -338,6 +349,8 @@ class BrowserParticipant:
                 **fields,
             }
             state["step_label"] = STEP_LABELS.get(str(state.get("step", "")), "")
+            if state.get("taps") and not self._page.get("taps"):
+                self._tap_since = self._seq  # a tap sent from this page on stays valid
             self._page = state
         self.server.publish(state)
 
@@ -346,6 +359,9 @@ class BrowserParticipant:
         with self._lock:
             page = self._page
             spec = self._spec
+            tap_since = self._tap_since
+        if msg.get("type") == "tap":
+            return self._check_tap(msg, page, tap_since)
         if msg.get("seq") != page.get("seq"):
             return "this page is out of date; it has been refreshed"
         if msg.get("type") == "action" and msg.get("name") not in page.get("buttons", []):
@@ -359,6 +375,22 @@ class BrowserParticipant:
                 return str(exc)
         if msg.get("type") not in ("action", "submit"):
             return "unknown message"
+        return None
+
+    @staticmethod
+    def _check_tap(msg: dict[str, Any], page: dict[str, Any], tap_since: int) -> str | None:
+        """A tap from the scene page's own listener (static/scene_taps.js): only while taps
+        are input, from a page of the current contact step (a second tap may be sent before
+        the page has the state the first one caused), at a normalised canvas position."""
+        if page.get("step") != "contacts" or not page.get("taps"):
+            return "taps are not input now"
+        seq = msg.get("seq")
+        if isinstance(seq, bool) or not isinstance(seq, int) or not tap_since <= seq <= page["seq"]:
+            return "this page is out of date; it has been refreshed"
+        for key in ("u", "v"):
+            x = msg.get(key)
+            if isinstance(x, bool) or not isinstance(x, int | float) or not 0.0 <= x <= 1.0:
+                return f"a tap needs {key} in [0, 1] (the position on the scene canvas); got {x!r}"
         return None
 
     def _next(self, *, poll_source: bool = False, live: LiveRobot | None = None) -> dict[str, Any]:
@@ -427,6 +459,51 @@ class BrowserParticipant:
                 "seq": page.get("seq"),
             }
         )
+
+    def _watch_camera(self, client: Any) -> None:
+        async def moved(camera: Any) -> None:
+            self._camera_client = camera.client.client_id
+
+        client.camera.on_update(moved)
+
+    def _tablet_camera(self) -> Any:
+        """The camera of the tablet client the participant uses: the one that moved last
+        (one page normally; a reloaded page's old client is gone), None before any arrived."""
+        clients = self.server.tablet.get_clients()
+        order = sorted(clients, key=lambda cid: cid != self._camera_client)
+        for cid in order:
+            camera = clients[cid].camera
+            try:
+                if camera.image_height > 0:
+                    return camera
+            except AssertionError:  # no camera message from this client yet
+                continue
+        return None
+
+    def _pick_screen(self, u: float, v: float) -> NDArray[np.float64] | None:
+        """The cloud point a page tap at normalised canvas position (u, v) means: the ray
+        through that pixel of the client's camera, picked as viser's click ray is."""
+        if self._points is None or self._idx is None or self._shown is None:
+            return None
+        cam = self._tablet_camera()
+        if cam is None:
+            self._publish_message("The scene is not ready yet: tap again.")
+            return None
+        w, h = int(cam.image_width), int(cam.image_height)
+        camera = sc.client_camera(cam.position, cam.wxyz, float(cam.fov), w, h)  # scene frame
+        origin, direction = sc.pixel_ray(camera, u * w, v * h)
+        k = sc.pick_point(
+            self._shown,
+            origin,
+            direction,
+            fov_rad=float(cam.fov),
+            image_height=h,
+            radius_px=self.pick_radius_px,
+        )
+        if k is None:
+            self._publish_message("No point there: tap on the surface.")
+            return None
+        return self._points[self._idx[k]].copy()  # type: ignore[no-any-return]
 
     def _on_rect(self, event: Any) -> None:
         page = self._page
@@ -546,7 +623,10 @@ class BrowserParticipant:
     def _set_initial_camera(self, camera: Any) -> None:
         T = camera.T_world_camera
         position = T[:3, 3] - self._centre
-        look = position + T[:3, 2]
+        # the orbit pivot: on the view axis at the depth of the cloud's centre (the scene's
+        # origin), not an arbitrary metre ahead (a drag would swing the part out of view)
+        depth = max(float(-position @ T[:3, 2]), 0.05)
+        look = position + depth * T[:3, 2]
         up = -T[:3, 1]
         iv = self.server.tablet.initial_camera
         iv.position = tuple(position)

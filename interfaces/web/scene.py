@@ -32,6 +32,7 @@ __all__ = [
     "client_camera",
     "downsample_indices",
     "pick_point",
+    "pixel_ray",
     "point_colours",
     "quaternion_from_matrix",
     "screen_rect_pixels",
@@ -148,6 +149,22 @@ def client_camera(
     T[:3, :3] = R
     T[:3, 3] = np.asarray(position, dtype=float).reshape(3)
     return segmentation.PinholeCamera(K, T, int(width), int(height))
+
+
+def pixel_ray(
+    camera: segmentation.PinholeCamera, u: float, v: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The viewing ray (origin, unit direction, world frame) through pixel ``(u, v)``.
+
+    What viser's client raycasts for a click, computed on the server from the client's camera:
+    the page's own tap listener sends only where the tap was.
+    """
+    if not (np.isfinite(u) and np.isfinite(v)):
+        raise ValueError(f"pixel coordinates must be finite; got ({u!r}, {v!r})")
+    T = camera.T_world_camera
+    d_cam = np.linalg.solve(camera.intrinsics, np.array([float(u), float(v), 1.0]))
+    d = T[:3, :3] @ d_cam
+    return T[:3, 3].astype(float).copy(), d / np.linalg.norm(d)
 
 
 def screen_rect_pixels(

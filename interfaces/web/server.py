@@ -11,6 +11,7 @@ token. Routes:
 
     GET  /            participant shell page (step toolbar, questionnaires; the scene in an iframe)
     GET  /scene/      viser client for the tablet scene      WS /scene      -> tablet viser
+                      (plus static/scene_taps.js: taps go to WS /api, not through viser)
     GET  /projector/  viser client for the projector scene   WS /projector  -> projector viser
     WS   /api         participant state (JSON) and actions (buttons, questionnaire submits)
     GET  /console     experimenter console                  WS /console/api console state and commands
@@ -68,6 +69,8 @@ SCENE_CSS = (
     b" .mantine-ActionIcon-root { display: none !important; }</style>"
 )
 PROJECTOR_CSS = SCENE_CSS + b"<style>body { background: #000; }</style>"
+#: the tablet scene's own tap listener (taps reach the server without a viser frame first)
+SCENE_TAPS = b"<script>" + (STATIC / "scene_taps.js").read_bytes() + b"</script>"
 
 
 def _response(status: http.HTTPStatus, body: bytes, headers: dict[str, str]) -> Response:
@@ -101,7 +104,7 @@ class WebServer:
         self._validators: list[Callable[[dict[str, Any]], str | None]] = []
         self.rejected = 0  # requests refused for a missing or wrong token
         self._pages = {path: file.read_bytes() for path, (_, file) in PAGES.items()}
-        for page, css in (("/scene/", SCENE_CSS), ("/projector/", PROJECTOR_CSS)):
+        for page, css in (("/scene/", SCENE_CSS + SCENE_TAPS), ("/projector/", PROJECTOR_CSS)):
             self._pages[page] = self._pages[page].replace(b"</head>", css + b"</head>", 1)
         self._loop = asyncio.new_event_loop()
         self._ready = threading.Event()
