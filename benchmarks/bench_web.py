@@ -3,19 +3,25 @@
 Measured in headless Chromium (software WebGL: SwiftShader on this machine's shared cores),
 against a server on a free port, all through the authenticated front:
 
-* **tap chain**: the browser's pointer-down in the scene -> viser click -> server-side pick in
-  the 100k displayed points -> `BrowserParticipant.contacts` returns -> the benchmark's stand-in
-  runner computes the new inlier mask (points within 5-7 cm of the contacts: constant work, so
-  the front-end is measured, not RANSAC; segmentation speed is benchmarks/bench_segmentation.py)
-  -> the next `contacts(view)` recolours the cloud (100k colours) and redraws the contacts ->
-  the colour message arrives in the browser -> the first animation frame after it (the frame
-  that draws it);
+* **tap chain**: the browser's pointer-down in the scene -> the scene page's own tap listener
+  (interfaces/web/static/scene_taps.js) sends the tap's canvas position over /api at
+  pointer-up (viser's client never sees the tap, so no render starts on it; ``--viser-click``:
+  the earlier path, through viser's click message) -> server-side pick in the 100k displayed
+  points along that pixel's ray of the client's camera -> `BrowserParticipant.contacts`
+  returns -> the benchmark's stand-in runner computes the new inlier mask (points within
+  5-7 cm of the contacts: constant work, so the front-end is measured, not RANSAC;
+  segmentation speed is benchmarks/bench_segmentation.py) -> the next `contacts(view)`
+  recolours the cloud (100k colours) and redraws the contacts -> the colour message arrives
+  in the browser -> the frame that draws it is visible;
 * **viser alone**: the server sets the same cloud's colours (`handle.colors = ...`, the same
-  100k-colour update) directly, timed from that call to the same visible frame.
+  100k uint8-colour update the tap causes) directly, timed from that call to the same visible
+  frame. Both go through the authenticating front (one more local websocket hop each).
 
-The benchmark also reports until when the page's main thread is busy after the tap (the
-long task the click itself starts: in software WebGL a frame of 100k points takes 200-400 ms,
-and the colour batch is handed to the page only after it).
+Taps and pushes alternate (tap, 300 ms, push, 300 ms, ...), so both sides see the same load.
+The benchmark also reports until when the page's main thread is busy after the tap (the long
+task a tap starts: with viser's click, the frame its camera controls start, 200-400 ms of
+software WebGL at 100k points, which the colour batch has to wait for; with the page's own
+listener, none).
 
 Times are wall-clock (browser `performance.timeOrigin + performance.now()`, Python
 `time.time()`, one machine). "Visible" = the second animation frame after the colour message
@@ -44,6 +50,7 @@ from interfaces import get_condition  # noqa: E402
 from interfaces.participant import ContactInput, Done, View, look_at_camera  # noqa: E402
 from interfaces.web import BrowserParticipant, Tokens, WebServer  # noqa: E402
 from interfaces.web.scene import client_camera, point_colours  # noqa: E402
+from interfaces.web.server import SCENE_TAPS  # noqa: E402
 from tests.chromium import ARGS, CHROMIUM  # noqa: E402  (the tests' one launch definition)
 
 BIG = 150_000  # bytes: a message this large is the colour update (100k x 3 bytes)
@@ -98,6 +105,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=15)
+    ap.add_argument(
+        "--viser-click",
+        action="store_true",
+        help="serve the scene page without its own tap listener: taps go through viser's "
+        "click, the path before 2026-12-15 (for a before/after in one checkout)",
+    )
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -105,6 +118,8 @@ def main() -> int:
     cond = get_condition("T-T")
     cam = look_at_camera((0.0, -0.3, 0.4), (0.0, 0.0, 0.0), fov_deg=(69.0, 54.0), width=640)
     server = WebServer(Tokens("BENCH"))
+    if args.viser_click:
+        server._pages["/scene/"] = server._pages["/scene/"].replace(SCENE_TAPS, b"")
     bp = BrowserParticipant(server, max_points=args.points, point_size_m=0.002, seed=0)
     contacts: list[np.ndarray] = []
     stamps: dict[str, list[float]] = {"click": [], "drawn": []}
@@ -182,7 +197,10 @@ def main() -> int:
         client = next(iter(server.tablet.get_clients().values()))
         rng = np.random.default_rng(0)
         box = page.locator("#scene").bounding_box()
-        for _ in range(args.repeat):
+        assert box is not None, "no scene iframe"
+        handle = bp._handles["cloud"]
+        # taps and pushes alone alternate, so both see the same machine load
+        for i in range(args.repeat):
             c = client.camera
             camera = client_camera(
                 np.asarray(c.position) + bp._centre, c.wxyz, c.fov, c.image_width, c.image_height
@@ -211,9 +229,7 @@ def main() -> int:
             )
             split.append((stamps["click"][-1] - t_tap, stamps["drawn"][-1] - t_tap))
             page.wait_for_timeout(300)
-        # viser alone: the same 100k-colour update pushed straight from the server
-        handle = bp._handles["cloud"]
-        for i in range(args.repeat):
+            # viser alone: the same 100k-colour update pushed straight from the server
             mask = np.zeros(len(pts), dtype=bool)
             mask[rng.integers(len(pts), size=20_000 + 1000 * i)] = True
             colours = point_colours(len(pts), mask)
@@ -230,7 +246,8 @@ def main() -> int:
     server.participant_actions.put({"type": "action", "name": "done", "seq": bp.page["seq"]})
     server.stop()
     med_tap, med_alone = statistics.median(taps), statistics.median(alone)
-    print(f"points: {args.points}, repeats: {args.repeat}")
+    path = "viser's click" if args.viser_click else "the scene page's own tap listener"
+    print(f"points: {args.points}, repeats: {args.repeat}, taps through {path}")
     print(
         f"tap -> highlight visible   median {med_tap:7.1f} ms  (min {min(taps):.1f}, max {max(taps):.1f})"
     )
