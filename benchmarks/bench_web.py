@@ -176,6 +176,7 @@ def main() -> int:
     taps: list[float] = []
     split: list[tuple[float, float]] = []
     arrivals: dict[str, list[float]] = {"tap": [], "alone": []}
+    sizes: dict[str, list[float]] = {"tap": [], "alone": []}  # bytes of the colour message
     alone: list[float] = []
     busy: list[float] = []  # tap -> end of the page's long task the tap started
     with sync_playwright() as pw:
@@ -216,7 +217,8 @@ def main() -> int:
             )
             frame.wait_for_function(f"window.__big.length > {n_before}", timeout=30_000)
             t_tap = frame.evaluate("window.__tap")
-            arrived, visible, _ = frame.evaluate("window.__big[window.__big.length - 1]")
+            arrived, visible, size = frame.evaluate("window.__big[window.__big.length - 1]")
+            sizes["tap"].append(size)
             taps.append(visible - t_tap)
             arrivals["tap"].append(arrived - t_tap)
             # the long task the tap itself starts in the page (within 30 ms of pointer-down),
@@ -237,7 +239,8 @@ def main() -> int:
             t_push = time.time() * 1000.0
             handle.colors = colours
             frame.wait_for_function(f"window.__big.length > {n_before}", timeout=30_000)
-            arrived, visible, _ = frame.evaluate("window.__big[window.__big.length - 1]")
+            arrived, visible, size = frame.evaluate("window.__big[window.__big.length - 1]")
+            sizes["alone"].append(size)
             alone.append(visible - t_push)
             arrivals["alone"].append(arrived - t_push)
             page.wait_for_timeout(300)
@@ -265,8 +268,13 @@ def main() -> int:
         f"{statistics.median(arrivals['alone']):.1f} ms"
     )
     print(
+        "  colour message (websocket frame carrying the 100k uint8 colours): tap "
+        f"{statistics.median(sizes['tap']) / 1e3:.0f} kB, push alone "
+        f"{statistics.median(sizes['alone']) / 1e3:.0f} kB"
+    )
+    print(
         "  the page's main thread after the tap: busy until "
-        f"{statistics.median(busy):.1f} ms (a frame the click starts; the batch waits for it)"
+        f"{statistics.median(busy):.1f} ms (0: the tap started no frame; else the batch waits for it)"
     )
     ratio = med_tap / med_alone
     print(
