@@ -10,7 +10,7 @@ from interfaces.web.participant import BrowserParticipant, SessionAborted
 from interfaces.web.projector import ProjectorConfig, world_to_projector_pixels
 from interfaces.web.questionnaires import AnswerError, check_answers, page_spec
 from interfaces.web.robot_input import LiveRobot
-from interfaces.web.scene import client_camera, downsample_indices, pick_point
+from interfaces.web.scene import client_camera, downsample_indices, pick_point, pixel_ray
 from interfaces.web.server import WebServer
 
 __all__ = [
@@ -27,5 +27,6 @@ __all__ = [
     "new_token",
     "page_spec",
     "pick_point",
+    "pixel_ray",
     "world_to_projector_pixels",
 ]

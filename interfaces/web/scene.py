@@ -5,7 +5,8 @@ screen position; the point a tap means is found here, on the server: among the d
 points whose angular distance from the ray is within the pick radius (pixels, turned into an
 angle with the client's vertical field of view and canvas height), the ones on the front-most
 surface (within ``depth_band_m`` of the nearest candidate) compete, and the one closest to the
-ray wins. A rectangle select arrives as normalised screen corners; with the client's camera
+ray wins; a tap the page reports as a canvas position becomes that ray with the client's
+camera (`pixel_ray`). A rectangle select arrives as normalised screen corners; with the client's camera
 (position, orientation, vertical field of view, canvas size) it becomes the pixel rectangle and
 the `segmentation.PinholeCamera` that `segmentation.crop` needs. The S3 replay of a validation
 (`arm_animation`) turns the report's `robot.ExecutionRecord` into per-frame poses of the robot's
