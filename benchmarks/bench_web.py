@@ -131,9 +131,9 @@ def main() -> int:
         stamps["click"].append(time.time() * 1000.0)
         on_click(event)
 
-    def timed_pick(u, v):
+    def timed_pick(u, v, size=None):
         stamps["click"].append(time.time() * 1000.0)
-        return pick_screen(u, v)
+        return pick_screen(u, v, size)
 
     def timed_draw(view):
         draw(view)

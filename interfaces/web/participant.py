@@ -206,7 +206,8 @@ class BrowserParticipant:
                 if "point" in msg:  # picked in viser's click callback (`_on_click`)
                     return ContactInput(device, points=msg["point"][None, :], meta=msg["meta"])
                 u, v = float(msg["u"]), float(msg["v"])
-                picked = self._pick_screen(u, v)
+                size = (msg["w"], msg["h"]) if "w" in msg and "h" in msg else None
+                picked = self._pick_screen(u, v, size)
                 if picked is not None:
                     meta = {"screen_u": u, "screen_v": v}
                     return ContactInput(device, points=picked[None, :], meta=meta)
@@ -394,6 +395,12 @@ class BrowserParticipant:
             x = msg.get(key)
             if isinstance(x, bool) or not isinstance(x, int | float) or not 0.0 <= x <= 1.0:
                 return f"a tap needs {key} in [0, 1] (the position on the scene canvas); got {x!r}"
+        for key in ("w", "h"):  # the canvas size (CSS pixels) when tapped; optional
+            x = msg.get(key)
+            if x is not None and (
+                isinstance(x, bool) or not isinstance(x, int | float) or not 1.0 <= x <= 1e5
+            ):
+                return f"a tap's canvas {key} must be a size in pixels (1 to 1e5); got {x!r}"
         return None
 
     def _next(self, *, poll_source: bool = False, live: LiveRobot | None = None) -> dict[str, Any]:
@@ -483,9 +490,14 @@ class BrowserParticipant:
                 continue
         return None
 
-    def _pick_screen(self, u: float, v: float) -> NDArray[np.float64] | None:
+    def _pick_screen(
+        self, u: float, v: float, size: tuple[float, float] | None = None
+    ) -> NDArray[np.float64] | None:
         """The cloud point a page tap at normalised canvas position (u, v) means: the ray
-        through that pixel of the client's camera, picked as viser's click ray is."""
+        through that pixel of the client's camera, picked as viser's click ray is. ``size``:
+        the canvas (width, height) the page had at the tap, in CSS pixels (the camera's own
+        image size lags a resize until the client's next camera message; a resize changes
+        neither its pose nor its vertical field of view)."""
         if self._points is None or self._idx is None or self._shown is None:
             return None
         cam = self._tablet_camera()
@@ -493,6 +505,8 @@ class BrowserParticipant:
             self._publish_message("The scene is not ready yet: tap again.")
             return None
         w, h = int(cam.image_width), int(cam.image_height)
+        if size is not None:
+            w, h = max(1, round(size[0])), max(1, round(size[1]))
         camera = sc.client_camera(cam.position, cam.wxyz, float(cam.fov), w, h)  # scene frame
         origin, direction = sc.pixel_ray(camera, u * w, v * h)
         k = sc.pick_point(

@@ -6,7 +6,8 @@
 // page's state says that taps are input (the contact step with tablet input), a primary-
 // button press on the scene canvas is held back here: released without moving more than
 // SLOP pixels it is a tap, sent over this page's own /api socket (normalised canvas
-// position; the server picks with the client's camera, which it knows) and viser never sees
+// position and the canvas's size now; the server picks with the client's camera pose and
+// field of view, which it knows) and viser never sees
 // it; moved farther, or joined by a second finger, it is replayed to viser's canvas as it
 // was, and the drag (orbit, pan, pinch) goes on as if nothing had been held.
 (() => {
@@ -61,12 +62,14 @@
 
   window.addEventListener("pointerup", (e) => {
     if (!held || replaying || e.pointerId !== held.event.pointerId) return;
+    if (!ws || ws.readyState !== 1) { replay(); return; } // socket lost: viser's click takes it
     e.stopImmediatePropagation();
     const h = held;
     held = null;
     const r = h.target.getBoundingClientRect();
     ws.send(JSON.stringify({
-      type: "tap", u: (h.x - r.left) / r.width, v: (h.y - r.top) / r.height, seq: state.seq,
+      type: "tap", u: (h.x - r.left) / r.width, v: (h.y - r.top) / r.height,
+      w: r.width, h: r.height, seq: state.seq,
     }));
     swallowClick = performance.now() + 500;
   }, true);

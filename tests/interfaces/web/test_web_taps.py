@@ -93,6 +93,20 @@ def test_a_page_tap_is_picked_along_its_pixel_ray_of_the_client_camera(served, m
     assert got.source == "tablet"
     np.testing.assert_allclose(got.points, GRID[None, 100])
     assert got.meta == {"screen_u": msg["u"], "screen_v": msg["v"]}
+    # the canvas as the page reports it (here half as wide: the camera's image size is stale)
+    # decides the aspect; the same point sits at another normalised position then
+    fut = pool.submit(bp.contacts, View("contacts", TT, GRID[100:101], object_points=GRID))
+    t0 = time.monotonic()
+    while bp.page["seq"] == msg["seq"]:
+        assert time.monotonic() - t0 < 5
+        time.sleep(0.01)
+    narrow = client_camera(fake.position + bp._centre, fake.wxyz, fake.fov, 400, 600)
+    uv, _ = narrow.project(GRID[200][None, :])
+    tap = {"type": "tap", "u": uv[0, 0] / 400, "v": uv[0, 1] / 600, "w": 400, "h": 600}
+    tap["seq"] = bp.page["seq"]
+    assert bp._check(tap) is None
+    server.participant_actions.put(tap)
+    np.testing.assert_allclose(fut.result(5).points, GRID[None, 200])
 
 
 def test_bad_or_untimely_page_taps_are_refused_with_the_reason(served):
@@ -119,6 +133,8 @@ def test_bad_or_untimely_page_taps_are_refused_with_the_reason(served):
         ({"u": "0.5", "v": 0.5}, "u in [0, 1]"),
         ({"v": 0.5}, "u in [0, 1]"),
         ({"u": float("nan"), "v": 0.5}, "u in [0, 1]"),
+        ({"u": 0.5, "v": 0.5, "w": 0, "h": 600}, "canvas w"),
+        ({"u": 0.5, "v": 0.5, "w": 800, "h": "600"}, "canvas h"),
     ]:
         assert what in bp._check({"type": "tap", "seq": seq, **bad}), bad
     assert "out of date" in bp._check({"type": "tap", "u": 0.5, "v": 0.5, "seq": seq - 1})
