@@ -6,10 +6,10 @@
 // page's state says that taps are input (the contact step with tablet input), a primary-
 // button press on the scene canvas is held back here: released without moving more than
 // SLOP pixels it is a tap, sent over this page's own /api socket (normalised canvas
-// position and the canvas's size now; the server picks with the client's camera pose and
-// field of view, which it knows) and viser never sees
-// it; moved farther, or joined by a second finger, it is replayed to viser's canvas as it
-// was, and the drag (orbit, pan, pinch) goes on as if nothing had been held.
+// position and the canvas's size; the server picks with the client camera's pose and field
+// of view, which it knows) and viser never sees it; moved farther, or joined by a second
+// finger, it is replayed to viser's canvas as it was, and the drag (orbit, pan, pinch) goes
+// on as if nothing had been held. Without an open socket, viser's own click path takes it.
 (() => {
   "use strict";
   const SLOP = 6; // px
