@@ -12,7 +12,8 @@ the view in the browser and blocks until the page sends the input:
   tap's canvas position before viser's client sees it (so no render starts on the tap: the
   highlight it causes is drawn in the next frame, not the one after), the server picks along
   that pixel's ray of the client's camera (`scene.pixel_ray`, `scene.pick_point`; viser's
-  click, picked the same way, is the fallback) and returns one `ContactInput`; robot input: the contacts come from ``live_robot`` (a
+  click, picked the same way, is the fallback) and returns one `ContactInput`; robot input:
+  the contacts come from ``live_robot`` (a
   `LiveRobot`: the simulated arm hand-guided through the scene's handle, started for the
   contact step and ended with it), from ``contact_source`` (a queue or a poll function giving
   `ContactInput` / `Done`), or from ``demonstrate`` (the "Demonstrate (simulated stroke)"
