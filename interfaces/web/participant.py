@@ -8,8 +8,12 @@ the view in the browser and blocks until the page sends the input:
   millimetres big), contact points red, the current inliers blue when the view carries them
   (the runner's `build_view` leaves them out as the condition's feedback timing says), the
   fitted primitive drawn (purple: the cloud near the inliers projected onto it) only with a
-  model overlay. Tablet input: a tap is picked server-side (`scene.pick_point`) and returned
-  as one `ContactInput`; robot input: the contacts come from ``live_robot`` (a
+  model overlay. Tablet input: the scene page's own listener (static/scene_taps.js) sends a
+  tap's canvas position before viser's client sees it (so no render starts on the tap: the
+  highlight it causes is drawn in the next frame, not the one after), the server picks along
+  that pixel's ray of the client's camera (`scene.pixel_ray`, `scene.pick_point`; viser's
+  click, picked the same way, is the fallback) and returns one `ContactInput`; robot input:
+  the contacts come from ``live_robot`` (a
   `LiveRobot`: the simulated arm hand-guided through the scene's handle, started for the
   contact step and ended with it), from ``contact_source`` (a queue or a poll function giving
   `ContactInput` / `Done`), or from ``demonstrate`` (the "Demonstrate (simulated stroke)"
@@ -121,10 +125,13 @@ class BrowserParticipant:
         self._arm_frame = 0  # the replay's frame last sent to the page
         self.replay_s = replay_s
         self.last_camera: Any = None
+        self._tap_since = 0  # first page seq of the current run of tap-taking contact pages
+        self._camera_client: int | None = None  # the tablet client whose camera moved last
         self._view_listeners: list[Callable[[View], None]] = []
         self._done_after_stroke = False  # Done came with the live robot's last stroke
         server.add_action_check(self._check)
         server.tablet.scene.on_click()(self._on_click)
+        server.tablet.on_client_connect(self._watch_camera)
         server.projector.on_client_connect(self._fix_projector_camera)
         server.projector.scene.set_background_image(
             np.zeros((16, 16, 3), dtype=np.uint8), format="png"
@@ -178,7 +185,9 @@ class BrowserParticipant:
             if tablet
             else "Select points in the headset.",
         }[device]
-        self._publish("scene", step="contacts", buttons=buttons, message=view.message or hint)
+        self._publish(
+            "scene", step="contacts", buttons=buttons, message=view.message or hint, taps=tablet
+        )
         try:
             act = self._contact_input(tablet, device, live)
         except BaseException:  # SessionAborted, shutdown: no driver thread left behind
@@ -202,7 +211,14 @@ class BrowserParticipant:
             if kind == "source":
                 return msg["input"]  # type: ignore[no-any-return]
             if kind == "tap" and tablet:
-                return ContactInput(device, points=msg["point"][None, :], meta=msg["meta"])
+                if "point" in msg:  # picked in viser's click callback (`_on_click`)
+                    return ContactInput(device, points=msg["point"][None, :], meta=msg["meta"])
+                u, v = float(msg["u"]), float(msg["v"])
+                size = (msg["w"], msg["h"]) if "w" in msg and "h" in msg else None
+                picked = self._pick_screen(u, v, size)
+                if picked is not None:
+                    meta = {"screen_u": u, "screen_v": v}
+                    return ContactInput(device, points=picked[None, :], meta=meta)
             if kind == "action":
                 if msg["name"] == "done":
                     return Done()
@@ -346,6 +362,8 @@ class BrowserParticipant:
                 **fields,
             }
             state["step_label"] = STEP_LABELS.get(str(state.get("step", "")), "")
+            if state.get("taps") and not self._page.get("taps"):
+                self._tap_since = self._seq  # a tap sent from this page on stays valid
             self._page = state
         self.server.publish(state)
 
@@ -354,6 +372,9 @@ class BrowserParticipant:
         with self._lock:
             page = self._page
             spec = self._spec
+            tap_since = self._tap_since
+        if msg.get("type") == "tap":
+            return self._check_tap(msg, page, tap_since)
         if msg.get("seq") != page.get("seq"):
             return "this page is out of date; it has been refreshed"
         if msg.get("type") == "action" and msg.get("name") not in page.get("buttons", []):
@@ -367,6 +388,28 @@ class BrowserParticipant:
                 return str(exc)
         if msg.get("type") not in ("action", "submit"):
             return "unknown message"
+        return None
+
+    @staticmethod
+    def _check_tap(msg: dict[str, Any], page: dict[str, Any], tap_since: int) -> str | None:
+        """A tap from the scene page's own listener (static/scene_taps.js): only while taps
+        are input, from a page of the current contact step (a second tap may be sent before
+        the page has the state the first one caused), at a normalised canvas position."""
+        if page.get("step") != "contacts" or not page.get("taps"):
+            return "taps are not input now"
+        seq = msg.get("seq")
+        if isinstance(seq, bool) or not isinstance(seq, int) or not tap_since <= seq <= page["seq"]:
+            return "this page is out of date; it has been refreshed"
+        for key in ("u", "v"):
+            x = msg.get(key)
+            if isinstance(x, bool) or not isinstance(x, int | float) or not 0.0 <= x <= 1.0:
+                return f"a tap needs {key} in [0, 1] (the position on the scene canvas); got {x!r}"
+        for key in ("w", "h"):  # the canvas size (CSS pixels) when tapped; optional
+            x = msg.get(key)
+            if x is not None and (
+                isinstance(x, bool) or not isinstance(x, int | float) or not 1.0 <= x <= 1e5
+            ):
+                return f"a tap's canvas {key} must be a size in pixels (1 to 1e5); got {x!r}"
         return None
 
     def _next(self, *, poll_source: bool = False, live: LiveRobot | None = None) -> dict[str, Any]:
@@ -435,6 +478,58 @@ class BrowserParticipant:
                 "seq": page.get("seq"),
             }
         )
+
+    def _watch_camera(self, client: Any) -> None:
+        async def moved(camera: Any) -> None:
+            self._camera_client = camera.client.client_id
+
+        client.camera.on_update(moved)
+
+    def _tablet_camera(self) -> Any:
+        """The camera of the tablet client the participant uses: the one that moved last
+        (one page normally; a reloaded page's old client is gone), None before any arrived."""
+        clients = self.server.tablet.get_clients()
+        order = sorted(clients, key=lambda cid: cid != self._camera_client)
+        for cid in order:
+            camera = clients[cid].camera
+            try:
+                if camera.image_height > 0:
+                    return camera
+            except AssertionError:  # no camera message from this client yet
+                continue
+        return None
+
+    def _pick_screen(
+        self, u: float, v: float, size: tuple[float, float] | None = None
+    ) -> NDArray[np.float64] | None:
+        """The cloud point a page tap at normalised canvas position (u, v) means: the ray
+        through that pixel of the client's camera, picked as viser's click ray is. ``size``:
+        the canvas (width, height) the page had at the tap, in CSS pixels (the camera's own
+        image size lags a resize until the client's next camera message; a resize changes
+        neither its pose nor its vertical field of view)."""
+        if self._points is None or self._idx is None or self._shown is None:
+            return None
+        cam = self._tablet_camera()
+        if cam is None:
+            self._publish_message("The scene is not ready yet: tap again.")
+            return None
+        w, h = int(cam.image_width), int(cam.image_height)
+        if size is not None:
+            w, h = max(1, round(size[0])), max(1, round(size[1]))
+        camera = sc.client_camera(cam.position, cam.wxyz, float(cam.fov), w, h)  # scene frame
+        origin, direction = sc.pixel_ray(camera, u * w, v * h)
+        k = sc.pick_point(
+            self._shown,
+            origin,
+            direction,
+            fov_rad=float(cam.fov),
+            image_height=h,
+            radius_px=self.pick_radius_px,
+        )
+        if k is None:
+            self._publish_message("No point there: tap on the surface.")
+            return None
+        return self._points[self._idx[k]].copy()  # type: ignore[no-any-return]
 
     def _on_rect(self, event: Any) -> None:
         page = self._page
@@ -554,7 +649,10 @@ class BrowserParticipant:
     def _set_initial_camera(self, camera: Any) -> None:
         T = camera.T_world_camera
         position = T[:3, 3] - self._centre
-        look = position + T[:3, 2]
+        # the orbit pivot: on the view axis at the depth of the cloud's centre (the scene's
+        # origin), not an arbitrary metre ahead (a drag would swing the part out of view)
+        depth = max(float(-position @ T[:3, 2]), 0.05)
+        look = position + depth * T[:3, 2]
         up = -T[:3, 1]
         iv = self.server.tablet.initial_camera
         iv.position = tuple(position)

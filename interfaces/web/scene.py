@@ -5,7 +5,8 @@ screen position; the point a tap means is found here, on the server: among the d
 points whose angular distance from the ray is within the pick radius (pixels, turned into an
 angle with the client's vertical field of view and canvas height), the ones on the front-most
 surface (within ``depth_band_m`` of the nearest candidate) compete, and the one closest to the
-ray wins. A rectangle select arrives as normalised screen corners; with the client's camera
+ray wins; a tap the page reports as a canvas position becomes that ray with the client's
+camera (`pixel_ray`). A rectangle select arrives as normalised screen corners; with the client's camera
 (position, orientation, vertical field of view, canvas size) it becomes the pixel rectangle and
 the `segmentation.PinholeCamera` that `segmentation.crop` needs. The S3 replay of a validation
 (`arm_animation`) turns the report's `robot.ExecutionRecord` into per-frame poses of the robot's
@@ -32,6 +33,7 @@ __all__ = [
     "client_camera",
     "downsample_indices",
     "pick_point",
+    "pixel_ray",
     "point_colours",
     "quaternion_from_matrix",
     "screen_rect_pixels",
@@ -148,6 +150,22 @@ def client_camera(
     T[:3, :3] = R
     T[:3, 3] = np.asarray(position, dtype=float).reshape(3)
     return segmentation.PinholeCamera(K, T, int(width), int(height))
+
+
+def pixel_ray(
+    camera: segmentation.PinholeCamera, u: float, v: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The viewing ray (origin, unit direction, world frame) through pixel ``(u, v)``.
+
+    What viser's client raycasts for a click, computed on the server from the client's camera:
+    the page's own tap listener sends only where the tap was.
+    """
+    if not (np.isfinite(u) and np.isfinite(v)):
+        raise ValueError(f"pixel coordinates must be finite; got ({u!r}, {v!r})")
+    T = camera.T_world_camera
+    d_cam = np.linalg.solve(camera.intrinsics, np.array([float(u), float(v), 1.0]))
+    d = T[:3, :3] @ d_cam
+    return T[:3, 3].astype(float).copy(), d / np.linalg.norm(d)
 
 
 def screen_rect_pixels(

@@ -11,6 +11,7 @@ token. Routes:
 
     GET  /            participant shell page (step toolbar, questionnaires; the scene in an iframe)
     GET  /scene/      viser client for the tablet scene      WS /scene      -> tablet viser
+                      (plus static/scene_taps.js: taps go to WS /api, not through viser)
     GET  /projector/  viser client for the projector scene   WS /projector  -> projector viser
     WS   /api         participant state (JSON) and actions (buttons, questionnaire submits)
     GET  /console     experimenter console                  WS /console/api console state and commands
@@ -71,6 +72,8 @@ SCENE_CSS = (
     b" .mantine-ActionIcon-root { display: none !important; }</style>"
 )
 PROJECTOR_CSS = SCENE_CSS + b"<style>body { background: #000; }</style>"
+#: the tablet scene's own tap listener (taps reach the server without a viser frame first)
+SCENE_TAPS = b"<script>" + (STATIC / "scene_taps.js").read_bytes() + b"</script>"
 
 
 def _response(status: http.HTTPStatus, body: bytes, headers: dict[str, str]) -> Response:
@@ -107,7 +110,7 @@ class WebServer:
         self.rejected = 0  # requests refused for a missing or wrong token
         self._pages = {path: file.read_bytes() for path, (_, file) in PAGES.items()}
         for page, css in (
-            ("/scene/", SCENE_CSS),
+            ("/scene/", SCENE_CSS + SCENE_TAPS),  # taps: the tablet's own listener
             ("/projector/", PROJECTOR_CSS),
             ("/console/scene/", SCENE_CSS),
         ):
