@@ -557,6 +557,7 @@ class SimulatedFactory:
             traits=traits,
             seed=derive_seed(seed, "participant"),
             position=position,
+            tau=protocol.task_config(seed).tau,
         )
 
 

@@ -10,7 +10,8 @@ comes from one seeded generator per session and one per participant (`Traits`).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,7 +21,7 @@ from numpy.typing import NDArray
 import robot
 from analysis.questionnaires import builtin_registry
 from interfaces import Condition, CropEdit
-from interfaces.participant import ContactInput, Done, View
+from interfaces.participant import HMD_FOV_DEG, ContactInput, Done, View
 from interfaces.pipeline import CROP_TOLERANCE_M, iou
 from study.simulated.params import SimulationParams
 from study.simulated.responses import Experience, answer_questionnaire
@@ -77,6 +78,10 @@ class SimulatedParticipant:
 
     ``workpiece``/``target``: the intent. ``traits``: the person (same in every condition).
     ``position``: 0-based position of the session in the participant's order (practice).
+    ``tau``: the task's inlier threshold (metres): in S2 a surface vertex looks "on" the intent
+    within `CROP_TOLERANCE_M` of it, or within tau when larger, the rule of the pipeline's
+    simulated crop (`interfaces.pipeline.simulated_crop`): the surface of a noisy scan waves
+    by about tau, and a person keeps it where it lies over the target.
     """
 
     simulated = True
@@ -91,6 +96,7 @@ class SimulatedParticipant:
         traits: Traits,
         seed: int,
         position: int = 0,
+        tau: float = 0.0,
     ) -> None:
         self.wp = workpiece
         self.target = target
@@ -99,6 +105,7 @@ class SimulatedParticipant:
         self.traits = traits
         self.rng = as_rng(seed)
         self.position = position
+        self.on_tolerance_m = max(CROP_TOLERANCE_M, float(tau))
         self.exp = Experience(condition=condition)
         self._clock = 0.0
         self._pending = 0.0
@@ -283,42 +290,90 @@ class SimulatedParticipant:
             return Done()
         vertices = view.surface.vertices
         self._spend(t.look_s)
-        off = ~self.wp.region_mask(vertices, self.target, tol_m=CROP_TOLERANCE_M)
+        off = ~self.wp.region_mask(vertices, self.target, tol_m=self.on_tolerance_m)
         piece = fragments(view.surface.triangles, len(vertices))
         rim_round = self._retry > self._rim_done
         outside = off.mean() >= b.min_off_target_fraction or rim_round
         if not outside and not piece.any():
             return Done()
+        rects: list[tuple[float, float, float, float]] = []
         camera = view.camera
-        if self.condition.feedback_display == "hmd":  # look where the unwanted surface is
-            look = off | piece
-            target = vertices[look].mean(axis=0) if look.any() else vertices.mean(axis=0)
-            camera = aim_hmd(self._eye, target)
-            self.exp.head_turns += 1
-            self._spend(t.head_turn_s)
-        if rim_round:  # after a failed validation: crop a rim inside the intent, once
+        for camera in self._looks(view.camera, vertices, off | piece):
+            # only what is on the display can be boxed in it
+            vis = in_view(camera, vertices)
+            here = off | self._rim(camera, vertices, off, vis) if rim_round else off
+            if outside:
+                rects = crop_rectangles(
+                    camera,
+                    vertices[vis],
+                    here[vis],
+                    margin_px=b.edit_margin_px,
+                    sd_px=b.edit_sd_px,
+                    rng=self.rng,
+                )
+            if not rects and piece.any():  # what is left apart from the main surface goes too
+                rect = fragment_rectangle(camera, vertices, piece, sd_px=b.edit_sd_px, rng=self.rng)
+                rects = [] if rect is None else [rect]
+            if rects:
+                break
+        if rim_round:  # the rim is cropped once per failed validation
             self._rim_done = self._retry
-            uvv, _ = camera.project(vertices)
-            onp = uvv[~off]
-            if len(onp):
-                inset = b.retry_margin_px * self._retry
-                lo = np.nanquantile(onp, 0.01, axis=0) + inset
-                hi = np.nanquantile(onp, 0.99, axis=0) - inset
-                off = off | (~off & ~np.all((uvv >= lo) & (uvv <= hi), axis=1))
-        rects = []
-        if outside:
-            rects = crop_rectangles(
-                camera, vertices, off, margin_px=b.edit_margin_px, sd_px=b.edit_sd_px, rng=self.rng
-            )
-        if not rects and piece.any():  # what is left apart from the main surface goes too
-            rect = fragment_rectangle(camera, vertices, piece, sd_px=b.edit_sd_px, rng=self.rng)
-            rects = [] if rect is None else [rect]
         if not rects:
             return Done()
         self._edits_this_round += 1
         self.exp.edits += 1
         self._spend(t.edit_s)
         return CropEdit(screen_rect=rects[0], camera=camera)
+
+    def _looks(
+        self, display: Any, vertices: NDArray[np.float64], unwanted: NDArray[np.bool_]
+    ) -> Iterator[Any]:
+        """The views the person edits in, one after the other until one shows something to
+        box: the display's; in the HMD, whose field of view holds a part of the surface at a
+        time, first a step back until the whole surface is in view (then the rim is a few
+        rectangles, as on a screen), then the head turned to the parts with the most unwanted
+        surface, fullest first (at most `BehaviourParams.max_looks`, each a head turn)."""
+        if self.condition.feedback_display != "hmd":
+            yield display
+            return
+        t = self.params.timing
+        center = vertices.mean(axis=0)
+        for back in (1.0, 1.25, 1.5, 1.75, 2.0, 2.5, 3.0):
+            eye = center + back * (self._eye - center)
+            whole = aim_hmd(eye, center)
+            if in_view(whole, vertices, margin=0.05).all():
+                self.exp.head_turns += 1
+                self._spend(t.head_turn_s + (back - 1.0) * t.step_back_s)
+                yield whole
+                break
+        pts = vertices[unwanted] if unwanted.any() else vertices
+        dist = float(np.linalg.norm(pts.mean(axis=0) - self._eye))
+        cell = max(0.05, dist * math.tan(math.radians(HMD_FOV_DEG[1] / 2.0)))
+        _, inverse, counts = np.unique(
+            np.floor(pts / cell).astype(np.int64), axis=0, return_inverse=True, return_counts=True
+        )
+        for k in np.argsort(-counts, kind="stable")[: self.params.behaviour.max_looks]:
+            self.exp.head_turns += 1
+            self._spend(t.head_turn_s)
+            yield aim_hmd(self._eye, pts[inverse.ravel() == k].mean(axis=0))
+
+    def _rim(
+        self, camera: Any, vertices: NDArray[np.float64], off: NDArray[np.bool_], vis: Any
+    ) -> NDArray[np.bool_]:
+        """After a failed validation: a rim ``retry_margin_px`` x retries inside the intent's
+        edges in this view (edges the view cuts, at the image border, are not the intent's)."""
+        uvv, _ = camera.project(vertices)
+        onp = uvv[~off & vis]
+        if len(onp) == 0:
+            return np.zeros(len(vertices), bool)
+        inset = self.params.behaviour.retry_margin_px * self._retry
+        lo = np.nanquantile(onp, 0.01, axis=0)
+        hi = np.nanquantile(onp, 0.99, axis=0)
+        size = np.array([camera.width, camera.height], dtype=float)
+        lo = np.where(lo > inset, lo + inset, -np.inf)
+        hi = np.where(hi < size - inset, hi - inset, np.inf)
+        with np.errstate(invalid="ignore"):
+            return ~off & vis & ~np.all((uvv >= lo) & (uvv <= hi), axis=1)
 
     # ------------------------------------------------------------------ S3 approve, deploy
     def approve(self, view: View) -> bool:

@@ -62,6 +62,8 @@ class BehaviourParams:
     retry_margin_px: float = 15.0
     """Extra margin after a failed validation (crop more conservatively)."""
     max_edits: int = 8
+    max_looks: int = 4
+    """In the HMD: how many parts of the surface a person turns to, per edit, for one to box."""
     max_retries: int = 1
     min_off_target_fraction: float = 0.02
     """Stop editing when less than this fraction of the surface looks off the intent."""
@@ -77,6 +79,8 @@ class TimingParams:
     tablet_tap_s: float = 2.5
     hmd_tap_s: float = 4.0
     head_turn_s: float = 1.5
+    step_back_s: float = 2.0
+    """In the HMD: stepping back to see the whole surface, per unit of the distance ratio."""
     missed_tap_s: float = 2.0
     look_s: float = 3.0
     """Looking at a feedback update."""

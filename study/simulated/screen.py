@@ -83,14 +83,16 @@ def crop_rectangles(
     sd_px: float,
     rng: np.random.Generator,
     min_vertices: int = 20,
+    max_cover: float = 0.03,
 ) -> list[tuple[float, float, float, float]]:
     """Rectangles a person would draw to remove the off-intent vertices, largest first.
 
     The intended area's bounding rectangle in the image (kept ``margin_px`` clear) splits the
     image into four strips (left, right, above, below); a strip holding at least
     ``min_vertices`` off-intent vertices becomes one rectangle around them. Off-intent vertices
-    inside the intended rectangle form one more rectangle when it covers few intended vertices.
-    Every edge is drawn with Gaussian imprecision ``sd_px``.
+    inside the intended rectangle (the box's corner protectors) are boxed group by group
+    (`_patch_rectangles`): each rectangle covers at most ``max_cover`` of the intended
+    vertices. Every edge is drawn with Gaussian imprecision ``sd_px``.
     """
     uv, depth = camera.project(vertices)
     ok = (depth > 0) & np.isfinite(uv).all(axis=1)
@@ -127,12 +129,9 @@ def crop_rectangles(
             rect = np.array([lo[0], hi[1], hi[0], H])
         rects.append((rect, n))
     inside = ~np.any(list(strips.values()), axis=0)
-    if inside.sum() >= min_vertices:
-        pts = off_px[inside]
-        a, b = pts.min(axis=0), pts.max(axis=0)
-        covered = np.all((on_px >= a) & (on_px <= b), axis=1).mean()
-        if covered < 0.05:
-            rects.append((np.r_[a - 3, b + 3], int(inside.sum())))
+    rects += _patch_rectangles(
+        off_px[inside], on_px, min_vertices=min_vertices, max_cover=max_cover
+    )
     rects.sort(key=lambda rn: -rn[1])
     out = []
     for rect, _ in rects:
@@ -140,6 +139,48 @@ def crop_rectangles(
         clipped = _clip_rect(noisy, camera)
         if clipped is not None:
             out.append(clipped)
+    return out
+
+
+def _patch_rectangles(
+    pts: NDArray[np.float64],
+    on_px: NDArray[np.float64],
+    *,
+    min_vertices: int,
+    max_cover: float,
+    pad_px: float = 5.0,
+    max_depth: int = 5,
+) -> list[tuple[NDArray[np.float64], int]]:
+    """Rectangles (with their vertex counts) around groups of off-intent pixels ``pts`` lying
+    among the intended pixels ``on_px``, each covering at most ``max_cover`` of them.
+
+    A group whose rectangle covers more is split in two along its longer side, at the widest
+    gap when that is wider than the padding (separate patches), else at the median (an
+    L-shaped patch becomes two bars), at most ``max_depth`` times; groups smaller than
+    ``min_vertices`` are not worth a rectangle.
+    """
+    out: list[tuple[NDArray[np.float64], int]] = []
+    stack = [(pts, 0)]
+    while stack:
+        group, depth = stack.pop()
+        if len(group) < min_vertices:
+            continue
+        a, b = group.min(axis=0) - pad_px, group.max(axis=0) + pad_px
+        cover = float(np.all((on_px >= a) & (on_px <= b), axis=1).mean()) if len(on_px) else 0.0
+        if cover <= max_cover:
+            out.append((np.r_[a, b], len(group)))
+            continue
+        if depth >= max_depth:
+            continue
+        axis = int(np.argmax(b - a))
+        x = np.sort(group[:, axis])
+        gaps = np.diff(x)
+        i = int(np.argmax(gaps))
+        cut = 0.5 * (x[i] + x[i + 1]) if gaps[i] > 2 * pad_px else float(np.median(x))
+        below = group[:, axis] <= cut
+        if below.all() or not below.any():
+            continue
+        stack += [(group[below], depth + 1), (group[~below], depth + 1)]
     return out
 
 

@@ -285,3 +285,25 @@ def test_constructs_use_the_condition_properties() -> None:
     b = constructs(replace(_typical("T-T"), condition=get_condition("H-H")), PARAMS.responses)
     assert b["mental"] > a["mental"] and b["novelty"] > a["novelty"]
     assert b["familiarity"] < a["familiarity"]
+
+
+def test_crop_rectangles_remove_patches_inside_the_intended_area() -> None:
+    # The box's corner protectors: off-intent patches at the four corners of the intended
+    # area, inside its bounding rectangle. One rectangle around all of them would cover the
+    # whole intent; a person draws one around each (the pipeline's crop removes them too).
+    xx, yy = np.meshgrid(np.linspace(-0.3, 0.3, 121), np.linspace(-0.1, 0.1, 41))
+    verts = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(xx.size)])
+    corner = (np.abs(verts[:, 0]) > 0.25) & (np.abs(verts[:, 1]) > 0.05)
+    intent = ~corner
+    off = corner
+    rng = np.random.default_rng(0)
+    uv, _ = CAM.project(verts)
+    marked = np.zeros(len(verts), bool)
+    for _ in range(8):  # the participant's edits: one rectangle, then look again
+        rects = crop_rectangles(CAM, verts[~marked], off[~marked], margin_px=4, sd_px=3, rng=rng)
+        if not rects:
+            break
+        u0, v0, u1, v1 = rects[0]
+        marked |= (uv[:, 0] >= u0) & (uv[:, 0] <= u1) & (uv[:, 1] >= v0) & (uv[:, 1] <= v1)
+    assert marked[corner].mean() > 0.95, "the corner patches stay"
+    assert marked[intent].mean() < 0.1  # little of the intended area goes
