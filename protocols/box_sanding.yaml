@@ -60,6 +60,10 @@ analysis:
   hf_threshold: 0.75
   padjust: bonf
 participants: 20
-# Behaviour and response model of the simulated participants (docs/SIMULATION.md); empty =
-# the defaults.
-simulation: {}
+# Behaviour and response model of the simulated participants (docs/SIMULATION.md); unset =
+# the defaults. The 1.6 m top does not fit the HMD's field of view from where the participant
+# stands: cropping its rim and the protectors takes about a dozen rectangles, not 8
+# (docs/SIMULATION.md, "The box study").
+simulation:
+  behaviour:
+    max_edits: 12

@@ -413,6 +413,7 @@ class _Session:
             for k, v in d.items()
             if isinstance(v, bool | int | float | str) and "wall_time" not in k
         }
+        scalars["failed_checks"] = list(d.get("failed_checks") or ())  # why it failed
         self.log(kind, **scalars)
 
     def deploy(self) -> dict[str, float]:
