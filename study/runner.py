@@ -408,7 +408,7 @@ class _Session:
     def _log_validation(self, kind: str, rep: Any) -> None:
         """Every scalar of the report (so why a validation failed is in the store)."""
         d = rep.to_dict()
-        scalars = {
+        scalars: dict[str, Any] = {
             k: (round(v, 6) if isinstance(v, float) else v)
             for k, v in d.items()
             if isinstance(v, bool | int | float | str) and "wall_time" not in k
