@@ -413,7 +413,8 @@ class _Session:
             for k, v in d.items()
             if isinstance(v, bool | int | float | str) and "wall_time" not in k
         }
-        scalars["failed_checks"] = list(d.get("failed_checks") or ())  # why it failed
+        for key in ("failed_checks", "failure_reasons"):  # why it failed, and where
+            scalars[key] = list(d.get(key) or ())
         self.log(kind, **scalars)
 
     def deploy(self) -> dict[str, float]:
