@@ -293,15 +293,19 @@ class SimulatedParticipant:
         off = ~self.wp.region_mask(vertices, self.target, tol_m=self.on_tolerance_m)
         piece = fragments(view.surface.triangles, len(vertices))
         rim_round = self._retry > self._rim_done
-        outside = off.mean() >= b.min_off_target_fraction or rim_round
+        tidy = off.mean() < b.min_off_target_fraction
+        # what the task says to spare (the box's protectors) is cropped to the last patch
+        spare = off & self._on_excluded(vertices)
+        outside = not tidy or rim_round or int(spare.sum()) >= b.min_spare_vertices
+        unwanted = spare if tidy and not rim_round else off
         if not outside and not piece.any():
             return Done()
         rects: list[tuple[float, float, float, float]] = []
         camera = view.camera
-        for camera in self._looks(view.camera, vertices, off | piece):
+        for camera in self._looks(view.camera, vertices, unwanted | piece):
             # only what is on the display can be boxed in it
             vis = in_view(camera, vertices)
-            here = off | self._rim(camera, vertices, off, vis) if rim_round else off
+            here = unwanted | self._rim(camera, vertices, off, vis) if rim_round else unwanted
             if outside:
                 rects = crop_rectangles(
                     camera,
@@ -310,6 +314,7 @@ class SimulatedParticipant:
                     margin_px=b.edit_margin_px,
                     sd_px=b.edit_sd_px,
                     rng=self.rng,
+                    min_vertices=b.min_spare_vertices if unwanted is spare else 20,
                 )
             if not rects and piece.any():  # what is left apart from the main surface goes too
                 rect = fragment_rectangle(camera, vertices, piece, sd_px=b.edit_sd_px, rng=self.rng)
@@ -356,6 +361,14 @@ class SimulatedParticipant:
             self.exp.head_turns += 1
             self._spend(t.head_turn_s)
             yield aim_hmd(self._eye, pts[inverse.ravel() == k].mean(axis=0))
+
+    def _on_excluded(self, vertices: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """(V,) vertices on an excluded region (within the on-tolerance): the person knows
+        the real piece, and the task says what to spare."""
+        near = np.zeros(len(vertices), bool)
+        for region in self.wp.excluded:
+            near |= self.wp.region_mask(vertices, region, tol_m=self.on_tolerance_m)
+        return near
 
     def _rim(
         self, camera: Any, vertices: NDArray[np.float64], off: NDArray[np.bool_], vis: Any

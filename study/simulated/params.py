@@ -66,7 +66,9 @@ class BehaviourParams:
     """In the HMD: how many parts of the surface a person turns to, per edit, for one to box."""
     max_retries: int = 1
     min_off_target_fraction: float = 0.02
-    """Stop editing when less than this fraction of the surface looks off the intent."""
+    """Stop editing when less than this fraction of the surface looks off the intent ..."""
+    min_spare_vertices: int = 10
+    """... and fewer vertices than this lie on an excluded region (the box's protectors)."""
 
 
 @dataclass(frozen=True)
