@@ -73,6 +73,18 @@ def _frame(points: NDArray[np.float64]) -> _Frame:
     return _Frame(center, vt[:2], uv, lo, hi)
 
 
+def _touched_spots(report: Any, spacing_m: float = 0.05) -> list[NDArray[np.float64]]:
+    """Where a validation's replay showed the pad on an excluded region, one point per
+    ``spacing_m`` cell (a person sees the pad meet the protector there)."""
+    spots: dict[tuple[int, ...], NDArray[np.float64]] = {}
+    for c in getattr(report, "collisions", ()) or ():
+        if getattr(c, "kind", "") != "excluded_region":
+            continue
+        pos = np.asarray(c.position, dtype=float)
+        spots.setdefault(tuple(np.floor(pos / spacing_m).astype(int)), pos)
+    return list(spots.values())
+
+
 class SimulatedParticipant:
     """One simulated participant in one session (a condition), seeded.
 
@@ -119,6 +131,8 @@ class SimulatedParticipant:
         self._given = 0
         self._retry = 0
         self._rim_done = 0
+        #: where the S3 replay showed the pad on an excluded region (boxed in the retry round)
+        self._touched: list[NDArray[np.float64]] = []
         self._edits_this_round = 0
         self._head: Any = None
         self._eye = np.asarray(workpiece.viewpoints[0].eye, dtype=float)
@@ -293,6 +307,16 @@ class SimulatedParticipant:
         off = ~self.wp.region_mask(vertices, self.target, tol_m=self.on_tolerance_m)
         piece = fragments(view.surface.triangles, len(vertices))
         rim_round = self._retry > self._rim_done
+        if self._touched:  # where the replay showed the pad on a protector: box it first
+            spot = self._touched.pop(0)
+            near = np.linalg.norm(vertices - spot, axis=1) <= b.touched_radius_m
+            if near.sum() >= b.min_spare_vertices:
+                boxed = self._box_spot(view.camera, vertices, near)
+                if boxed is not None:
+                    self._edits_this_round += 1
+                    self.exp.edits += 1
+                    self._spend(t.edit_s)
+                    return CropEdit(screen_rect=boxed[0], camera=boxed[1])
         tidy = off.mean() < b.min_off_target_fraction
         # what the task says to spare (the box's protectors) is cropped to the last patch
         spare = off & self._on_excluded(vertices)
@@ -362,6 +386,28 @@ class SimulatedParticipant:
             self._spend(t.head_turn_s)
             yield aim_hmd(self._eye, pts[inverse.ravel() == k].mean(axis=0))
 
+    def _box_spot(
+        self, display: Any, vertices: NDArray[np.float64], near: NDArray[np.bool_]
+    ) -> tuple[tuple[float, float, float, float], Any] | None:
+        """A rectangle around the surface near a touched spot, in the first view that holds
+        it (with the person's imprecision), and that view's camera."""
+        b = self.params.behaviour
+        for camera in self._looks(display, vertices, near):
+            vis = in_view(camera, vertices)
+            rects = crop_rectangles(
+                camera,
+                vertices[vis],
+                near[vis],
+                margin_px=b.edit_margin_px,
+                sd_px=b.edit_sd_px,
+                rng=self.rng,
+                min_vertices=b.min_spare_vertices,
+                max_cover=1.0,
+            )
+            if rects:
+                return rects[0], camera
+        return None
+
     def _on_excluded(self, vertices: NDArray[np.float64]) -> NDArray[np.bool_]:
         """(V,) vertices on an excluded region (within the on-tolerance): the person knows
         the real piece, and the task says what to spare."""
@@ -401,6 +447,7 @@ class SimulatedParticipant:
                 return True  # gives up and deploys what there is
             self._retry += 1
             self._edits_this_round = 0
+            self._touched = _touched_spots(rep)
         self.exp.approved = ok
         return ok
 

@@ -62,6 +62,9 @@ class BehaviourParams:
     retry_margin_px: float = 15.0
     """Extra margin after a failed validation (crop more conservatively)."""
     max_edits: int = 8
+    touched_radius_m: float = 0.06
+    """After a failed validation: the surface within this distance of where the replay showed
+    the pad on an excluded region is boxed (about the pad's radius)."""
     max_looks: int = 4
     """In the HMD: how many parts of the surface a person turns to, per edit, for one to box."""
     max_retries: int = 1
