@@ -408,11 +408,13 @@ class _Session:
     def _log_validation(self, kind: str, rep: Any) -> None:
         """Every scalar of the report (so why a validation failed is in the store)."""
         d = rep.to_dict()
-        scalars = {
+        scalars: dict[str, Any] = {
             k: (round(v, 6) if isinstance(v, float) else v)
             for k, v in d.items()
             if isinstance(v, bool | int | float | str) and "wall_time" not in k
         }
+        for key in ("failed_checks", "failure_reasons"):  # why it failed, and where
+            scalars[key] = list(d.get(key) or ())
         self.log(kind, **scalars)
 
     def deploy(self) -> dict[str, float]:
@@ -557,6 +559,7 @@ class SimulatedFactory:
             traits=traits,
             seed=derive_seed(seed, "participant"),
             position=position,
+            tau=protocol.task_config(seed).tau,
         )
 
 
