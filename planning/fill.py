@@ -1,22 +1,34 @@
-"""Fill passes: extra passes over pieces of the region the regular passes leave uncovered."""
+"""Fill passes: extra passes over pieces of the region the regular passes leave uncovered.
+
+Two kinds: contour passes (`contour_passes`), where the tool centre follows the boundary of
+the room along a strip the raster lines leave at the rim (a pass end pulled in by a dent of
+the outline, a keep-out boundary that waves, a pass that `Room.span` moved in), so the pad's
+edge runs along the rim as a finishing engineer's edge pass does; then row fills
+(`fill_rows`), parallel to the raster lines, over what is still uncovered.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, Point, box
+from shapely.geometry import LineString, MultiLineString, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
 
 from planning.room import Room, Segment
 
 __all__ = [
+    "CONTOUR_MIN_GAIN_RADII",
+    "CONTOUR_REACH_RADII",
     "FILL_MIN_FOOTPRINT_FRACTION",
     "FILL_MIN_GAIN_FRACTION",
     "FILL_ROUNDS",
+    "Chain",
+    "contour_passes",
     "fill_rows",
     "footprints",
     "merge",
+    "trace_footprints",
 ]
 
 #: Uncovered pieces smaller than this fraction of a footprint get no fill pass.
@@ -28,6 +40,18 @@ FILL_MIN_GAIN_FRACTION = 0.1
 FILL_MIN_LENGTH_RADII = 0.25
 #: Rounds of fill passes.
 FILL_ROUNDS = 3
+#: A contour pass runs where its centre is within this many tool radii of an uncovered piece
+#: (its footprint overlaps the piece by at least a lens 0.1 radius deep there).
+CONTOUR_REACH_RADII = 0.9
+#: A contour pass must sand, per metre of its length, at least this many tool radii of new
+#: width on average (a strip 1/10 of the footprint wide along it), else it mostly repeats the
+#: edge pass beside it.
+CONTOUR_MIN_GAIN_RADII = 0.1
+#: The room's boundary is taken this many tool radii inside the room, then simplified by
+#: as much: the simplified chain stays in the room.
+CONTOUR_SIMPLIFY_RADII = 0.02
+
+Chain = tuple[tuple[float, float], ...]  # a contour pass: its vertices (x, y), rectangle frame
 
 
 def footprints(rows: dict[float, list[Segment]], radius: float) -> BaseGeometry:
@@ -38,6 +62,57 @@ def footprints(rows: dict[float, list[Segment]], radius: float) -> BaseGeometry:
         for x0, x1 in segs
     ]
     return shapely.union_all(shapely.buffer(lines, radius, quad_segs=16))
+
+
+def trace_footprints(chains: list[Chain], radius: float) -> BaseGeometry:
+    """Area swept by a pad of `radius` along every chain."""
+    if not chains:
+        return Polygon()
+    return shapely.union_all(shapely.buffer([LineString(c) for c in chains], radius, quad_segs=16))
+
+
+def _lines(geom: BaseGeometry) -> list[LineString]:
+    """The LineStrings of a (multi-part, mixed) geometry, merged where they join."""
+    parts = [
+        g for g in getattr(geom, "geoms", [geom]) if isinstance(g, LineString | MultiLineString)
+    ]
+    if not parts:
+        return []
+    merged = shapely.line_merge(shapely.union_all(parts))
+    return [g for g in getattr(merged, "geoms", [merged]) if isinstance(g, LineString)]
+
+
+def contour_passes(
+    rows: dict[float, list[Segment]], target: BaseGeometry, room: Room, radius: float
+) -> list[Chain]:
+    """Passes along the boundary of the strict room where the `rows` leave pieces of `target`
+    uncovered (pieces larger than FILL_MIN_FOOTPRINT_FRACTION of a footprint).
+
+    The tool centre on the room's boundary is as far out as the centre may go: e from the
+    outline (the pad overruns it by v), tool_radius + margin from keep-out points. A chain is
+    the stretch of that boundary within CONTOUR_REACH_RADII of a piece; it is kept when it is
+    at least FILL_MIN_LENGTH_RADII long and sands at least CONTOUR_MIN_GAIN_RADII * radius of
+    new width per unit length (and more than the smallest piece)."""
+    min_area = FILL_MIN_FOOTPRINT_FRACTION * np.pi * radius**2
+    uncovered = target.difference(footprints(rows, radius)) if rows else target
+    pieces = [g for g in getattr(uncovered, "geoms", [uncovered]) if g.area > min_area]
+    if not pieces or room.strict.is_empty:
+        return []
+    tol = CONTOUR_SIMPLIFY_RADII * radius
+    inner = room.strict.buffer(-tol, quad_segs=16)
+    if inner.is_empty:
+        return []
+    near = shapely.union_all([p.buffer(CONTOUR_REACH_RADII * radius, quad_segs=16) for p in pieces])
+    chains: list[Chain] = []
+    for line in _lines(inner.boundary.intersection(near)):
+        if line.length < FILL_MIN_LENGTH_RADII * radius:
+            continue
+        line = line.simplify(tol)
+        gain = line.buffer(radius, quad_segs=16).intersection(uncovered).area
+        if gain <= min_area or gain < CONTOUR_MIN_GAIN_RADII * radius * line.length:
+            continue
+        chains.append(tuple((float(x), float(y)) for x, y in np.asarray(line.coords)[:, :2]))
+    return chains
 
 
 def merge(segs: list[Segment]) -> list[Segment]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 import shapely
@@ -10,7 +11,7 @@ from numpy.typing import NDArray
 from shapely.geometry.base import BaseGeometry
 
 from planning.errors import RegionTooSmallError
-from planning.fill import fill_rows
+from planning.fill import Chain, contour_passes, fill_rows, trace_footprints
 from planning.region import Region2D, allowed_region
 from planning.room import Room, Segment, to_rect
 
@@ -37,6 +38,8 @@ class RowPlan:
     """Extent of the region across the raster direction."""
     ideal_passes: int
     """Passes of the even raster over `width_m` (no holes, no keep-out, no fill)."""
+    contours: tuple[Chain, ...] = ()
+    """Contour passes (`planning.fill.contour_passes`): vertices (x, y) of each, rectangle frame."""
 
 
 def _too_small(target: BaseGeometry, inset: float, tool_radius: float, cut: bool) -> None:
@@ -140,7 +143,11 @@ def plan_rows(
         if segs:
             rows[float(y)] = segs
     regular = tuple(rows)
-    fill_rows(rows, target, room, tool_radius)
+    # Edge passes along the room's boundary where the lines leave a strip at the rim, then
+    # row fills over what is still uncovered.
+    contours = contour_passes(rows, target, room, tool_radius)
+    fill_target = target.difference(trace_footprints(contours, tool_radius)) if contours else target
+    fill_rows(rows, fill_target, room, tool_radius)
     if not rows:
         _too_small(target, inset, tool_radius, cut)
     # Where a move between passes may stay in contact: footprint out of holes and keep-out
@@ -158,6 +165,7 @@ def plan_rows(
         target=target,
         width_m=float(width),
         ideal_passes=len(ys),
+        contours=tuple(contours),
     )
 
 
@@ -166,6 +174,7 @@ def order_segments(
     a: NDArray,
     w: NDArray,
     regular: tuple[float, ...] | None = None,
+    contours: tuple[Chain, ...] = (),
 ) -> tuple[
     list[tuple[NDArray, NDArray]], list[int], list[tuple[tuple[float, float], tuple[float, float]]]
 ]:
@@ -178,7 +187,9 @@ def order_segments(
     the segments of a line cut by a hole or keep-out follow each other along the line). Each
     fill segment is then inserted where it adds the least travel (cheapest insertion, either
     way round), so a short fill pass next to a keep-out is done on the way past it instead of
-    costing a move across the region. The pass rank numbers the lines in visiting order.
+    costing a move across the region. Each contour pass (`contours`, vertices in the
+    rectangle frame) is then inserted whole the same way, as consecutive segments. The pass
+    rank numbers the lines (and contour passes) in visiting order.
     """
     reg = sorted(rows) if regular is None else sorted(y for y in regular if y in rows)
     order: list[tuple[float, float, float]] = []  # (x_start, x_end, y)
@@ -212,13 +223,30 @@ def order_segments(
                     best = (cost, pos, seg)
         assert best is not None
         order.insert(best[1], best[2])
+    # As point pairs with a line key (a row's y, or ("contour", i)), so chains can go in.
+    Pt = tuple[float, float]
+    steps: list[tuple[Pt, Pt, object]] = [((xs, y), (xe, y), y) for xs, xe, y in order]
+    for i, chain in enumerate(contours):
+        pts = [(float(x), float(y)) for x, y in chain]
+        best_c: tuple[float, int, list[Pt]] | None = None
+        for pos in range(len(steps) + 1):
+            prev = steps[pos - 1][1] if pos > 0 else None
+            nxt = steps[pos][0] if pos < len(steps) else None
+            for way in (pts, pts[::-1]):
+                cost = (dist(prev, way[0]) if prev else 0.0) + (dist(way[-1], nxt) if nxt else 0.0)
+                cost -= dist(prev, nxt) if prev and nxt else 0.0
+                if best_c is None or cost < best_c[0] - 1e-12:
+                    best_c = (cost, pos, way)
+        assert best_c is not None
+        _, pos, way = best_c
+        steps[pos:pos] = [(p, q, ("contour", i)) for p, q in pairwise(way)]
     segments_uv: list[tuple[NDArray, NDArray]] = []
     seg_pass: list[int] = []
     seg_rect: list[tuple[tuple[float, float], tuple[float, float]]] = []
-    rank: dict[float, int] = {}
-    for xs, xe, y in order:
-        rank.setdefault(y, len(rank))
-        seg_rect.append(((xs, y), (xe, y)))
-        segments_uv.append((xs * a + y * w, xe * a + y * w))
-        seg_pass.append(rank[y])
+    rank: dict[object, int] = {}
+    for (xs, ys), (xe, ye), key in steps:
+        rank.setdefault(key, len(rank))
+        seg_rect.append(((xs, ys), (xe, ye)))
+        segments_uv.append((xs * a + ys * w, xe * a + ye * w))
+        seg_pass.append(rank[key])
     return segments_uv, seg_pass, seg_rect

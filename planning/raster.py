@@ -434,7 +434,7 @@ def _plan_piece(
     a /= np.linalg.norm(a)
     w = np.array([-a[1], a[0]])  # in-plane, so (a, w, normal) is right-handed
     rows = plan_rows(piece, a, w, tool_radius, spacing, keep_out, overrun)
-    segments_uv, seg_pass, seg_rect = order_segments(rows.rows, a, w, rows.regular)
+    segments_uv, seg_pass, seg_rect = order_segments(rows.rows, a, w, rows.regular, rows.contours)
     return _PiecePlan(rows, a, w, direction, segments_uv, seg_pass, seg_rect)
 
 
@@ -506,7 +506,9 @@ def _assemble(
             short = (
                 float(np.hypot(*np.subtract(prev_end, next_start))) <= LINK_MAX_SPACINGS * spacing
             )
-            if same_piece and short:
+            if same_piece and prev_end == next_start:
+                stay = True  # the next segment of a contour pass
+            elif same_piece and short:
                 stay = bool(
                     plans[piece_of[i]].rows.link_room.covers(LineString([prev_end, next_start]))
                 )
@@ -518,7 +520,11 @@ def _assemble(
                 n_lifts += 1
                 p, n = lift(u0 + t[:, None] * (u1 - u0))
                 add(p + approach_height_m * n, n, -1, False, LIFT)
-        add(xyz, normals, seg_pass[i], True, PASS)
+        # a contour pass's next segment starts where the last ended: no pose twice
+        skip = int(
+            i > 0 and seg_rect[i - 1][1] == seg_rect[i][0] and piece_of[i] == piece_of[i - 1]
+        )
+        add(xyz[skip:], normals[skip:], seg_pass[i], True, PASS)
     last_p, last_n = sampled[-1][1][-1:], sampled[-1][2][-1:]
     add(last_p + approach_height_m * last_n, last_n, -1, False, RETRACT)
 
@@ -557,7 +563,9 @@ def _metrics(
     gaps_min, gaps_max, repeated, twice_area, area = [], [], 0, 0.0, 0.0
     n_passes = ideal = n_fill = 0
     for p in plans:
-        g0, g1, rep, mult = line_metrics(p.seg_rect, p.rows.regular, p.rows.target, tool_radius)
+        # the raster lines' segments (contour passes are not along the raster axis)
+        lines = [s for s in p.seg_rect if s[0][1] == s[1][1] and s[0][1] in p.rows.rows]
+        g0, g1, rep, mult = line_metrics(lines, p.rows.regular, p.rows.target, tool_radius)
         if np.isfinite(g0):
             gaps_min.append(g0)
             gaps_max.append(g1)
@@ -565,8 +573,8 @@ def _metrics(
         piece_area = float(p.rows.target.area)
         twice_area += mult * piece_area
         area += piece_area
-        n_passes += len(p.rows.rows)
-        n_fill += len(p.rows.rows) - len(p.rows.regular)
+        n_passes += len(p.rows.rows) + len(p.rows.contours)
+        n_fill += len(p.rows.rows) - len(p.rows.regular) + len(p.rows.contours)
         ideal += p.rows.ideal_passes
     return PathMetrics(
         n_pieces=len(plans),
