@@ -45,10 +45,14 @@ Policies (all in the 2-D frame of the region's best-fit plane, see `planning.fra
 - **Fill passes.** Where the room is notched (e.g. between the box's corner protectors), a
   strip between a pass and an edge can stay uncovered. Uncovered pieces larger than 5 % of a
   footprint get an extra pass parallel to the others, on the best of three lines through the
-  room next to the piece, when it sands at least 10 % new area under its footprint.
+  room next to the piece, when it sands at least 10 % new area under its footprint. Before
+  them, contour passes (`planning.fill.contour_passes`): where the lines leave a strip at the
+  rim (a dent of the outline moved the edge line in, pass ends short of a notch), the tool
+  centre follows the boundary of the room along it, so the pad's edge runs along the rim.
 - **Order.** The regular lines are visited boustrophedon: in order across the raster
   direction, the first along ``+direction``, each next one entered at its end nearer to where
-  the previous one ended. Each fill pass is inserted where it adds the least travel.
+  the previous one ended. Each fill pass (and each contour pass, whole) is inserted where it
+  adds the least travel.
 - **Moves between passes** stay on the surface only when short (at most 1.5 s, a step to the
   neighbouring line) and the straight connection keeps the footprint out of holes and
   keep-out points and overruns the outline by at most ``2 v``; else the tool lifts to
