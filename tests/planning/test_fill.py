@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import shapely
 from shapely.geometry import Polygon, box
 
@@ -86,3 +87,34 @@ def test_contour_passes_follow_the_room_boundary_only_next_to_uncovered_target()
     # nothing uncovered: no contour pass
     full = {y: [(e, 0.14 - e)] for y in (0.0225, 0.0625, 0.1075)}
     assert contour_passes(full, target, room, R) == []
+
+
+def test_beside_a_wall_the_pad_keeps_r_plus_margin_and_the_upright_stack_adds_nothing():
+    # The slope's strip along the block wall: a flat region y in [0, W] with the top edge of a
+    # 5 cm wall at y <= 0 as keep-out points (what the scan sees of the block). The detail
+    # pad's stack (body radius = pad radius, then the wider F/T sensor and the last link)
+    # stands upright here, so it never comes nearer the wall than the pad: the pad centre
+    # keeps r + margin from the wall (plus ~3 mm: the keep-out grid grown by 1.5 cells, and
+    # Room.span taking the edge line one 1 mm sample further in),
+    # with or without the stack; the strip the pad leaves is that margin wide.
+    g = np.mgrid[-L / 2 : L / 2 : 0.002, 0.0:W:0.002].reshape(2, -1).T
+    pts = np.column_stack([g, np.zeros(len(g))])
+    wx = np.arange(-L / 2 - 0.03, L / 2 + 0.03, 0.003)
+    wy = np.arange(-0.02, 0.0 + 1e-9, 0.004)
+    wall = np.array([(x, y, 0.05) for x in wx for y in wy])
+    stack = ((0.025, 0.008, 0.088), (0.04, 0.088, 0.123), (0.05, 0.123, 0.249))
+    loop = np.array([[-L / 2, 0, 0], [L / 2, 0, 0], [L / 2, W, 0], [-L / 2, W, 0]], float)
+    margin = 0.006
+    nearest = []
+    for body in (None, stack):
+        path = raster_path(
+            pts,
+            tool_radius=R,
+            boundary=[loop],
+            keep_out=wall,
+            keep_out_margin_m=margin,
+            tool_body=body,
+        )
+        nearest.append(float(path.positions[path.in_contact][:, 1].min()))
+    assert nearest[1] == pytest.approx(nearest[0], abs=1e-6)
+    assert R + margin <= nearest[0] <= R + margin + 0.0035
