@@ -20,11 +20,28 @@ from robot.placement import D_MAX_M, target_samples, wrist_offset_m
 from robot.workcell import WorkCell
 from workpieces import as_points
 
-__all__ = ["IKResult", "home_configuration", "pad_rotation", "reach_poses", "solve_pose"]
+__all__ = [
+    "IKResult",
+    "home_configuration",
+    "pad_rotation",
+    "reach_poses",
+    "solve_pose",
+    "wrist_posture",
+]
 
 POS_TOL_M = 1e-3
 POSTURE_COST = 1e-2
 ANG_TOL_RAD = np.deg2rad(1.0)
+#: A posture whose wrist is bent less than this (|A6|, rad) is near the wrist singularity
+#: (at A6 = 0 the axes of A5 and A7 align): a tool axis passing near the forearm's turns A5
+#: arbitrarily fast. On the test object's dome the arm, folded on a pedestal, homes with
+#: A6 = -0.23 rad; its path IK crossed A6 = 0, A5 flipped 1.6 rad within one 5 mm segment
+#: and the executed A6 ran at 2.3x its datasheet speed.
+WRIST_BEND_MIN_RAD = 0.5
+#: ... so `wrist_posture` pulls such a wrist to this bend (the way it already leans), with
+#: WRIST_POSTURE_COST on A6 instead of POSTURE_COST.
+WRIST_BEND_RAD = 1.0
+WRIST_POSTURE_COST = 1e-1
 
 
 @dataclass(frozen=True)
@@ -58,7 +75,7 @@ def pad_rotation(normal: np.ndarray, x_hint: np.ndarray | None = None) -> np.nda
 class _Solver:
     """A mink configuration + tasks bound to one cell (separate MjData: the sim is untouched)."""
 
-    def __init__(self, cell: WorkCell) -> None:
+    def __init__(self, cell: WorkCell, hold_wrist: bool = False) -> None:
         self.cell = cell
         self.model = cell.model
         self.config = mink.Configuration(cell.model)
@@ -70,9 +87,14 @@ class _Solver:
         cost = np.full(cell.model.nv, POSTURE_COST)
         if cell.has_track:
             cost[cell.ids.dof[0]] = 0.0
-        self.posture = mink.PostureTask(cell.model, cost=cost)
         q_ref = self.config.q.copy()
         q_ref[cell.ids.qpos] = cell.q_home
+        if hold_wrist:
+            posture, bent = wrist_posture(cell.q_home)
+            q_ref[cell.ids.qpos] = posture
+            if bent:
+                cost[cell.ids.dof[-2]] = WRIST_POSTURE_COST  # A6: the arm's last but one
+        self.posture = mink.PostureTask(cell.model, cost=cost)
         self.q_ref = q_ref
         self.limits = [mink.ConfigurationLimit(cell.model, gain=0.95)]
         self.qadr = cell.ids.qpos
@@ -113,6 +135,17 @@ class _Solver:
         return self.config.q[self.qadr].copy(), pe, ae
 
 
+def wrist_posture(q: np.ndarray) -> tuple[np.ndarray, bool]:
+    """``q`` (robot joints, A6 second from last) with its wrist bent to WRIST_BEND_RAD when
+    it is bent less than WRIST_BEND_MIN_RAD (the way it leans; + at 0), and whether it was."""
+    out = np.array(q, dtype=float)
+    a6 = float(out[-2])
+    if abs(a6) >= WRIST_BEND_MIN_RAD:
+        return out, False
+    out[-2] = math.copysign(WRIST_BEND_RAD, a6)
+    return out, True
+
+
 def _check(positions: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     p = as_points(positions, "positions", error=RobotError)
     n = as_points(normals, "normals", error=RobotError)
@@ -133,13 +166,16 @@ def reach_poses(
     *,
     q0: np.ndarray | None = None,
     iters: int = 30,
+    hold_wrist: bool = False,
 ) -> IKResult:
     """IK for each pad pose in order, warm-started from the previous solution.
 
     A pose that fails is reported, and the next pose restarts from the last good solution.
+    The posture pull is toward the home posture; with ``hold_wrist``, toward its
+    `wrist_posture` (a wrist near its singularity bent away from it, and held there).
     """
     p, n = _check(positions, normals)
-    s = _Solver(cell)
+    s = _Solver(cell, hold_wrist)
     q_prev = cell.q_home.copy() if q0 is None else np.asarray(q0, dtype=float)
     K = len(p)
     Q = np.zeros((K, len(cell.ids.qpos)))

@@ -42,10 +42,12 @@ def segment_durations(
     q: np.ndarray | None = None,
     joint_speed_max: np.ndarray | None = None,
     joint_accel_max: np.ndarray | None = None,
+    min_durations: np.ndarray | None = None,
 ) -> np.ndarray:
     """Time of each segment: its length at ``feed``, stretched where a joint would otherwise
     turn faster than ``joint_speed_max`` (per column of ``q``; inf: no limit), or change its
-    speed between two segments faster than ``joint_accel_max`` allows over their mean time.
+    speed between two segments faster than ``joint_accel_max`` allows over their mean time;
+    never shorter than ``min_durations`` (K-1,) when given.
 
     The reference is linear in joint space per segment, so at a pose the joint speed steps
     from one segment's to the next's; a step the controller cannot follow (a wrist swinging
@@ -54,6 +56,13 @@ def segment_durations(
     make it grows by f, so f = sqrt(step / allowed) meets the bound; repeated until none is left.
     """
     dur = np.linalg.norm(np.diff(p, axis=0), axis=1) / feed
+    if min_durations is not None:
+        lo = np.asarray(min_durations, dtype=float)
+        if lo.shape != dur.shape:
+            raise ValueError(
+                f"min_durations must have one time per segment, shape {dur.shape}; got {lo.shape}"
+            )
+        dur = np.maximum(dur, lo)
     if q is None or joint_speed_max is None or len(p) < 2:
         return dur
     dq = np.diff(np.asarray(q, dtype=float), axis=0)
@@ -85,10 +94,12 @@ def timeline(
     q: np.ndarray | None = None,
     joint_speed_max: np.ndarray | None = None,
     joint_accel_max: np.ndarray | None = None,
+    min_durations: np.ndarray | None = None,
 ) -> np.ndarray:
     """Arrival time at each pose: feed along the polyline (slower where the joints need it,
     see `segment_durations`), plus a dwell after each touch-down."""
-    return _arrivals(segment_durations(p, feed, q, joint_speed_max, joint_accel_max), ic, dwell_s)
+    dur = segment_durations(p, feed, q, joint_speed_max, joint_accel_max, min_durations)
+    return _arrivals(dur, ic, dwell_s)
 
 
 def _arrivals(seg: np.ndarray, ic: np.ndarray, dwell_s: float) -> np.ndarray:
@@ -111,11 +122,13 @@ def reference(
     dt_sim: float,
     joint_speed_max: np.ndarray | None = None,
     joint_accel_max: np.ndarray | None = None,
+    min_durations: np.ndarray | None = None,
 ) -> Reference:
     """The reference of poses ``P``/``N`` (K, 3), contact flags ``IC`` and IK joints ``Q``.
 
     Each segment takes its length at ``feed``, or longer where the joints need it (see
-    `segment_durations`: ``joint_speed_max`` / ``joint_accel_max`` per column of ``Q``).
+    `segment_durations`: ``joint_speed_max`` / ``joint_accel_max`` per column of ``Q``),
+    and at least ``min_durations`` (K-1,) when given (a run retimed after a first execution).
 
     Force mode on a segment whose both ends touch the surface (and while dwelling on a
     touch-down pose); position mode on approach, lifts and retract. The control period is the
@@ -123,7 +136,7 @@ def reference(
     the last pose.
     """
     K = len(P)
-    dur = segment_durations(P, feed, Q, joint_speed_max, joint_accel_max)
+    dur = segment_durations(P, feed, Q, joint_speed_max, joint_accel_max, min_durations)
     T = _arrivals(dur, IC, dwell_s)
     nstep = max(1, round(1.0 / (control_hz * dt_sim)))
     dt_c = nstep * dt_sim

@@ -41,6 +41,18 @@ MAX_EVENTS = 50
 JOINT_SPEED_FRACTION = 0.8
 #: ... and changes a joint's speed by at most that speed per this time.
 JOINT_ACCEL_TIME_S = 0.3
+#: The reference's joint speeds are those of the IK solutions, but the arm is driven by a
+#: Cartesian impedance with a weak null-space pull toward them: where the IK's null-space
+#: motion is large (on the test object's dome the wrist swings ~30 cm for 5 cm of pass and A1
+#: turns 1.5 rad), the executed joints lag it and then catch up, at up to 1.4x the
+#: reference's speed. When the executed speed of a joint passes its datasheet limit, the run
+#: is repeated (at most this many times) with the segments around each over-speed tick
+#: slowed by how far the joints ran over the reference's share (`retimed_durations`).
+RETIME_RUNS = 3
+#: The slowing reaches this far before an over-speed tick (the overshoot comes from the
+#: speed commanded while the arm lagged) and this far after it.
+RETIME_BEFORE_S = 0.5
+RETIME_AFTER_S = 0.1
 
 
 def _move_kind(path: ToolPath, seg: int) -> str:
@@ -265,6 +277,34 @@ def _speed_limits(
     return v, v / accel_time_s
 
 
+def retimed_durations(
+    ref: Reference,
+    joint_velocity: np.ndarray,
+    fraction: float,
+    *,
+    before_s: float = RETIME_BEFORE_S,
+    after_s: float = RETIME_AFTER_S,
+) -> np.ndarray | None:
+    """Segment times for a re-run of ``ref`` whose execution had arm joint speeds
+    ``joint_velocity`` (n_tick, 7); None when no joint passed its datasheet speed.
+
+    Each tick's ratio of its fastest joint's share of the datasheet speed to ``fraction``
+    (the reference's target share; at least 1) applies from ``before_s`` before the tick
+    to ``after_s`` after it; each segment is stretched by the largest ratio over its ticks.
+    """
+    frac = (np.abs(joint_velocity) / np.asarray(IIWA14.joint_velocity_rad_s)).max(axis=1)
+    if not len(frac) or float(frac.max()) <= 1.0:
+        return None
+    r = np.maximum(frac / fraction, 1.0)
+    nb = math.ceil(before_s / ref.dt_c)
+    na = math.ceil(after_s / ref.dt_c)
+    padded = np.pad(r, (na, nb), constant_values=1.0)
+    spread = np.lib.stride_tricks.sliding_window_view(padded, na + nb + 1).max(axis=1)
+    f = np.ones(len(ref.durations))
+    np.maximum.at(f, ref.seg, spread)
+    return ref.durations * f
+
+
 def _feed_achieved(P: np.ndarray, IC: np.ndarray, ref: Reference) -> tuple[float, int]:
     """In-contact length over in-contact moving time; the number of slowed segments."""
     if len(P) < 2:
@@ -351,30 +391,38 @@ def validate(
     # the chair path's lowest contact force moves from 5.1 N to 4.7 N without this
     N = path.normals / np.linalg.norm(path.normals, axis=1, keepdims=True)
     K = len(P)
-    ik = reach_poses(cell, P, N, q0=cell.q_home)
+    ik = reach_poses(cell, P, N, q0=cell.q_home, hold_wrist=True)
     bad = np.flatnonzero(~ik.reachable)
     vmax, amax = _speed_limits(ik.q.shape[1], joint_speed_fraction, joint_accel_time_s)
-    ref = reference(
-        P,
-        N,
-        IC,
-        ik.q,
-        feed=opt.feed,
-        dwell_s=dwell_s,
-        control_hz=control_hz,
-        dt_sim=float(cell.model.opt.timestep),
-        joint_speed_max=vmax,
-        joint_accel_max=amax,
-    )
-    log = execute(
-        cell,
-        ref,
-        ik.q[0],
-        force_n=opt.force_n,
-        scan_every=scan_every,
-        impedance=impedance,
-        force_gains=force_gains,
-    )
+    min_dur: np.ndarray | None = None
+    for _ in range(1 + RETIME_RUNS):
+        ref = reference(
+            P,
+            N,
+            IC,
+            ik.q,
+            feed=opt.feed,
+            dwell_s=dwell_s,
+            control_hz=control_hz,
+            dt_sim=float(cell.model.opt.timestep),
+            joint_speed_max=vmax,
+            joint_accel_max=amax,
+            min_durations=min_dur,
+        )
+        log = execute(
+            cell,
+            ref,
+            ik.q[0],
+            force_n=opt.force_n,
+            scan_every=scan_every,
+            impedance=impedance,
+            force_gains=force_gains,
+        )
+        if joint_speed_fraction is None or len(P) < 2:
+            break
+        min_dur = retimed_durations(ref, log.joint_velocity, joint_speed_fraction)
+        if min_dur is None:
+            break
     col_events, n_col = _collision_events(log, ref)
     excl_events = _excluded_events(cell, log, ref)
     fig = _tracking_and_force(log, ref, dwell_s, contact_threshold_n)
