@@ -185,9 +185,13 @@ def reach_poses(
         q, pe[k], ae[k] = s.solve(p[k], n[k], q_prev, iters)
         if pe[k] > POS_TOL_M or ae[k] > ANG_TOL_RAD:
             # A far jump (new pass, far pose): retry once from home before giving up.
-            q2, pe2, ae2 = s.solve(p[k], n[k], cell.q_home, 3 * iters)
-            if pe2 + ae2 < pe[k] + ae[k]:
-                q, pe[k], ae[k] = q2, pe2, ae2
+            starts = [cell.q_home] + ([s.q_ref[s.qadr]] if hold_wrist else [])
+            for start in starts:  # with hold_wrist also from the bent wrist posture
+                if pe[k] <= POS_TOL_M and ae[k] <= ANG_TOL_RAD:
+                    break
+                q2, pe2, ae2 = s.solve(p[k], n[k], start, 3 * iters)
+                if pe2 + ae2 < pe[k] + ae[k]:
+                    q, pe[k], ae[k] = q2, pe2, ae2
         Q[k] = q
         if pe[k] <= POS_TOL_M and ae[k] <= ANG_TOL_RAD:
             q_prev = q

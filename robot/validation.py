@@ -53,6 +53,10 @@ RETIME_RUNS = 3
 #: speed commanded while the arm lagged) and this far after it.
 RETIME_BEFORE_S = 0.5
 RETIME_AFTER_S = 0.1
+#: ... and by at most this factor per re-run: an overshoot far beyond the lag's (a joint
+#: spinning at many times its limit) is no lag, and stretching by it ran a dome path for
+#: 340 s without curing it.
+RETIME_MAX_STRETCH = 2.0
 
 
 def _move_kind(path: ToolPath, seg: int) -> str:
@@ -289,13 +293,13 @@ def retimed_durations(
     ``joint_velocity`` (n_tick, 7); None when no joint passed its datasheet speed.
 
     Each tick's ratio of its fastest joint's share of the datasheet speed to ``fraction``
-    (the reference's target share; at least 1) applies from ``before_s`` before the tick
+    (the reference's target share; from 1 to RETIME_MAX_STRETCH) applies from ``before_s`` before the tick
     to ``after_s`` after it; each segment is stretched by the largest ratio over its ticks.
     """
     frac = (np.abs(joint_velocity) / np.asarray(IIWA14.joint_velocity_rad_s)).max(axis=1)
     if not len(frac) or float(frac.max()) <= 1.0:
         return None
-    r = np.maximum(frac / fraction, 1.0)
+    r = np.clip(frac / fraction, 1.0, RETIME_MAX_STRETCH)
     nb = math.ceil(before_s / ref.dt_c)
     na = math.ceil(after_s / ref.dt_c)
     padded = np.pad(r, (na, nb), constant_values=1.0)

@@ -8,7 +8,12 @@ import pytest
 
 from robot.arm import IIWA14
 from robot.reference import reference, segment_durations
-from robot.validation import RETIME_AFTER_S, RETIME_BEFORE_S, retimed_durations
+from robot.validation import (
+    RETIME_AFTER_S,
+    RETIME_BEFORE_S,
+    RETIME_MAX_STRETCH,
+    retimed_durations,
+)
 
 LIMIT = np.asarray(IIWA14.joint_velocity_rad_s)
 
@@ -61,3 +66,14 @@ def test_segments_around_an_over_speed_tick_are_stretched_by_its_ratio() -> None
     expect[hit] *= 1.5
     np.testing.assert_allclose(out, expect)
     assert 1 < len(hit) < len(ref.durations)  # a window, neither one segment nor all
+
+
+def test_a_far_overshoot_stretches_by_at_most_the_cap() -> None:
+    # A joint at 29 x its limit (a dome path's A5 at retract) is no lag: the segments around
+    # it take RETIME_MAX_STRETCH x as long, not 29 / 0.8 = 36 x.
+    ref = _line_reference(k=41)
+    v = np.zeros((ref.n_tick, 7))
+    v[ref.n_tick // 2, 4] = 29.0 * LIMIT[4]
+    out = retimed_durations(ref, v, 0.8)
+    assert out is not None
+    np.testing.assert_allclose((out / ref.durations).max(), RETIME_MAX_STRETCH)
