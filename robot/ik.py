@@ -171,10 +171,33 @@ def reach_poses(
     """IK for each pad pose in order, warm-started from the previous solution.
 
     A pose that fails is reported, and the next pose restarts from the last good solution.
-    The posture pull is toward the home posture; with ``hold_wrist``, toward its
-    `wrist_posture` (a wrist near its singularity bent away from it, and held there).
+    The posture pull is toward the home posture; with ``hold_wrist``, also toward its
+    `wrist_posture` (a wrist near its singularity bent away from it, and held there), and
+    of the two solutions the one with every pose reached, then the smaller largest joint
+    step between consecutive poses, is kept: a held wrist may instead switch the arm to its
+    mirror branch (A3 + pi, -A4, A5 + pi: dome seed 8, A4 +1.9 -> -1.95 between two poses).
     """
     p, n = _check(positions, normals)
+    free = _reach(cell, p, n, q0, iters, False)
+    if not (hold_wrist and wrist_posture(cell.q_home)[1]):
+        return free
+    held = _reach(cell, p, n, q0, iters, True)
+
+    def rank(r: IKResult) -> tuple[int, float]:
+        step = float(np.abs(np.diff(r.q, axis=0)).max()) if len(r.q) > 1 else 0.0
+        return int((~r.reachable).sum()), step
+
+    return held if rank(held) <= rank(free) else free
+
+
+def _reach(
+    cell: WorkCell,
+    p: np.ndarray,
+    n: np.ndarray,
+    q0: np.ndarray | None,
+    iters: int,
+    hold_wrist: bool,
+) -> IKResult:
     s = _Solver(cell, hold_wrist)
     q_prev = cell.q_home.copy() if q0 is None else np.asarray(q0, dtype=float)
     K = len(p)
