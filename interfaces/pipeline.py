@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 import robot
 import segmentation
@@ -41,6 +42,8 @@ __all__ = [
 #: a Poisson vertex counts as "on the target" within this distance of the true surface (m);
 #: the reconstruction deviates from the data by about the sensor noise.
 CROP_TOLERANCE_M = 0.01
+#: Spacing of the target samples the simulated crop measures against (metres).
+CROP_SAMPLE_M = 0.004
 
 #: what the pipeline works on: a built-in workpiece or a user's labelled cloud
 AnyWorkpiece = workpieces.Workpiece | workpieces.UserWorkpiece
@@ -183,15 +186,29 @@ def iou(mask: NDArray[np.bool_], truth: NDArray[np.bool_]) -> float:
 
 
 def simulated_crop(task: TaskModel, wp: AnyWorkpiece, target: str) -> CropEdit | None:
-    """The edit a participant makes: remove every surface vertex that is not on the target.
+    """The edit a participant makes: remove every surface vertex that does not lie over the
+    target.
 
-    "On" is within CROP_TOLERANCE_M of the true surface, or within tau when larger: the
-    surface of a noisy scan (an HMD map, 1 cm noise) waves and curls by about tau, and a
-    participant keeps it where it lies over the target."""
-    vertices = task.surface.vertices
+    "Over" is judged against the nearest of the target's dense samples (one every
+    CROP_SAMPLE_M): the vertex lies at most CROP_TOLERANCE_M beside it (across its normal)
+    and at most CROP_TOLERANCE_M, or tau when larger, above or below it (along its normal),
+    and its nearest surface point within that distance is not on an excluded region. The
+    surface of a noisy scan (an HMD map, 1 cm noise) waves and curls by about tau: a
+    participant keeps it where it lies over the target, also where it rounds down at the
+    rim (its closest surface point there is the side face), and cuts what balloons out
+    beyond the rim (within tau of the rim, but beside the target, not over it)."""
+    vertices = np.asarray(task.surface.vertices, dtype=float)
     tol = max(CROP_TOLERANCE_M, task.config.tau)
-    on_target = wp.region_mask(vertices, target, tol_m=tol)
-    remove = np.flatnonzero(~on_target)
+    samples = wp.sample_surface(CROP_SAMPLE_M, seed=0)
+    on = np.asarray(samples.mask(target), dtype=bool)
+    pts, nrm = np.asarray(samples.points)[on], np.asarray(samples.normals)[on]
+    _, j = cKDTree(pts).query(vertices)
+    offset = vertices - pts[j]
+    along = np.einsum("ij,ij->i", offset, nrm[j])
+    beside = np.linalg.norm(offset - along[:, None] * nrm[j], axis=1)
+    over = (np.abs(along) <= tol) & (beside <= CROP_TOLERANCE_M)
+    excluded = np.asarray(wp.labels(vertices, target, tol_m=tol)) == "excluded"
+    remove = np.flatnonzero(~over | excluded)
     if len(remove) == 0:
         return None
     return CropEdit(vertices=remove)

@@ -28,6 +28,9 @@ FILL_MIN_GAIN_FRACTION = 0.1
 FILL_MIN_LENGTH_RADII = 0.25
 #: Rounds of fill passes.
 FILL_ROUNDS = 3
+#: Besides the lines nearest the piece's centroid and edges, candidate fill lines are tried
+#: this many tool radii apart across the piece.
+FILL_CANDIDATE_STEP_RADII = 0.1
 
 
 def footprints(rows: dict[float, list[Segment]], radius: float) -> BaseGeometry:
@@ -62,12 +65,24 @@ def _best_fill(
         return None
     c = piece.centroid
     best: tuple[float, float, list[Segment]] | None = None
-    for target in (c, Point(c.x, y0), Point(c.x, y1)):
-        y = float(nearest_points(window, target)[0].y)
-        segs = [
-            (max(a, x0 - radius), min(b, x1 + radius))
-            for a, b in room.segments(y, x0 - radius, x1 + radius)
-        ]
+    candidates = [
+        float(nearest_points(window, target)[0].y) for target in (c, Point(c.x, y0), Point(c.x, y1))
+    ]
+    # ... and lines every FILL_CANDIDATE_STEP_RADII radii through the room within reach of
+    # the piece: the line nearest the centroid can miss a strip along a keep-out area that a
+    # line at the room's edge there covers whole.
+    w0, w1 = max(window.bounds[1], y0 - radius), min(window.bounds[3], y1 + radius)
+    if w1 > w0:
+        n = int(np.ceil((w1 - w0) / (FILL_CANDIDATE_STEP_RADII * radius))) + 1
+        candidates += [float(y) for y in np.linspace(w0, w1, n)]
+    for y in candidates:
+        # Each piece of the line trimmed to the piece's extent along it: the pass point
+        # nearest to any point of the piece is then still on the pass, so the gain is the
+        # same for less travel.
+        segs = []
+        for a, b in room.segments(y, x0 - radius, x1 + radius):
+            a2 = min(max(a, x0), b)
+            segs.append((a2, max(min(b, x1), a2)))
         # A piece of a fill pass shorter than a quarter radius adds little but a lift.
         segs = [(a, b) for a, b in segs if b - a >= FILL_MIN_LENGTH_RADII * radius]
         if not segs:
