@@ -21,8 +21,10 @@ __all__ = [
 
 #: Uncovered pieces smaller than this fraction of a footprint get no fill pass.
 FILL_MIN_FOOTPRINT_FRACTION = 0.05
-#: A fill pass must sand at least this fraction of new area under its footprint (else it
-#: mostly runs over what a neighbouring pass already covers).
+#: A fill pass must sand at least this fraction of the new area a full swath (2 r wide)
+#: along its length would (else it mostly runs over what a neighbouring pass already
+#: covers). Measured on the swath, not the footprint's whole area: a short pass next to a
+#: keep-out area has its end discs under it too, which would hold it to a far stricter rule.
 FILL_MIN_GAIN_FRACTION = 0.1
 #: Pieces of a fill pass shorter than this many tool radii are left out.
 FILL_MIN_LENGTH_RADII = 0.25
@@ -30,7 +32,7 @@ FILL_MIN_LENGTH_RADII = 0.25
 FILL_ROUNDS = 3
 #: Besides the lines nearest the piece's centroid and edges, candidate fill lines are tried
 #: this many tool radii apart across the piece.
-FILL_CANDIDATE_STEP_RADII = 0.1
+FILL_CANDIDATE_STEP_RADII = 0.05
 
 
 def footprints(rows: dict[float, list[Segment]], radius: float) -> BaseGeometry:
@@ -89,7 +91,8 @@ def _best_fill(
             continue
         swept = footprints({y: segs}, radius)
         gain = swept.intersection(piece).area
-        if gain <= min_area or gain < FILL_MIN_GAIN_FRACTION * swept.area:
+        length = sum(b - a for a, b in segs)
+        if gain <= min_area or gain < FILL_MIN_GAIN_FRACTION * 2.0 * radius * length:
             continue
         if best is None or gain > best[0] + 1e-12:
             best = (gain, y, segs)

@@ -246,10 +246,59 @@ def find_obstacles(
     # The crop's rim next to an obstacle is where the obstacle begins: the votes blur the
     # obstacle's edge by about their own radius (and the noise), so its corner next to the
     # surface may go unfound; the rim within that distance of what was found is kept out too.
-    rim = vertices[_boundary_vertices(triangles, len(vertices))]
-    if len(rim):
+    # Only the rim that faces what was found counts: the workpiece's own edge next to an
+    # obstacle (the box's end beside a corner protector) is not where the obstacle begins.
+    on_rim = _boundary_vertices(triangles, len(vertices))
+    if on_rim.any():
         blur = float(np.median(spread[np.isin(judged, core)]))
-
-        d_rim, _ = cKDTree(found).query(rim, distance_upper_bound=blur)
-        found = np.vstack([found, rim[np.isfinite(d_rim)]])
+        rim_uv = uvw[on_rim, :2]
+        facing = _rim_facing(
+            rim_uv, _rim_normals(uvw[:, :2], triangles)[on_rim], frame.to_plane(found)[:, :2], blur
+        )
+        found = np.vstack([found, vertices[on_rim][facing]])
     return found
+
+
+def _rim_normals(uv: NDArray[np.float64], triangles: NDArray[np.int64]) -> NDArray[np.float64]:
+    """(V, 2) outward unit normals of the surface's rim in the plane (zero off the rim): per
+    boundary edge, the perpendicular pointing away from its triangle's third vertex, summed
+    at both ends."""
+    out = np.zeros((len(uv), 2))
+    tri = np.asarray(triangles)
+    edges = np.concatenate([tri[:, [0, 1, 2]], tri[:, [1, 2, 0]], tri[:, [2, 0, 1]]])
+    key = np.sort(edges[:, :2], axis=1)
+    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    rim = edges[counts[inverse.ravel()] == 1]
+    a, b, c = uv[rim[:, 0]], uv[rim[:, 1]], uv[rim[:, 2]]
+    d = b - a
+    n = np.c_[d[:, 1], -d[:, 0]]
+    n *= np.where(np.einsum("ij,ij->i", c - a, n) > 0.0, -1.0, 1.0)[:, None]
+    np.add.at(out, rim[:, 0], n)
+    np.add.at(out, rim[:, 1], n)
+    length = np.linalg.norm(out, axis=1)
+    return np.where(length[:, None] > 0, out / np.maximum(length, 1e-300)[:, None], 0.0)
+
+
+#: A rim vertex faces an obstacle point when the point lies within this angle of its outward
+#: normal (degrees), or within RIM_NEAR_FRACTION of the votes' reach of it.
+RIM_FACING_DEG = 60.0
+RIM_NEAR_FRACTION = 0.25
+_RIM_NEIGHBOURS = 16
+
+
+def _rim_facing(
+    rim_uv: NDArray[np.float64],
+    rim_normals: NDArray[np.float64],
+    found_uv: NDArray[np.float64],
+    blur: float,
+) -> NDArray[np.bool_]:
+    """(R,) which rim vertices have a found point within `blur` in front of them (within
+    RIM_FACING_DEG of the outward normal) or right next to them."""
+    k = min(_RIM_NEIGHBOURS, len(found_uv))
+    d, j = cKDTree(found_uv).query(rim_uv, k=k, distance_upper_bound=blur)
+    d, j = d.reshape(len(rim_uv), k), j.reshape(len(rim_uv), k)
+    ok = np.isfinite(d)
+    rel = found_uv[np.where(ok, j, 0)] - rim_uv[:, None, :]
+    ahead = np.einsum("nkj,nj->nk", rel, rim_normals) >= np.cos(np.deg2rad(RIM_FACING_DEG)) * d
+    near = d <= RIM_NEAR_FRACTION * blur
+    return np.any(ok & (ahead | near), axis=1)
