@@ -251,9 +251,11 @@ def find_obstacles(
     on_rim = _boundary_vertices(triangles, len(vertices))
     if on_rim.any():
         blur = float(np.median(spread[np.isin(judged, core)]))
-        rim_uv = uvw[on_rim, :2]
         facing = _rim_facing(
-            rim_uv, _rim_normals(uvw[:, :2], triangles)[on_rim], frame.to_plane(found)[:, :2], blur
+            uvw[on_rim],
+            _rim_normals(uvw[:, :2], triangles)[on_rim],
+            frame.to_plane(found),
+            blur,
         )
         found = np.vstack([found, vertices[on_rim][facing]])
     return found
@@ -287,18 +289,20 @@ _RIM_NEIGHBOURS = 16
 
 
 def _rim_facing(
-    rim_uv: NDArray[np.float64],
+    rim_uvw: NDArray[np.float64],
     rim_normals: NDArray[np.float64],
-    found_uv: NDArray[np.float64],
+    found_uvw: NDArray[np.float64],
     blur: float,
 ) -> NDArray[np.bool_]:
-    """(R,) which rim vertices have a found point within `blur` in front of them (within
-    RIM_FACING_DEG of the outward normal) or right next to them."""
-    k = min(_RIM_NEIGHBOURS, len(found_uv))
-    d, j = cKDTree(found_uv).query(rim_uv, k=k, distance_upper_bound=blur)
-    d, j = d.reshape(len(rim_uv), k), j.reshape(len(rim_uv), k)
+    """(R,) which rim vertices have a found point within `blur` (in space) in front of them
+    (in the plane, within RIM_FACING_DEG of the rim's outward normal) or right next to them
+    (plane frame (u, v, w) points; (R, 2) in-plane rim normals)."""
+    k = min(_RIM_NEIGHBOURS, len(found_uvw))
+    d, j = cKDTree(found_uvw).query(rim_uvw, k=k, distance_upper_bound=blur)
+    d, j = d.reshape(len(rim_uvw), k), j.reshape(len(rim_uvw), k)
     ok = np.isfinite(d)
-    rel = found_uv[np.where(ok, j, 0)] - rim_uv[:, None, :]
-    ahead = np.einsum("nkj,nj->nk", rel, rim_normals) >= np.cos(np.deg2rad(RIM_FACING_DEG)) * d
+    rel = found_uvw[np.where(ok, j, 0), :2] - rim_uvw[:, None, :2]
+    flat = np.linalg.norm(rel, axis=2)
+    ahead = np.einsum("nkj,nj->nk", rel, rim_normals) >= np.cos(np.deg2rad(RIM_FACING_DEG)) * flat
     near = d <= RIM_NEAR_FRACTION * blur
     return np.any(ok & (ahead | near), axis=1)

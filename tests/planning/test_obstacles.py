@@ -112,3 +112,26 @@ def test_bad_arguments_name_what_is_accepted():
         find_obstacles(pts, mesh, tool_radius=0.05, min_height_m=0.01, ignore=[True])
     with pytest.raises(PlanningError, match=r"object_points must have shape \(N, 3\)"):
         find_obstacles(np.zeros((5, 2)), mesh, tool_radius=0.05, min_height_m=0.01)
+
+
+def test_only_the_rim_facing_a_block_is_kept_out_not_the_edge_beside_it():
+    # A 10 x 10 cm block top 2 cm high beyond the region's edge x = 0.2, at its corner
+    # (y 0.1-0.2), as the box's protectors stand at its top's corners; HMD-like noise. The rim
+    # x = 0.2 facing the block is kept out; the rim y = 0.2 beside it (the workpiece's own
+    # edge, whose outward normal points away from the block) is not, except right at the
+    # corner. Before, every rim vertex within the votes' reach counted (10 cm of the edge).
+    mesh = _plane_mesh()
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        g = np.arange(-0.35, 0.35, 0.0175)
+        X, Y = np.meshgrid(g, g, indexing="ij")
+        on_block = (X >= 0.21) & (X <= 0.31) & (Y >= 0.1) & (Y <= 0.2)
+        pts = np.c_[X.ravel(), Y.ravel(), np.where(on_block.ravel(), 0.02, 0.0)]
+        pts = pts + rng.normal(0.0, 0.01, pts.shape)
+        found = find_obstacles(pts, mesh, tool_radius=0.0625, min_height_m=0.01, noise_m=0.01)
+        rim = found[found[:, 2] == 0.0]
+        beside = rim[np.abs(rim[:, 1] - 0.2) < 1e-12]
+        assert beside[:, 0].min(initial=0.2) >= 0.2 - 0.03, seed
+        side = np.c_[np.full(6, 0.2), np.linspace(0.1, 0.2, 6)]
+        gap = np.linalg.norm(side[:, None, :] - found[None, :, :2], axis=2).min(axis=1)
+        assert gap.max() <= 0.02, seed
