@@ -249,6 +249,30 @@ def test_the_simulated_crop_of_a_noisy_hmd_surface_keeps_the_top_whole() -> None
         assert len(t.boundary) <= 2, seed
 
 
+def test_the_simulated_crop_of_a_noisy_hmd_surface_ends_at_the_top_s_rims() -> None:
+    # The HMD surface balloons 1.5-2.5 cm out beyond the back rim (which the sensor does not
+    # see) and rounds down at the front rim. The crop keeps what lies over the top (beside it
+    # at most 1 cm, along its normal within tau): the kept surface ends within 1.2 cm of both
+    # long rims. The rule it replaces (within tau of the top, closest point on it) kept the
+    # back overhang (to y = 0.24-0.25) and cut the rounded front (to y = -0.214), shifting
+    # every raster line towards the back and leaving a strip along the front unsanded.
+    import workpieces
+    from interfaces.pipeline import simulated_crop
+
+    wp = workpieces.get("box")
+    for seed in range(3):
+        scan = wp.scan("hmd", seed=seed)
+        t = TaskModel(scan.points, TaskConfig(seed=seed, tau=0.025, tool=wp.default_tool))
+        t.add_contact_points(wp.sample_contacts("top", 8, seed=seed))
+        edit = simulated_crop(t, wp, "top")
+        assert edit is not None
+        t.crop(edit)
+        v = np.asarray(t.cropped.vertices)
+        mid = v[np.abs(v[:, 0]) < 0.5]
+        assert 0.225 - 0.012 <= mid[:, 1].max() <= 0.225 + 0.012, seed
+        assert -0.225 - 0.012 <= mid[:, 1].min() <= -0.225 + 0.012, seed
+
+
 @pytest.mark.slow
 def test_box_top_over_five_seeds_meets_the_raster_goals() -> None:
     # Issue 7 section 3 on the box top (rgbd scan, sampled contacts, simulated crop): every
