@@ -186,17 +186,17 @@ def iou(mask: NDArray[np.bool_], truth: NDArray[np.bool_]) -> float:
 
 
 def simulated_crop(task: TaskModel, wp: AnyWorkpiece, target: str) -> CropEdit | None:
-    """The edit a participant makes: remove every surface vertex that does not lie over the
-    target.
+    """The edit a participant makes: remove every surface vertex that is not on the target.
 
-    "Over" is judged against the nearest of the target's dense samples (one every
-    CROP_SAMPLE_M): the vertex lies at most CROP_TOLERANCE_M beside it (across its normal)
-    and at most CROP_TOLERANCE_M, or tau when larger, above or below it (along its normal),
-    and its nearest surface point within that distance is not on an excluded region. The
-    surface of a noisy scan (an HMD map, 1 cm noise) waves and curls by about tau: a
-    participant keeps it where it lies over the target, also where it rounds down at the
-    rim (its closest surface point there is the side face), and cuts what balloons out
-    beyond the rim (within tau of the rim, but beside the target, not over it)."""
+    "On" is within CROP_TOLERANCE_M of the true surface, or within tau when larger, with its
+    closest surface point on the target; and at most CROP_TOLERANCE_M beside the target
+    (across the normal of its nearest dense target sample, one every CROP_SAMPLE_M). A
+    vertex right over the target (at most CROP_SAMPLE_M beside it, within tau along its
+    normal) counts too, unless it is that close to an excluded region. The surface of a
+    noisy scan (an HMD map, 1 cm noise) waves and curls by about tau: a participant keeps it
+    where it lies over the target, also where it rounds down at the rim (its closest surface
+    point there is the side face), and cuts what balloons out beyond the rim (within tau of
+    the rim's edge, but beside the top, not over it)."""
     vertices = np.asarray(task.surface.vertices, dtype=float)
     tol = max(CROP_TOLERANCE_M, task.config.tau)
     samples = wp.sample_surface(CROP_SAMPLE_M, seed=0)
@@ -206,9 +206,10 @@ def simulated_crop(task: TaskModel, wp: AnyWorkpiece, target: str) -> CropEdit |
     offset = vertices - pts[j]
     along = np.einsum("ij,ij->i", offset, nrm[j])
     beside = np.linalg.norm(offset - along[:, None] * nrm[j], axis=1)
-    over = (np.abs(along) <= tol) & (beside <= CROP_TOLERANCE_M)
-    excluded = np.asarray(wp.labels(vertices, target, tol_m=tol)) == "excluded"
-    remove = np.flatnonzero(~over | excluded)
+    labels = np.asarray(wp.labels(vertices, target, tol_m=tol))
+    over = (beside <= CROP_SAMPLE_M) & (np.abs(along) <= tol) & (labels != "excluded")
+    keep = ((labels == "target") & (beside <= CROP_TOLERANCE_M)) | over
+    remove = np.flatnonzero(~keep)
     if len(remove) == 0:
         return None
     return CropEdit(vertices=remove)
