@@ -113,7 +113,7 @@ def plan_rows(
         hole_clearance_m=tool_radius,
         keep_out=keep_out_r,
     )
-    room = Room(strict=allowed, soft=soft)
+    room = Room(strict=allowed, soft=soft, end_slack=0.5 * overrun)
     # Raster lines span the smoothed outline (a spike of the rim does not shift them).
     x_lo, y_lo, x_hi, y_hi = region_r.area_shape.bounds
     width = y_hi - y_lo

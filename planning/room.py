@@ -46,6 +46,9 @@ class Room:
 
     strict: BaseGeometry
     soft: BaseGeometry
+    end_slack: float = 0.0
+    """How much shorter than the soft room the strict room is at each end of a whole row
+    (the difference of their insets, v / 2): `span` allows it on top of ROW_MIN_SHARE."""
 
     def segments(self, y: float, x_lo: float, x_hi: float) -> list[Segment]:
         """Pieces of the line at height y: the soft pieces, each trimmed to the extent of the
@@ -61,8 +64,10 @@ class Room:
 
     def span(self, y_lo: float, y_hi: float, x_lo: float, x_hi: float) -> tuple[float, float]:
         """The lowest and highest y in [y_lo, y_hi] where the strict room covers at least
-        ROW_MIN_SHARE of the soft room's cross-section (sampled 1 mm apart, then one sample
-        further in).
+        ROW_MIN_SHARE of the soft room's cross-section less `end_slack` at both ends
+        (sampled 1 mm apart, then one sample further in). Without the slack a short row
+        (the chair's seat, 0.2 m) fails the share everywhere but where the outline happens
+        to wiggle, and the outer lines end up a millimetre apart.
 
         The outer raster lines go no further out than this. A line where the strict room
         ends meets it only in scraps (wherever the outline happens to wiggle out), and
@@ -75,7 +80,9 @@ class Room:
         )
         strict = shapely.length(shapely.intersection(lines, self.strict))
         soft = shapely.length(shapely.intersection(lines, self.soft))
-        ok = np.flatnonzero((soft > 0.0) & (strict >= ROW_MIN_SHARE * soft))
+        ok = np.flatnonzero(
+            (soft > 0.0) & (strict >= ROW_MIN_SHARE * (soft - 2.0 * self.end_slack))
+        )
         if len(ok) == 0:
             return y_lo, y_hi
         lo, hi = min(ok[0] + 1, ok[-1]), max(ok[-1] - 1, ok[0])
