@@ -58,10 +58,12 @@ def test_a_contour_pass_covers_the_strip_a_notch_leaves_along_the_edge(monkeypat
     assert with_contour >= 0.99
     # the footprint overruns the outline by at most v = 0.2 r all round
     assert off <= 2 * (L + W) * 0.2 * R + 1e-4
+    # Without contour passes this strip was < 20 % covered before Room.end_slack (the boxcov
+    # branch) stopped the notch from moving the last line in; now the raster and fill cover it
+    # too, so the contour pass must at least not lose any of it (checked above) nor overrun.
     monkeypatch.setattr(planning.passes, "contour_passes", lambda *a, **k: [])
-    without, _, strip_without = _plan_and_measure(loop, poly)
-    assert strip_without.mean() < 0.2
-    assert without < 0.98
+    without, _, _ = _plan_and_measure(loop, poly)
+    assert with_contour >= without - 1e-3
 
 
 def test_contour_passes_follow_the_room_boundary_only_next_to_uncovered_target():
