@@ -191,8 +191,8 @@ def simulated_crop(task: TaskModel, wp: AnyWorkpiece, target: str) -> CropEdit |
     "On" is within CROP_TOLERANCE_M of the true surface, or within tau when larger, with its
     closest surface point on the target; and at most CROP_TOLERANCE_M beside the target
     (across the normal of its nearest dense target sample, one every CROP_SAMPLE_M). A
-    vertex right over the target (at most CROP_SAMPLE_M beside it, within tau along its
-    normal) counts too, unless it is that close to an excluded region. The surface of a
+    vertex right over the target (at most CROP_SAMPLE_M beside it, up to tau below its
+    tangent plane, not above it) counts too, unless it is that close to an excluded region. The surface of a
     noisy scan (an HMD map, 1 cm noise) waves and curls by about tau: a participant keeps it
     where it lies over the target, also where it rounds down at the rim (its closest surface
     point there is the side face), and cuts what balloons out beyond the rim (within tau of
@@ -207,7 +207,11 @@ def simulated_crop(task: TaskModel, wp: AnyWorkpiece, target: str) -> CropEdit |
     along = np.einsum("ij,ij->i", offset, nrm[j])
     beside = np.linalg.norm(offset - along[:, None] * nrm[j], axis=1)
     labels = np.asarray(wp.labels(vertices, target, tol_m=tol))
-    over = (beside <= CROP_SAMPLE_M) & (np.abs(along) <= tol) & (labels != "excluded")
+    # "right over" the target means at most on its tangent plane: the rim rounding down is
+    # kept, a neighbouring part's wall rising beside the target is not (keeping the foot of the
+    # test object's ramp wall brought the sander into the ramp: the wall then counted as the
+    # region's own surface, neither an obstacle nor a part to clear).
+    over = (beside <= CROP_SAMPLE_M) & (along >= -tol) & (along <= 0.0) & (labels != "excluded")
     keep = ((labels == "target") & (beside <= CROP_TOLERANCE_M)) | over
     remove = np.flatnonzero(~keep)
     if len(remove) == 0:

@@ -378,3 +378,22 @@ def test_a_model_keeping_too_few_scan_points_is_refused_in_the_users_terms() -> 
     assert int(t.segmentation.object_inliers.sum()) < segmentation.MIN_SURFACE_POINTS
     with pytest.raises(TaskError, match=r"keeps only 0 object points .* needs 30"):
         _ = t.surface
+
+
+def test_the_simulated_crop_keeps_no_wall_rising_beside_the_target() -> None:
+    # The test object's freeform region meets the ramp's wall. A rule that kept every vertex
+    # within 4 mm beside the target and within tau along its normal, above or below, kept the
+    # foot of that wall; the wall then counted as the region's own surface (neither an obstacle
+    # nor a part the tool stack must clear) and the sander touched the ramp in the MuJoCo run
+    # (seeds 1 and 13: sander_geom-wp_2_ramp). Only the rim rounding DOWN counts as the target.
+    from interfaces.pipeline import run_pipeline
+
+    for seed in (1, 13):
+        s = run_pipeline(
+            workpiece="test_object",
+            region="freeform",
+            config=TaskConfig(seed=seed, tool="detail50"),
+            render=False,
+        ).summary
+        rep = s.validation
+        assert not rep["collision"], (seed, rep.get("failure_reasons"))
