@@ -124,13 +124,15 @@ def _canvas_pixel(page, server, world: np.ndarray) -> tuple[float, float]:
     """Page coordinates where a world point appears in the scene iframe (client's camera)."""
     cam = _client(server).camera
     bp_centre = GRID.mean(axis=0)  # the participant frames the scene on the cloud's mean
+    # The canvas's size as the page has it now: the server's copy of the camera's image size
+    # lags a resize (the toolbar appearing after the first contact), and the page's tap
+    # carries its own size, so projecting with the lagging one clicked beside the point.
+    box = page.locator("#scene").bounding_box()
     camera = client_camera(
-        np.asarray(cam.position) + bp_centre, cam.wxyz, cam.fov, cam.image_width, cam.image_height
+        np.asarray(cam.position) + bp_centre, cam.wxyz, cam.fov, box["width"], box["height"]
     )
     uv, _ = camera.project(world.reshape(1, 3))
-    box = page.locator("#scene").bounding_box()
-    sx, sy = box["width"] / cam.image_width, box["height"] / cam.image_height
-    return box["x"] + uv[0, 0] * sx, box["y"] + uv[0, 1] * sy
+    return box["x"] + uv[0, 0], box["y"] + uv[0, 1]
 
 
 def _wait(fut: Future, timeout: float = 30.0):

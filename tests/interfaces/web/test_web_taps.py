@@ -188,19 +188,12 @@ def _camera(server, timeout=30.0):
 
 def _page_xy(page, server, world):
     cam = _camera(server)
+    box = page.locator("#scene").bounding_box()  # the canvas now (the server's size lags)
     camera = client_camera(
-        np.asarray(cam.position) + GRID.mean(axis=0),
-        cam.wxyz,
-        cam.fov,
-        cam.image_width,
-        cam.image_height,
+        np.asarray(cam.position) + GRID.mean(axis=0), cam.wxyz, cam.fov, box["width"], box["height"]
     )
     uv, _ = camera.project(np.asarray(world).reshape(1, 3))
-    box = page.locator("#scene").bounding_box()
-    return (
-        box["x"] + uv[0, 0] * box["width"] / cam.image_width,
-        box["y"] + uv[0, 1] * box["height"] / cam.image_height,
-    )
+    return box["x"] + uv[0, 0], box["y"] + uv[0, 1]
 
 
 @pytest.mark.browser
