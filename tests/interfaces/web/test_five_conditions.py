@@ -293,14 +293,15 @@ def _drag_axis(page, server, live, axis: np.ndarray, dist: float) -> None:
     """Drag the gizmo's arrow along ``axis`` (a world unit axis) by ``dist`` metres: grab it
     9 cm out from the handle, pull it along the axis as projected on the screen."""
     cam = next(iter(server.tablet.get_clients().values())).camera
+    # The canvas's size as the page has it now: the server's copy of the camera's image size
+    # lags a resize (the step's toolbar), and projecting with it grabbed beside the arrow.
+    box = page.locator("#scene").bounding_box()
     c = client_camera(
-        np.asarray(cam.position) + live.centre, cam.wxyz, cam.fov, cam.image_width, cam.image_height
+        np.asarray(cam.position) + live.centre, cam.wxyz, cam.fov, box["width"], box["height"]
     )
     h = np.asarray(live._handles["handle"].position) + live.centre
     uv, _ = c.project(np.array([h + 0.09 * axis, h + (0.09 + dist) * axis]))
-    box = page.locator("#scene").bounding_box()
-    sx, sy = box["width"] / cam.image_width, box["height"] / cam.image_height
-    (x0, y0), (x1, y1) = ((box["x"] + u * sx, box["y"] + v * sy) for u, v in uv)
+    (x0, y0), (x1, y1) = ((box["x"] + u, box["y"] + v) for u, v in uv)
     for _ in range(3):  # on a loaded machine the gizmo may not be drawn yet: grab again
         page.mouse.move(x0, y0)
         page.mouse.down()
