@@ -28,7 +28,11 @@ Times are wall-clock (browser `performance.timeOrigin + performance.now()`, Pyth
 arrived (rAF callbacks run before the frame is painted, so the second one marks the painted
 frame). Targets: tap chain median <= 100 ms and <= 1.5 x viser alone (same run).
 
-Run: .venv/bin/python benchmarks/bench_web.py [--points 100000] [--repeat 15]
+The tablet page's render settings (static/scene_render.js: no multisampling) hold on both
+sides, since both are drawn by the same page; ``--msaa`` serves it without them.
+
+Run: .venv/bin/python benchmarks/bench_web.py [--points 100000] [--repeat 15] [--msaa]
+[--point-size-m 0.002]
 """
 
 from __future__ import annotations
@@ -50,7 +54,7 @@ from interfaces import get_condition  # noqa: E402
 from interfaces.participant import ContactInput, Done, View, look_at_camera  # noqa: E402
 from interfaces.web import BrowserParticipant, Tokens, WebServer  # noqa: E402
 from interfaces.web.scene import client_camera, point_colours  # noqa: E402
-from interfaces.web.server import SCENE_TAPS  # noqa: E402
+from interfaces.web.server import SCENE_RENDER, SCENE_TAPS  # noqa: E402
 from tests.chromium import ARGS, CHROMIUM  # noqa: E402  (the tests' one launch definition)
 
 BIG = 150_000  # bytes: a message this large is the colour update (100k x 3 bytes)
@@ -111,6 +115,18 @@ def main() -> int:
         help="serve the scene page without its own tap listener: taps go through viser's "
         "click, the path before 2026-12-15 (for a before/after in one checkout)",
     )
+    ap.add_argument(
+        "--msaa",
+        action="store_true",
+        help="serve the scene page without its render settings (static/scene_render.js): "
+        "viser's multisampled canvas, as before 2026-12-15 afternoon (a before/after in one checkout)",
+    )
+    ap.add_argument(
+        "--point-size-m",
+        type=float,
+        default=0.002,
+        help="the cloud's point size (m; the grid's spacing is 0.3 m / sqrt(points))",
+    )
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -120,7 +136,9 @@ def main() -> int:
     server = WebServer(Tokens("BENCH"))
     if args.viser_click:
         server._pages["/scene/"] = server._pages["/scene/"].replace(SCENE_TAPS, b"")
-    bp = BrowserParticipant(server, max_points=args.points, point_size_m=0.002, seed=0)
+    if args.msaa:
+        server._pages["/scene/"] = server._pages["/scene/"].replace(SCENE_RENDER, b"")
+    bp = BrowserParticipant(server, max_points=args.points, point_size_m=args.point_size_m, seed=0)
     contacts: list[np.ndarray] = []
     stamps: dict[str, list[float]] = {"click": [], "drawn": []}
     on_click, pick_screen, draw = bp._on_click, bp._pick_screen, bp._draw
@@ -200,6 +218,14 @@ def main() -> int:
         box = page.locator("#scene").bounding_box()
         assert box is not None, "no scene iframe"
         handle = bp._handles["cloud"]
+        # the scene canvas's WebGL context as the page made it (both sides draw with it)
+        canvas = frame.evaluate(
+            "(() => { const c = [...document.querySelectorAll('canvas')]"
+            ".sort((a, b) => b.width * b.height - a.width * a.height)[0];"
+            " const g = c.getContext('webgl2');"
+            " return [c.width, c.height, g.getContextAttributes().antialias,"
+            " g.getParameter(g.SAMPLES), window.devicePixelRatio]; })()"
+        )
         # taps and pushes alone alternate, so both see the same machine load
         for i in range(args.repeat):
             c = client.camera
@@ -251,6 +277,11 @@ def main() -> int:
     med_tap, med_alone = statistics.median(taps), statistics.median(alone)
     path = "viser's click" if args.viser_click else "the scene page's own tap listener"
     print(f"points: {args.points}, repeats: {args.repeat}, taps through {path}")
+    w, h, aa, samples, dpr = canvas
+    print(
+        f"scene canvas {w} x {h} px, DPR {dpr}, antialias {aa} ({samples} samples), "
+        f"point size {args.point_size_m * 1000:g} mm"
+    )
     print(
         f"tap -> highlight visible   median {med_tap:7.1f} ms  (min {min(taps):.1f}, max {max(taps):.1f})"
     )

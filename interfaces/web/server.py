@@ -74,6 +74,8 @@ SCENE_CSS = (
 PROJECTOR_CSS = SCENE_CSS + b"<style>body { background: #000; }</style>"
 #: the tablet scene's own tap listener (taps reach the server without a viser frame first)
 SCENE_TAPS = b"<script>" + (STATIC / "scene_taps.js").read_bytes() + b"</script>"
+#: the tablet scene's render settings (no multisampling: software WebGL frames cost half)
+SCENE_RENDER = b"<script>" + (STATIC / "scene_render.js").read_bytes() + b"</script>"
 
 
 def _response(status: http.HTTPStatus, body: bytes, headers: dict[str, str]) -> Response:
@@ -110,7 +112,7 @@ class WebServer:
         self.rejected = 0  # requests refused for a missing or wrong token
         self._pages = {path: file.read_bytes() for path, (_, file) in PAGES.items()}
         for page, css in (
-            ("/scene/", SCENE_CSS + SCENE_TAPS),  # taps: the tablet's own listener
+            ("/scene/", SCENE_CSS + SCENE_RENDER + SCENE_TAPS),  # render settings, own taps
             ("/projector/", PROJECTOR_CSS),
             ("/console/scene/", SCENE_CSS),
         ):
