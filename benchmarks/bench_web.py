@@ -32,7 +32,7 @@ The tablet page's render settings (static/scene_render.js: no multisampling) hol
 sides, since both are drawn by the same page; ``--msaa`` serves it without them.
 
 Run: .venv/bin/python benchmarks/bench_web.py [--points 100000] [--repeat 15] [--msaa]
-[--point-size-m 0.002]
+[--point-size-m 0.002] [--llvmpipe]
 """
 
 from __future__ import annotations
@@ -56,6 +56,13 @@ from interfaces.web import BrowserParticipant, Tokens, WebServer  # noqa: E402
 from interfaces.web.scene import client_camera, point_colours  # noqa: E402
 from interfaces.web.server import SCENE_RENDER, SCENE_TAPS  # noqa: E402
 from tests.chromium import ARGS, CHROMIUM  # noqa: E402  (the tests' one launch definition)
+
+#: Chromium's WebGL on Mesa's llvmpipe instead of SwiftShader (``--llvmpipe``)
+LLVMPIPE = [a for a in ARGS if a != "--disable-gpu"] + [
+    "--use-gl=angle",
+    "--use-angle=gl-egl",
+    "--ignore-gpu-blocklist",
+]
 
 BIG = 150_000  # bytes: a message this large is the colour update (100k x 3 bytes)
 INIT = """
@@ -126,6 +133,12 @@ def main() -> int:
         type=float,
         default=0.002,
         help="the cloud's point size (m; the grid's spacing is 0.3 m / sqrt(points))",
+    )
+    ap.add_argument(
+        "--llvmpipe",
+        action="store_true",
+        help="Chromium's WebGL on Mesa's llvmpipe instead of SwiftShader (the same CPUs, "
+        "another software renderer; see benchmarks/bench_web_render.py)",
     )
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
@@ -198,7 +211,9 @@ def main() -> int:
     alone: list[float] = []
     busy: list[float] = []  # tap -> end of the page's long task the tap started
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        browser = pw.chromium.launch(
+            executable_path=CHROMIUM, args=LLVMPIPE if args.llvmpipe else ARGS
+        )
         ctx = browser.new_context(viewport={"width": 900, "height": 700})
         ctx.add_init_script(INIT)
         page = ctx.new_page()
@@ -223,8 +238,10 @@ def main() -> int:
             "(() => { const c = [...document.querySelectorAll('canvas')]"
             ".sort((a, b) => b.width * b.height - a.width * a.height)[0];"
             " const g = c.getContext('webgl2');"
+            " const i = g.getExtension('WEBGL_debug_renderer_info');"
             " return [c.width, c.height, g.getContextAttributes().antialias,"
-            " g.getParameter(g.SAMPLES), window.devicePixelRatio]; })()"
+            " g.getParameter(g.SAMPLES), window.devicePixelRatio,"
+            " g.getParameter(i.UNMASKED_RENDERER_WEBGL)]; })()"
         )
         # taps and pushes alone alternate, so both see the same machine load
         for i in range(args.repeat):
@@ -277,10 +294,10 @@ def main() -> int:
     med_tap, med_alone = statistics.median(taps), statistics.median(alone)
     path = "viser's click" if args.viser_click else "the scene page's own tap listener"
     print(f"points: {args.points}, repeats: {args.repeat}, taps through {path}")
-    w, h, aa, samples, dpr = canvas
+    w, h, aa, samples, dpr, renderer = canvas
     print(
         f"scene canvas {w} x {h} px, DPR {dpr}, antialias {aa} ({samples} samples), "
-        f"point size {args.point_size_m * 1000:g} mm"
+        f"point size {args.point_size_m * 1000:g} mm; WebGL: {renderer}"
     )
     print(
         f"tap -> highlight visible   median {med_tap:7.1f} ms  (min {min(taps):.1f}, max {max(taps):.1f})"

@@ -16,7 +16,11 @@ lights without shadows), ``nolights`` (default lights off), ``noenv`` (no enviro
 ``pts10k`` / ``pts1k``, ``nopdb`` (no preserveDrawingBuffer), ``away`` (the camera turned away from the cloud: its vertices are
 processed, no point is drawn), and combinations joined with ``+``.
 
+``--llvmpipe``: Chromium's WebGL on Mesa's llvmpipe instead (the same CPUs, another software
+renderer; LIBGL_ALWAYS_SOFTWARE=1 is not needed on a machine without a GPU driver).
+
 Run: .venv/bin/python benchmarks/bench_web_render.py [--repeat 7] [--variants base,square,...]
+[--llvmpipe]
 """
 
 from __future__ import annotations
@@ -95,7 +99,18 @@ def _cloud(n: int) -> np.ndarray:
     return np.c_[g, np.zeros(len(g))].astype(np.float32)
 
 
-def run_variant(pw, name: str, repeat: int, shot: str | None = None) -> dict[str, float]:
+#: Chromium's WebGL on Mesa's llvmpipe (a multi-threaded LLVM software rasteriser) instead of
+#: SwiftShader: the same machine without a GPU, another software renderer
+LLVMPIPE = [a for a in ARGS if a != "--disable-gpu"] + [
+    "--use-gl=angle",
+    "--use-angle=gl-egl",
+    "--ignore-gpu-blocklist",
+]
+
+
+def run_variant(
+    pw, name: str, repeat: int, shot: str | None = None, args: list[str] = ARGS
+) -> dict[str, float]:
     import viser
 
     parts = set(name.split("+")) - {"base"}
@@ -125,7 +140,7 @@ def run_variant(pw, name: str, repeat: int, shot: str | None = None) -> dict[str
         glopts["antialias"] = False
     if "nopdb" in parts:
         glopts["preserveDrawingBuffer"] = False
-    browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+    browser = pw.chromium.launch(executable_path=CHROMIUM, args=args)
     try:
         ctx = browser.new_context(
             viewport={"width": vw, "height": vh}, device_scale_factor=2 if "dpr2" in parts else 1
@@ -193,14 +208,17 @@ def main() -> int:
         "--variants",
         default="base,square,noaa,noshadow,nolights,noenv,tiny,big,small,pts10k,pts1k",
     )
+    ap.add_argument(
+        "--llvmpipe", action="store_true", help="WebGL on Mesa's llvmpipe, not SwiftShader"
+    )
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
-    print(f"repeats: {args.repeat}")
+    print(f"repeats: {args.repeat}, renderer: {'llvmpipe' if args.llvmpipe else 'SwiftShader'}")
     print("variant | push -> visible median (min) | batch at page | long task | draws | canvas")
     with sync_playwright() as pw:
         for name in args.variants.split(","):
-            r = run_variant(pw, name, args.repeat)
+            r = run_variant(pw, name, args.repeat, args=LLVMPIPE if args.llvmpipe else ARGS)
             print(
                 f"{name:28s} | {r['visible']:6.0f} ({r['min']:4.0f}) ms | {r['arrived']:4.0f} ms"
                 f" | {r['long']:4.0f} ms | {r['draws']:.0f} | {r['canvas']}",
