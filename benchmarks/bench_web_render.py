@@ -16,20 +16,25 @@ lights without shadows), ``nolights`` (default lights off), ``noenv`` (no enviro
 ``pts10k`` / ``pts1k``, ``nopdb`` (no preserveDrawingBuffer), ``away`` (the camera turned away from the cloud: its vertices are
 processed, no point is drawn), and combinations joined with ``+``.
 
+``--trace``: a Chromium trace of the pushes gives the GPU process's time per frame (SwiftShader
+drawing the frame and the software compositor's read-back), without the page's timing.
 ``--llvmpipe``: Chromium's WebGL on Mesa's llvmpipe instead (the same CPUs, another software
 renderer; LIBGL_ALWAYS_SOFTWARE=1 is not needed on a machine without a GPU driver).
 
 Run: .venv/bin/python benchmarks/bench_web_render.py [--repeat 7] [--variants base,square,...]
-[--llvmpipe]
+[--llvmpipe] [--trace]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -109,8 +114,13 @@ LLVMPIPE = [a for a in ARGS if a != "--disable-gpu"] + [
 
 
 def run_variant(
-    pw, name: str, repeat: int, shot: str | None = None, args: list[str] = ARGS
-) -> dict[str, float]:
+    pw,
+    name: str,
+    repeat: int,
+    shot: str | None = None,
+    args: list[str] = ARGS,
+    trace: str | None = None,
+) -> dict[str, Any]:
     import viser
 
     parts = set(name.split("+")) - {"base"}
@@ -165,6 +175,8 @@ def run_variant(
             " return [c.width, c.height, a.antialias, g.getParameter(g.SAMPLES),"
             " g.getParameter(g.getExtension('WEBGL_debug_renderer_info').UNMASKED_RENDERER_WEBGL)]; })()"
         )
+        if trace:
+            browser.start_tracing(page=page, path=trace, categories=["toplevel", "gpu", "viz"])
         rng = np.random.default_rng(0)
         lat, arr, longs, draws = [], [], [], []
         for i in range(repeat):
@@ -186,6 +198,8 @@ def run_variant(
                 )
             )
             page.wait_for_timeout(400)
+        if trace:
+            browser.stop_tracing()
         if shot:
             page.screenshot(path=shot)
     finally:
@@ -198,7 +212,32 @@ def run_variant(
         "long": statistics.median(longs),
         "draws": statistics.median(draws),
         "canvas": attrs,
+        "gpu": gpu_frames(trace) if trace else [],
     }
+
+
+def gpu_frames(path: str) -> list[float]:
+    """Durations (ms) of the GPU process executing the page's WebGL commands, one per frame.
+
+    In software compositing (no GPU) the renderer reads the canvas back at each commit
+    (``GLES2::ReadPixels``, blocking its main thread), which makes the GPU process run the
+    frame's whole command buffer at once: ``CommandBufferService:PutChanged`` on ``CrGpuMain``.
+    Flushes under 2 ms (no draw) are left out.
+    """
+    data = json.loads(Path(path).read_text())
+    events = data["traceEvents"] if isinstance(data, dict) else data
+    gpu_main = {
+        (e["pid"], e["tid"])
+        for e in events
+        if e.get("ph") == "M" and e.get("name") == "thread_name"
+        if e["args"].get("name") == "CrGpuMain"
+    }
+    return [
+        e["dur"] / 1000.0
+        for e in events
+        if e.get("ph") == "X" and e.get("name") == "CommandBufferService:PutChanged"
+        if (e["pid"], e["tid"]) in gpu_main and e.get("dur", 0) > 2000
+    ]
 
 
 def main() -> int:
@@ -211,17 +250,32 @@ def main() -> int:
     ap.add_argument(
         "--llvmpipe", action="store_true", help="WebGL on Mesa's llvmpipe, not SwiftShader"
     )
+    ap.add_argument(
+        "--trace",
+        action="store_true",
+        help="record a Chromium trace of the pushes and report the GPU process's frames",
+    )
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
     print(f"repeats: {args.repeat}, renderer: {'llvmpipe' if args.llvmpipe else 'SwiftShader'}")
-    print("variant | push -> visible median (min) | batch at page | long task | draws | canvas")
-    with sync_playwright() as pw:
+    print(
+        "variant | push -> visible median (min) | batch at page | long task | draws"
+        " | GPU frames: n, median (trace) | canvas w, h, antialias, samples, renderer"
+    )
+    with sync_playwright() as pw, tempfile.TemporaryDirectory() as tmp:
         for name in args.variants.split(","):
-            r = run_variant(pw, name, args.repeat, args=LLVMPIPE if args.llvmpipe else ARGS)
+            r = run_variant(
+                pw,
+                name,
+                args.repeat,
+                args=LLVMPIPE if args.llvmpipe else ARGS,
+                trace=str(Path(tmp) / "trace.json") if args.trace else None,
+            )
+            gpu = f"{len(r['gpu'])}, {statistics.median(r['gpu']):.0f} ms" if r["gpu"] else "-"
             print(
                 f"{name:28s} | {r['visible']:6.0f} ({r['min']:4.0f}) ms | {r['arrived']:4.0f} ms"
-                f" | {r['long']:4.0f} ms | {r['draws']:.0f} | {r['canvas']}",
+                f" | {r['long']:4.0f} ms | {r['draws']:.0f} | {gpu} | {r['canvas']}",
                 flush=True,
             )
     return 0
