@@ -13,7 +13,7 @@ viewport, 0.002 m points at about 0.5 m): ``square`` points, ``noaa`` (the WebGL
 without antialias, by the same getContext hook the tablet page uses), ``noshadow`` (default
 lights without shadows), ``nolights`` (default lights off), ``noenv`` (no environment map),
 ``tiny`` / ``big`` points (0.0005 / 0.008 m), ``small`` viewport (450 x 350), ``dpr2``,
-``pts10k`` / ``pts1k``, ``nopdb`` (no preserveDrawingBuffer), ``away`` (the camera turned away from the cloud: its vertices are
+``pts10k`` / ``pts1k``, ``nopdb`` (no preserveDrawingBuffer), ``f16`` (float16 positions, viser's default), ``away`` (the camera turned away from the cloud: its vertices are
 processed, no point is drawn), and combinations joined with ``+``.
 
 ``--trace``: a Chromium trace of the pushes gives the GPU process's time per frame (SwiftShader
@@ -141,7 +141,7 @@ def run_variant(
         pts,
         grey,
         point_size=size,
-        precision="float32",
+        precision="float16" if "f16" in parts else "float32",
         point_shape="square" if "square" in parts else "circle",
         point_shading="flat",
     )
