@@ -11,7 +11,7 @@ comes from one seeded generator per session and one per participant (`Traits`).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -73,15 +73,26 @@ def _frame(points: NDArray[np.float64]) -> _Frame:
     return _Frame(center, vt[:2], uv, lo, hi)
 
 
-def _touched_spots(report: Any, spacing_m: float = 0.05) -> list[NDArray[np.float64]]:
-    """Where a validation's replay showed the pad on an excluded region, one point per
-    ``spacing_m`` cell (a person sees the pad meet the protector there)."""
+def _touched_spots(
+    report: Any,
+    on_excluded: Callable[[NDArray[np.float64]], NDArray[np.bool_]],
+    spacing_m: float = 0.05,
+) -> list[NDArray[np.float64]]:
+    """Where a validation's replay showed the tool on an excluded region, one point per
+    ``spacing_m`` cell: the pad on it (``excluded_region``) and also the sander or the arm
+    against it (``robot_environment`` contacts where ``on_excluded`` says the spot is on an
+    excluded region). A person watching the replay sees the sander's body bump the
+    protector as plainly as the pad; the box study's participant boxed only the pad's
+    spots, and the sander hit the same protector again after the retry (P06 R-H, P08 R-H/D,
+    P10 H-H of the 10-participant study)."""
     spots: dict[tuple[int, ...], NDArray[np.float64]] = {}
     for c in getattr(report, "collisions", ()) or ():
-        if getattr(c, "kind", "") != "excluded_region":
-            continue
+        kind = getattr(c, "kind", "")
         pos = np.asarray(c.position, dtype=float)
-        spots.setdefault(tuple(np.floor(pos / spacing_m).astype(int)), pos)
+        if kind == "excluded_region" or (
+            kind == "robot_environment" and bool(on_excluded(pos[None])[0])
+        ):
+            spots.setdefault(tuple(np.floor(pos / spacing_m).astype(int)), pos)
     return list(spots.values())
 
 
@@ -130,7 +141,8 @@ class SimulatedParticipant:
         self._looked_rounds = 0
         self._given = 0
         self._retry = 0
-        self._rim_done = 0
+        #: the last failed validation showed no spot to box: crop a rim in this round
+        self._rim_due = False
         #: where the S3 replay showed the pad on an excluded region (boxed in the retry round)
         self._touched: list[NDArray[np.float64]] = []
         self._edits_this_round = 0
@@ -306,7 +318,7 @@ class SimulatedParticipant:
         self._spend(t.look_s)
         off = ~self.wp.region_mask(vertices, self.target, tol_m=self.on_tolerance_m)
         piece = fragments(view.surface.triangles, len(vertices))
-        rim_round = self._retry > self._rim_done
+        rim_round = self._rim_due
         if self._touched:  # where the replay showed the pad on a protector: box it first
             spot = self._touched.pop(0)
             near = np.linalg.norm(vertices - spot, axis=1) <= b.touched_radius_m
@@ -345,8 +357,8 @@ class SimulatedParticipant:
                 rects = [] if rect is None else [rect]
             if rects:
                 break
-        if rim_round:  # the rim is cropped once per failed validation
-            self._rim_done = self._retry
+        if rim_round:  # the rim is cropped once per failed validation that showed no spot
+            self._rim_due = False
         if not rects:
             return Done()
         self._edits_this_round += 1
@@ -447,7 +459,10 @@ class SimulatedParticipant:
                 return True  # gives up and deploys what there is
             self._retry += 1
             self._edits_this_round = 0
-            self._touched = _touched_spots(rep)
+            self._touched = _touched_spots(rep, self._on_excluded)
+            # where the replay shows the tool on a protector, the person crops there; a rim
+            # all round (coverage lost everywhere) only when it shows no such spot
+            self._rim_due = not self._touched
         self.exp.approved = ok
         return ok
 

@@ -67,7 +67,10 @@ class BehaviourParams:
     the pad on an excluded region is boxed (about the pad's radius)."""
     max_looks: int = 4
     """In the HMD: how many parts of the surface a person turns to, per edit, for one to box."""
-    max_retries: int = 1
+    max_retries: int = 3
+    """After a failed validation, how many times a participant edits again and re-validates
+    before deploying what there is (a careful participant does not deploy a path the replay
+    showed on a protector after one try; the runner allows at most 3 retries)."""
     min_off_target_fraction: float = 0.02
     """Stop editing when less than this fraction of the surface looks off the intent ..."""
     min_spare_vertices: int = 10
