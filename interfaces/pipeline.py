@@ -112,6 +112,11 @@ class PipelineSummary:
     demonstration_sim_time_s: float | None = None
     image: str | None = None
     """Path of cell.png when rendered."""
+    planned_feed_m_s: float | None = None
+    """In-contact feed the path plans where it is below the requested one (tight curvature,
+    `planning.curvature_feed`); None when the path runs at the requested feed."""
+    feed_note: str | None = None
+    """Where and why the planned feed is lower (`ToolPath.feed_note`)."""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dict for result.json; measures that do not apply are left out."""
@@ -137,6 +142,8 @@ class PipelineSummary:
             ]
             parts.append(f"IoU {self.iou:.3f}" + (f" ({', '.join(more)})" if more else ""))
         parts.append(f"path {self.path_length_m:.2f} m")
+        if self.planned_feed_m_s is not None:
+            parts.append(f"planned feed {self.planned_feed_m_s:.3f} m/s (curvature)")
         if self.coverage is not None:
             parts.append(f"coverage {self.coverage:.3f}")
         if self.off_target_area_m2 is not None:
@@ -531,6 +538,8 @@ def run_pipeline(
         sim_time_s=float(report.sim_time_s),
         validation=report.to_dict(),
         wall_time_s=time.perf_counter() - wall0,
+        planned_feed_m_s=path.planned_contact_feed_m_s if path.feed_note else None,
+        feed_note=path.feed_note or None,
         **info,
     )
     return PipelineResult(summary=summary, task=task, contacts=contacts)

@@ -457,6 +457,9 @@ class TaskModel:
                 )
             except planning.RegionTooSmallError as err:
                 raise TaskError(too_small_message(err, self.config)) from err
+            # slower where the surface turns the tool faster than the arm allows (a process
+            # decision the path reports in feed_note; the validator holds the run to it)
+            path = planning.curvature_feed(path, max_turn_rad_s=robot.tool_turn_limit_rad_s())
             self._cache.values["path"] = path
         return self._cache.values["path"]
 

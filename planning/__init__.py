@@ -8,12 +8,14 @@
 The policies (region and pieces, spacing, edges, holes, fill passes, moves between passes)
 are documented in `planning.raster`; the path metrics in `planning.metrics`; keep-out
 detection in `planning.obstacles`; the coverage measure in `planning.coverage`; the pose
-layout in `planning.toolpath.ToolPath`. Every bad input raises `PlanningError` (a
+layout in `planning.toolpath.ToolPath`; the planned feed on curved surfaces in
+`planning.feed`. Every bad input raises `PlanningError` (a
 ValueError); a region the pad has no room in raises `RegionTooSmallError` with its figures.
 """
 
 from planning.coverage import Coverage, coverage
 from planning.errors import PlanningError, RegionTooSmallError
+from planning.feed import curvature_feed, segment_curvatures
 from planning.frame import PlaneFrame, fit_plane_frame
 from planning.metrics import DroppedRegion, PathMetrics
 from planning.obstacles import find_obstacles
@@ -34,8 +36,10 @@ __all__ = [
     "ToolPath",
     "canonical_sign",
     "coverage",
+    "curvature_feed",
     "find_obstacles",
     "fit_plane_frame",
     "min_area_rectangle",
     "raster_path",
+    "segment_curvatures",
 ]

@@ -64,6 +64,12 @@ class ToolPath:
     """Pieces of the region left out (too small or too narrow for the pad), with their areas."""
     notes: tuple[str, ...] = ()
     """Repairs made to the boundary (an open chain closed, a self-intersection made valid)."""
+    segment_feed_m_s: NDArray[np.float64] | None = None
+    """(K-1,) planned feed of each segment, each in (0, `feed_m_s`]; None: `feed_m_s`
+    throughout. `planning.curvature_feed` slows where the surface turns the tool faster than
+    the cell allows (the validator holds the run to these feeds)."""
+    feed_note: str = ""
+    """Where and why the planned feed is below `feed_m_s` ("" when it is not)."""
 
     def __post_init__(self) -> None:
         pos = as_points(self.positions, "ToolPath positions", min_rows=1, error=PlanningError)
@@ -99,6 +105,21 @@ class ToolPath:
         arrays["direction"] = d
         if not (np.isfinite(self.feed_m_s) and self.feed_m_s > 0):
             raise PlanningError(f"ToolPath feed_m_s must be > 0 m/s; got {self.feed_m_s}")
+        if self.segment_feed_m_s is not None:
+            sf = np.asarray(self.segment_feed_m_s, dtype=float)
+            if sf.shape != (k - 1,):
+                raise PlanningError(
+                    f"ToolPath segment_feed_m_s must have one feed per segment, shape "
+                    f"({k - 1},); got {sf.shape}"
+                )
+            bad_f = ~(np.isfinite(sf) & (sf > 0) & (sf <= self.feed_m_s * (1 + 1e-9)))
+            if bad_f.any():
+                i = int(np.flatnonzero(bad_f)[0])
+                raise PlanningError(
+                    f"ToolPath segment_feed_m_s must lie in (0, feed_m_s = {self.feed_m_s:g}] "
+                    f"m/s; segment {i} has {sf[i]:g}"
+                )
+            arrays["segment_feed_m_s"] = sf
         for name, arr in arrays.items():
             object.__setattr__(self, name, _readonly(arr))
 
@@ -118,9 +139,28 @@ class ToolPath:
         return float(seg[both].sum())
 
     @property
+    def planned_feeds(self) -> NDArray[np.float64]:
+        """(K-1,) planned feed of each segment, m/s (`segment_feed_m_s`, else `feed_m_s`)."""
+        if self.segment_feed_m_s is not None:
+            return self.segment_feed_m_s
+        return np.full(max(len(self) - 1, 0), self.feed_m_s)
+
+    @property
+    def planned_contact_feed_m_s(self) -> float:
+        """In-contact length over its time at the planned feeds, m/s (`feed_m_s` if none)."""
+        seg = np.linalg.norm(np.diff(self.positions, axis=0), axis=1)
+        on = self.in_contact[:-1] & self.in_contact[1:] & (seg > 0)
+        if not on.any():
+            return self.feed_m_s
+        return float(seg[on].sum() / (seg[on] / self.planned_feeds[on]).sum())
+
+    @property
     def duration_s(self) -> float:
-        """Time to travel `length_m` at `feed_m_s`, seconds."""
-        return self.length_m / self.feed_m_s
+        """Time to travel `length_m` at the planned feeds, seconds."""
+        if len(self) < 2:
+            return 0.0
+        seg = np.linalg.norm(np.diff(self.positions, axis=0), axis=1)
+        return float((seg / self.planned_feeds).sum())
 
     @property
     def n_passes(self) -> int:
@@ -170,6 +210,11 @@ class ToolPath:
             "metrics": None if self.metrics is None else self.metrics.to_dict(),
             "dropped_pieces": [d.to_dict() for d in self.dropped_pieces],
             "notes": list(self.notes),
+            "segment_feed_m_s": None
+            if self.segment_feed_m_s is None
+            else self.segment_feed_m_s.tolist(),
+            "planned_contact_feed_m_s": self.planned_contact_feed_m_s,
+            "feed_note": self.feed_note,
         }
 
     @classmethod
@@ -217,4 +262,8 @@ class ToolPath:
                 DroppedRegion.from_dict(d) for d in data.get("dropped_pieces", [])
             ),
             notes=tuple(data.get("notes", ())),
+            segment_feed_m_s=None
+            if data.get("segment_feed_m_s") is None
+            else np.asarray(data["segment_feed_m_s"], dtype=float),
+            feed_note=str(data.get("feed_note", "")),
         )

@@ -29,7 +29,7 @@ from robot.placement import BasePose, choose_base_pose
 from robot.render import render, render_array
 from robot.replay import GeomPoses, RobotGeom, geom_poses, robot_geoms
 from robot.report import CHECKS, Collision, ExecutionRecord, ValidationReport
-from robot.validation import validate
+from robot.validation import tool_turn_limit_rad_s, validate
 from robot.workcell import WorkCell
 
 __all__ = [
@@ -79,5 +79,6 @@ __all__ = [
     "scan_contacts",
     "sensor_contact_force",
     "solve_pose",
+    "tool_turn_limit_rad_s",
     "validate",
 ]

@@ -38,13 +38,13 @@ class Reference:
 
 def segment_durations(
     p: np.ndarray,
-    feed: float,
+    feed: float | np.ndarray,
     q: np.ndarray | None = None,
     joint_speed_max: np.ndarray | None = None,
     joint_accel_max: np.ndarray | None = None,
     min_durations: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Time of each segment: its length at ``feed``, stretched where a joint would otherwise
+    """Time of each segment: its length at ``feed`` (one for all, or (K-1,) per segment), stretched where a joint would otherwise
     turn faster than ``joint_speed_max`` (per column of ``q``; inf: no limit), or change its
     speed between two segments faster than ``joint_accel_max`` allows over their mean time;
     never shorter than ``min_durations`` (K-1,) when given.
@@ -89,7 +89,7 @@ def segment_durations(
 def timeline(
     p: np.ndarray,
     ic: np.ndarray,
-    feed: float,
+    feed: float | np.ndarray,
     dwell_s: float,
     q: np.ndarray | None = None,
     joint_speed_max: np.ndarray | None = None,
@@ -116,7 +116,7 @@ def reference(
     IC: np.ndarray,
     Q: np.ndarray,
     *,
-    feed: float,
+    feed: float | np.ndarray,
     dwell_s: float,
     control_hz: float,
     dt_sim: float,

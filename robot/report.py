@@ -26,7 +26,8 @@ CHECKS: dict[str, str] = {
     "collision": "no robot link, sensor, sander or pad edge touches the table or the workpiece",
     "excluded_region": "the pad never touches an excluded region (e.g. the box's protectors)",
     "joint_speed": "no joint moves faster than its datasheet speed limit, and the joints allow at "
-    f"least {FEED_KEPT_FRACTION:.0%} of the commanded feed in contact",
+    f"least {FEED_KEPT_FRACTION:.0%} of the planned feed in contact (the commanded feed, slower "
+    "where the path plans it slower on tight curvature: ToolPath.feed_note)",
 }
 
 
@@ -111,14 +112,24 @@ class ValidationReport:
     joint_speed_limit_fraction: float = float("nan")  # NaN: timing from the feed alone
     feed_achieved_m_s: float = float("nan")
     slowed_segments: int = 0
+    # The in-contact feed the path planned (`feed_m_s` where the path plans no slower feed;
+    # NaN: unknown, then `feed_m_s` counts) and the path's word on why it is lower.
+    feed_planned_m_s: float = float("nan")
+    feed_note: str = ""
     # The executed states (decimated; see ExecutionRecord), None when not recorded. Not part
     # of equality, hashing or to_dict (a replay, not a figure).
     execution: ExecutionRecord | None = field(default=None, compare=False, repr=False)
 
     @property
+    def planned_feed(self) -> float:
+        """The in-contact feed the run is held to: `feed_planned_m_s`, else `feed_m_s`."""
+        p = self.feed_planned_m_s
+        return float(p) if math.isfinite(p) else self.feed_m_s
+
+    @property
     def feed_reduced(self) -> bool:
-        """The in-contact feed achieved is more than 1 % below the commanded feed."""
-        return bool(self.feed_achieved_m_s < 0.99 * self.feed_m_s)
+        """The in-contact feed achieved is more than 1 % below the planned feed."""
+        return bool(self.feed_achieved_m_s < 0.99 * self.planned_feed)
 
     @property
     def failed_checks(self) -> tuple[str, ...]:
@@ -128,7 +139,7 @@ class ValidationReport:
             "collision": self.collision,
             "excluded_region": self.excluded_contact,
             "joint_speed": not self.joint_speed_max_fraction <= 1.0  # NaN fails too
-            or self.feed_achieved_m_s < FEED_KEPT_FRACTION * self.feed_m_s,
+            or self.feed_achieved_m_s < FEED_KEPT_FRACTION * self.planned_feed,
         }
         return tuple(name for name in CHECKS if failed[name])
 
@@ -170,12 +181,17 @@ class ValidationReport:
                     else ""
                 )
                 if not self.joint_speed_max_fraction > 1.0 and self.feed_achieved_m_s < (
-                    FEED_KEPT_FRACTION * self.feed_m_s
+                    FEED_KEPT_FRACTION * self.planned_feed
                 ):
+                    planned = (
+                        f"the planned {self.planned_feed:.3g} m/s (commanded {self.feed_m_s:g} m/s)"
+                        if self.planned_feed < 0.999 * self.feed_m_s
+                        else f"the commanded {self.feed_m_s:g} m/s"
+                    )
                     out.append(
                         f"joint_speed: to keep the joints within {self.joint_speed_limit_fraction:g} "
                         f"of their datasheet speeds the feed in contact drops to "
-                        f"{self.feed_achieved_m_s:.3g} m/s of the commanded {self.feed_m_s:g} m/s "
+                        f"{self.feed_achieved_m_s:.3g} m/s of {planned} "
                         f"({self.slowed_segments} segments slowed); lower the feed"
                     )
                     continue
@@ -209,4 +225,5 @@ class ValidationReport:
         out["failed_checks"] = list(self.failed_checks)
         out["failure_reasons"] = list(self.failure_reasons)
         out["feed_reduced"] = self.feed_reduced
+        out["planned_feed"] = self.planned_feed
         return out

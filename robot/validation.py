@@ -34,7 +34,14 @@ from workpieces import SurfaceSample
 if TYPE_CHECKING:  # pragma: no cover - annotations only
     from planning import ToolPath
 
-__all__ = ["CHECKS", "Collision", "ValidationReport", "executed_coverage", "validate"]
+__all__ = [
+    "CHECKS",
+    "Collision",
+    "ValidationReport",
+    "executed_coverage",
+    "tool_turn_limit_rad_s",
+    "validate",
+]
 
 MAX_EVENTS = 50
 #: The reference keeps every joint below this share of its datasheet speed ...
@@ -57,6 +64,20 @@ RETIME_AFTER_S = 0.1
 #: spinning at many times its limit) is no lag, and stretching by it ran a dome path for
 #: 340 s without curing it.
 RETIME_MAX_STRETCH = 2.0
+#: How much faster than the tool turns the arm's joints turn on a curved surface, at most:
+#: measured on the test object's dome (R 6 cm, feed 0.05 m/s, the tool turning 0.83 rad/s),
+#: the IK's median A5 speed is 1.5x and A1's 0.8x the tool's turn rate, with peaks past 2x.
+TURN_JOINT_FACTOR = 2.0
+
+
+def tool_turn_limit_rad_s(fraction: float = JOINT_SPEED_FRACTION) -> float:
+    """The fastest the planner should turn the tool (rad/s) so the joints stay within
+    ``fraction`` of their datasheet speeds: ``fraction`` x the slowest joint's datasheet speed
+    (A4, 75 deg/s) / TURN_JOINT_FACTOR; 0.52 rad/s at 0.8, 0.031 m/s on a 6 cm dome
+    (`planning.curvature_feed` plans the feed from it)."""
+    if not (math.isfinite(fraction) and 0.0 < fraction <= 1.0):
+        raise RobotError(f"fraction must be in (0, 1] of the datasheet speeds; got {fraction}")
+    return float(fraction * min(IIWA14.joint_velocity_rad_s) / TURN_JOINT_FACTOR)
 
 
 def _move_kind(path: ToolPath, seg: int) -> str:
@@ -309,15 +330,18 @@ def retimed_durations(
     return ref.durations * f
 
 
-def _feed_achieved(P: np.ndarray, IC: np.ndarray, ref: Reference) -> tuple[float, int]:
-    """In-contact length over in-contact moving time; the number of slowed segments."""
+def _feed_achieved(P: np.ndarray, IC: np.ndarray, ref: Reference) -> tuple[float, float, int]:
+    """In-contact length over in-contact moving time, the same at the planned feeds (before
+    any slow-down for the joints), and the number of slowed segments."""
     if len(P) < 2:
-        return float("nan"), 0
+        return float("nan"), float("nan"), 0
     length = np.linalg.norm(np.diff(P, axis=0), axis=1)
     on = IC[:-1] & IC[1:] & (length > 0)
     slowed = int((ref.durations > ref.feed_durations * (1 + 1e-6) + 1e-9).sum())
     t = float(ref.durations[on].sum())
-    return (float(length[on].sum()) / t if t > 0 else float("nan")), slowed
+    t0 = float(ref.feed_durations[on].sum())
+    L = float(length[on].sum())
+    return (L / t if t > 0 else float("nan")), (L / t0 if t0 > 0 else float("nan")), slowed
 
 
 def _coverage(
@@ -329,6 +353,7 @@ def _coverage(
     feed: float,
     sample_spacing_m: float,
 ) -> tuple[float, float]:
+    # ``feed``: the slowest planned feed (the samples stay <= 2 mm apart)
     """Coverage of ``target`` by the executed in-contact pad positions, one every ~2 mm."""
     samples = cell.dense_samples(sample_spacing_m)
     tmask = np.asarray(samples.mask(target), dtype=bool)
@@ -371,7 +396,10 @@ def validate(
     The reference is slowed, segment by segment, where a joint would turn faster than
     ``joint_speed_fraction`` of its datasheet speed or change its speed faster than that speed
     per ``joint_accel_time_s`` (a wrist rocking over a bumpy surface); the report gives the
-    feed achieved in contact and the slowed segments. ``joint_speed_fraction=None`` times the
+    feed achieved in contact and the slowed segments. Each segment's feed is the path's
+    planned one (`ToolPath.planned_feeds`: slower on tight curvature, `planning.curvature_feed`),
+    scaled by ``feed_m_s`` / the path's feed when ``feed_m_s`` is given; the joint_speed check
+    holds the achieved in-contact feed to `FEED_KEPT_FRACTION` of the planned one. ``joint_speed_fraction=None`` times the
     path from the feed alone. The joint_speed check is on the simulated joint speeds.
     """
     wall0 = time.perf_counter()
@@ -395,6 +423,8 @@ def validate(
     # the chair path's lowest contact force moves from 5.1 N to 4.7 N without this
     N = path.normals / np.linalg.norm(path.normals, axis=1, keepdims=True)
     K = len(P)
+    # the planned feed of each segment (ToolPath.segment_feed_m_s), scaled to the feed asked
+    seg_feed = path.planned_feeds * (opt.feed / path.feed_m_s)
     ik = reach_poses(cell, P, N, q0=cell.q_home, hold_wrist=True)
     bad = np.flatnonzero(~ik.reachable)
     vmax, amax = _speed_limits(ik.q.shape[1], joint_speed_fraction, joint_accel_time_s)
@@ -405,7 +435,7 @@ def validate(
             N,
             IC,
             ik.q,
-            feed=opt.feed,
+            feed=seg_feed,
             dwell_s=dwell_s,
             control_hz=control_hz,
             dt_sim=float(cell.model.opt.timestep),
@@ -432,9 +462,10 @@ def validate(
     fig = _tracking_and_force(log, ref, dwell_s, contact_threshold_n)
     speed_frac, speed_joint, speed_tick = _joint_speed(log)
     worst_seg = int(ref.seg[speed_tick])
-    feed_done, n_slowed = _feed_achieved(P, IC, ref)
+    feed_done, feed_planned, n_slowed = _feed_achieved(P, IC, ref)
+    v_min = float(seg_feed.min()) if len(seg_feed) else opt.feed
     cov_f, off = _coverage(
-        cell, log, ref, fig.in_touch & ref.force_mode, opt.target, opt.feed, sample_spacing_m
+        cell, log, ref, fig.in_touch & ref.force_mode, opt.target, v_min, sample_spacing_m
     )
     seglen = float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum()) if K > 1 else 0.0
     return ValidationReport(
@@ -473,6 +504,8 @@ def validate(
         if joint_speed_fraction is None
         else float(joint_speed_fraction),
         feed_achieved_m_s=feed_done,
+        feed_planned_m_s=feed_planned,
+        feed_note=path.feed_note,
         slowed_segments=n_slowed,
         execution=log.record,
     )

@@ -1,0 +1,52 @@
+"""End to end on the test object's dome: the path plans a slower feed and validates at it."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import pytest
+
+import interfaces
+import planning
+import robot
+import workpieces
+from interfaces.task import TaskConfig
+from robot.report import FEED_KEPT_FRACTION
+
+
+@pytest.fixture(scope="module")
+def dome_run() -> interfaces.PipelineResult:
+    wp = workpieces.get("test_object")
+    config = TaskConfig(
+        seed=0, tau=workpieces.SENSORS["rgbd"].suggested_tau_m, tool=wp.default_tool
+    )
+    return interfaces.run_pipeline(
+        workpiece="test_object", region="sphere_cap", sensor="rgbd", config=config, render=False
+    )
+
+
+def test_the_dome_path_plans_a_slower_feed_and_validates_at_it(dome_run):
+    # Before the planned feed the dome's paths ran at 0.05 m/s and failed joint_speed on 19 of
+    # 20 seeds (the arm held 0.021-0.039 m/s). Now the path plans ~omega R = 0.52 x 0.06 m/s
+    s = dome_run.summary
+    path = dome_run.task.path
+    assert s.ok, s.validation["failure_reasons"]
+    assert s.planned_feed_m_s is not None and 0.025 < s.planned_feed_m_s < 0.04
+    assert s.feed_note and "requested 0.05 m/s" in s.feed_note
+    v = s.validation
+    assert v["feed_achieved_m_s"] >= FEED_KEPT_FRACTION * v["feed_planned_m_s"]
+    assert v["feed_planned_m_s"] == pytest.approx(path.planned_contact_feed_m_s, rel=1e-6)
+    assert "planned feed" in s.line()
+
+
+def test_the_same_dome_path_at_the_requested_feed_fails_joint_speed(dome_run):
+    # the cause the planned feed fixes: at 0.05 m/s the joints cannot keep 80 % of the feed
+    path = dome_run.task.path
+    cell = robot.build_cell(
+        workpieces.get("test_object"), seed=0, tool="detail50", target="sphere_cap"
+    )
+    flat_out = replace(path, segment_feed_m_s=None, feed_note="")
+    rep = robot.validate(cell, flat_out, target="sphere_cap")
+    assert "joint_speed" in rep.failed_checks
+    assert rep.feed_achieved_m_s < FEED_KEPT_FRACTION * 0.05
+    assert planning.curvature_feed(flat_out, max_turn_rad_s=1e3).segment_feed_m_s is None
