@@ -195,10 +195,15 @@ class ValidationReport:
                         f"({self.slowed_segments} segments slowed); lower the feed"
                     )
                     continue
+                at = (
+                    f"the planned feed {self.planned_feed:.3g} m/s (commanded {self.feed_m_s:g} m/s)"
+                    if self.planned_feed < 0.999 * self.feed_m_s
+                    else f"the feed {self.feed_m_s:g} m/s"
+                )
                 out.append(
                     f"joint_speed: joint A{self.joint_speed_worst_joint} moved "
-                    f"{self.joint_speed_max_fraction:.2f} x its datasheet speed limit{when} at the feed "
-                    f"{self.feed_m_s:g} m/s; lower the feed"
+                    f"{self.joint_speed_max_fraction:.2f} x its datasheet speed limit{when} at "
+                    f"{at}; lower the feed"
                 )
         return tuple(out)
 

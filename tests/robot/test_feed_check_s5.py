@@ -64,6 +64,10 @@ def test_the_feed_check_compares_with_the_planned_feed():
     (reason,) = slow.failure_reasons
     assert "of the planned 0.031 m/s (commanded 0.05 m/s)" in reason
     assert slow.feed_reduced
+    fast = _report(feed_planned_m_s=0.025, joint_speed_max_fraction=1.63, joint_speed_worst_joint=6)
+    (reason,) = fast.failure_reasons
+    assert "A6 moved 1.63 x" in reason
+    assert "at the planned feed 0.025 m/s (commanded 0.05 m/s)" in reason
 
 
 def test_the_tool_turn_limit_comes_from_the_slowest_joint():
