@@ -3,6 +3,7 @@
 Run on demand (not part of the test suite):
 
     MUJOCO_GL=egl PYTHONPATH=. .venv/bin/python benchmarks/bench_pipeline.py [--seeds 20] [--quick]
+        [--only NAME] [--losses]
 
 Cases: the box top, the chair `seat_area` and every test-object target region, each with
 sampled contacts and with `--demonstrate` (hand-guided strokes on the simulated robot), with
@@ -35,6 +36,10 @@ import workpieces
 from interfaces.task import TaskConfig, TaskModel
 
 STAGE_TIMES: dict[str, float] = defaultdict(float)
+
+#: a target sample counts as "on" a stage's surface within this distance of it (m): about
+#: 3 sigma of the RGB-D noise; the pad's depth tolerance in `planning.coverage` is r / 4.
+ON_SURFACE_M = 0.005
 
 
 def _timed_property(cls: type, name: str, stage: str) -> None:
@@ -84,6 +89,43 @@ def _summary(result: Any) -> dict[str, Any]:
     return s.to_dict() if hasattr(s, "to_dict") else dict(s)
 
 
+def stage_losses(
+    wp: workpieces.Workpiece, region: str, task: TaskModel, seed: int, coverage: float
+) -> dict[str, float]:
+    """Share of the target lost at each stage, from the ground truth's dense samples.
+
+    segmentation: not within `ON_SURFACE_M` of the Poisson surface of the inliers (the
+    inliers miss it or the density trim cut it); crop: on that surface but not on the edited
+    one; clean: dropped by `clean_surface`; planning: on the cleaned surface but not under the
+    planned path's footprint (`planning.coverage`); execution: planned but not executed
+    (the validator's coverage). The five add up to 1 - coverage.
+    """
+    import planning
+
+    samples = wp.sample_surface(0.005, seed=seed)
+    mask = np.asarray(samples.mask(region), dtype=bool)
+    pts = np.asarray(samples.points)[mask]
+    on = [
+        float(np.mean(mesh.distance(pts) <= ON_SURFACE_M))
+        for mesh in (task.surface, task.cropped, task.cleaned.mesh)
+    ]
+    planned = planning.coverage(
+        task.path,
+        samples.points,
+        mask,
+        tool_radius=task.config.tool_radius_m,
+        area_per_point_m2=float(samples.area_per_point_m2),
+        normals=samples.normals,
+    ).target_fraction
+    return {
+        "segmentation": 1.0 - on[0],
+        "crop": on[0] - on[1],
+        "clean": on[1] - on[2],
+        "planning": on[2] - float(planned),
+        "execution": float(planned) - coverage,
+    }
+
+
 def cases(quick: bool) -> list[tuple[str, str, str, bool]]:
     """(workpiece, region, sensor, demonstrate) of every case."""
     test_object = workpieces.get("test_object")
@@ -97,7 +139,7 @@ def cases(quick: bool) -> list[tuple[str, str, str, bool]]:
 
 
 def run_case(
-    workpiece: str, region: str, sensor: str, demonstrate: bool, seed: int
+    workpiece: str, region: str, sensor: str, demonstrate: bool, seed: int, losses: bool = False
 ) -> dict[str, Any]:
     wp = workpieces.get(workpiece)
     tau = workpieces.SENSORS[sensor].suggested_tau_m
@@ -132,7 +174,11 @@ def run_case(
             length_m=path.length_m,
             metrics=path.metrics.to_dict() if path.metrics else {},
             dropped=len(path.dropped_pieces),
+            iou=s.get("iou"),
+            iou_after_crop=s.get("iou_after_crop"),
         )
+        if losses and s["coverage"] is not None:
+            row["losses"] = stage_losses(wp, region, result.task, seed, s["coverage"])
     row["wall_s"] = time.perf_counter() - t0
     row["stages"] = dict(STAGE_TIMES)
     return row
@@ -144,6 +190,14 @@ def report(name: str, rows: list[dict[str, Any]]) -> None:
     for r in rows:
         if not r["ok"]:
             print(f"   seed {r['seed']}: {r['error']}")
+        elif "losses" in r:
+            lost = ", ".join(f"{k} {v:.3f}" for k, v in r["losses"].items())
+            ious = " ".join(
+                f"{what} {r[key]:.3f}"
+                for what, key in (("IoU", "iou"), ("after crop", "iou_after_crop"))
+                if r.get(key) is not None
+            )
+            print(f"   seed {r['seed']}: coverage {r['coverage']:.3f} {ious}; lost: {lost}")
     done = [r for r in rows if "coverage" in r]
     if not done:
         return
@@ -192,16 +246,25 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=20, help="seeds 0..N-1 per case")
     parser.add_argument("--quick", action="store_true", help="3 seeds, sampled contacts only")
     parser.add_argument("--only", default=None, help="run only cases whose name contains this")
+    parser.add_argument("--seed-list", default=None, help="comma-separated seeds (not 0..N-1)")
+    parser.add_argument(
+        "--losses",
+        action="store_true",
+        help="per seed: IoU and the target share lost in segmentation, crop, clean, planning, "
+        "execution",
+    )
     args = parser.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
     install_timers()
     seeds = range(3 if args.quick else args.seeds)
+    if args.seed_list:
+        seeds = [int(x) for x in args.seed_list.split(",")]
     total = ok = 0
     for workpiece, region, sensor, demonstrate in cases(args.quick):
         name = f"{workpiece}/{region} {sensor} {'demonstrated' if demonstrate else 'sampled'}"
         if args.only and args.only not in name:
             continue
-        rows = [run_case(workpiece, region, sensor, demonstrate, s) for s in seeds]
+        rows = [run_case(workpiece, region, sensor, demonstrate, s, args.losses) for s in seeds]
         report(name, rows)
         total += len(rows)
         ok += sum(r["ok"] for r in rows)

@@ -212,6 +212,13 @@ def simulated_crop(task: TaskModel, wp: AnyWorkpiece, target: str) -> CropEdit |
     # test object's ramp wall brought the sander into the ramp: the wall then counted as the
     # region's own surface, neither an obstacle nor a part to clear).
     over = (beside <= CROP_SAMPLE_M) & (along >= -tol) & (along <= 0.0) & (labels != "excluded")
+    smooth = wp.smooth_surface(target)
+    if smooth != target:
+        # A target drawn on a larger smooth surface (the chair's seat_area on the seat) ends at
+        # a line, not a rim: beyond it the surface goes on, plainly not the target, and a user
+        # crops there. The allowance is for the surface rounding down where the target's own
+        # surface ends; kept beyond the line it was 4 mm of off-target sanding all round.
+        over &= ~np.asarray(wp.region_mask(vertices, smooth, tol_m=tol), dtype=bool)
     keep = ((labels == "target") & (beside <= CROP_TOLERANCE_M)) | over
     remove = np.flatnonzero(~keep)
     if len(remove) == 0:
