@@ -176,6 +176,7 @@ def run_case(
             dropped=len(path.dropped_pieces),
             iou=s.get("iou"),
             iou_after_crop=s.get("iou_after_crop"),
+            corrections=s.get("contact_corrections"),
         )
         if losses and s["coverage"] is not None:
             row["losses"] = stage_losses(wp, region, result.task, seed, s["coverage"])
@@ -197,7 +198,11 @@ def report(name: str, rows: list[dict[str, Any]]) -> None:
                 for what, key in (("IoU", "iou"), ("after crop", "iou_after_crop"))
                 if r.get(key) is not None
             )
-            print(f"   seed {r['seed']}: coverage {r['coverage']:.3f} {ious}; lost: {lost}")
+            taps = f"; {r['corrections']} contacts added" if r.get("corrections") else ""
+            print(
+                f"   seed {r['seed']}: coverage {r['coverage']:.3f} off-target "
+                f"{r['off_target_m2'] * 1e4:.1f} cm² {ious}{taps}; lost: {lost}"
+            )
     done = [r for r in rows if "coverage" in r]
     if not done:
         return
@@ -208,7 +213,8 @@ def report(name: str, rows: list[dict[str, Any]]) -> None:
         f"   coverage median {np.median(cov):.3f} min {cov.min():.3f} (>= 0.95: "
         f"{int((cov >= 0.95).sum())}/{len(cov)}); off-target median {np.median(off) * 1e4:.1f} "
         f"cm², max {off.max() * 1e4:.1f} cm²; excluded contact in "
-        f"{sum(bool(r['excluded_contact']) for r in done)} runs"
+        f"{sum(bool(r['excluded_contact']) for r in done)} runs; contacts added where the "
+        f"inliers left the target out in {sum(bool(r.get('corrections')) for r in done)} runs"
     )
     print(
         f"   path length median {np.median(length):.2f} m, range {length.min():.2f}-"
@@ -256,7 +262,7 @@ def main() -> None:
     args = parser.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
     install_timers()
-    seeds = range(3 if args.quick else args.seeds)
+    seeds: list[int] = list(range(3 if args.quick else args.seeds))
     if args.seed_list:
         seeds = [int(x) for x in args.seed_list.split(",")]
     total = ok = 0

@@ -34,8 +34,10 @@ __all__ = [
     "demonstration_strokes",
     "failed_checks",
     "iou",
+    "missed_target_contact",
     "pad_fits",
     "run_pipeline",
+    "simulated_corrections",
     "simulated_crop",
 ]
 
@@ -44,6 +46,15 @@ __all__ = [
 CROP_TOLERANCE_M = 0.01
 #: Spacing of the target samples the simulated crop measures against (metres).
 CROP_SAMPLE_M = 0.004
+
+#: the simulated participant taps the target again while the highlighted inliers leave out more
+#: than this share of the target's scan points (a good model leaves out ~1-3 %: the noise)
+MISSED_TARGET_FRACTION = 0.05
+#: ... at most this many times
+MAX_CONTACT_CORRECTIONS = 3
+#: the tap goes to the middle of the largest left-out patch: the left-out target point with
+#: the most left-out neighbours within this radius (metres)
+MISSED_PATCH_RADIUS_M = 0.015
 
 #: what the pipeline works on: a built-in workpiece or a user's labelled cloud
 AnyWorkpiece = workpieces.Workpiece | workpieces.UserWorkpiece
@@ -109,6 +120,9 @@ class PipelineSummary:
     iou_smooth_surface: float | None = None
     """IoU with the whole smooth surface the target lies on (when that is larger)."""
     iou_after_crop: float | None = None
+    contact_corrections: int | None = None
+    """Contacts the simulated participant added where the inliers left the target out
+    (`missed_target_contact`); None for contacts from a file."""
     demonstration_sim_time_s: float | None = None
     image: str | None = None
     """Path of cell.png when rendered."""
@@ -183,6 +197,61 @@ def iou(mask: NDArray[np.bool_], truth: NDArray[np.bool_]) -> float:
     """Intersection over union of two boolean masks (0 when both are empty)."""
     union = int(np.count_nonzero(mask | truth))
     return float(np.count_nonzero(mask & truth) / union) if union else 0.0
+
+
+def missed_target_contact(
+    points: NDArray[np.float64],
+    truth: NDArray[np.bool_],
+    inliers: NDArray[np.bool_],
+    *,
+    max_missed: float = MISSED_TARGET_FRACTION,
+    radius_m: float = MISSED_PATCH_RADIUS_M,
+) -> NDArray[np.float64] | None:
+    """Where a participant taps when the highlighted inliers leave part of the target out.
+
+    ``points`` (N, 3) the scan, ``truth`` (N,) which of them are on the target (what the
+    participant means to sand, the area they see), ``inliers`` (N,) the segmentation's object
+    inliers. Returns the scan point in the middle of the largest left-out patch (the left-out
+    target point with the most left-out target points within ``radius_m``), or None while at
+    most ``max_missed`` of the target's points are left out. With 8 contacts one placed just
+    beyond the region (as a person does) is worth 1/8 in eq. 1: a sphere or a bent polynomial
+    through all 8 outscores the true plane through 7 and leaves 4-20 % of the target out
+    (test object, rgbd, seeds over 20); the participant sees the gap and taps it.
+    """
+    if not 0.0 <= max_missed < 1.0:
+        raise TaskError(f"max_missed must be a share in [0, 1); got {max_missed!r}")
+    if not (math.isfinite(radius_m) and radius_m > 0.0):
+        raise TaskError(f"radius_m must be a finite length > 0 metres; got {radius_m!r}")
+    pts = np.asarray(points, dtype=float)
+    truth, inliers = np.asarray(truth, dtype=bool), np.asarray(inliers, dtype=bool)
+    if truth.shape != (len(pts),) or inliers.shape != (len(pts),):
+        raise TaskError(
+            f"truth and inliers must be bool masks of the {len(pts)} points; got shapes "
+            f"{truth.shape} and {inliers.shape}"
+        )
+    n_target = int(truth.sum())
+    missed = pts[truth & ~inliers]
+    if n_target == 0 or len(missed) <= max_missed * n_target:
+        return None
+    counts = cKDTree(missed).query_ball_point(missed, radius_m, return_length=True)
+    return missed[int(np.argmax(counts))]
+
+
+def simulated_corrections(
+    task: TaskModel, truth: NDArray[np.bool_], *, max_taps: int = MAX_CONTACT_CORRECTIONS
+) -> NDArray[np.float64]:
+    """The participant's corrections after the first segmentation: while the inliers leave
+    part of the target out (`missed_target_contact` on the task's object points, ``truth``
+    marking the target's), tap the middle of the gap (one more contact point, the configured
+    iterations run again), at most ``max_taps`` times. Returns the taps (M, 3), M may be 0."""
+    taps: list[NDArray[np.float64]] = []
+    while len(taps) < max_taps:
+        tap = missed_target_contact(task.object_points, truth, task.segmentation.object_inliers)
+        if tap is None:
+            break
+        task.add_contact_points(tap[None, :])
+        taps.append(tap)
+    return np.asarray(taps, dtype=float).reshape(-1, 3)
 
 
 def simulated_crop(task: TaskModel, wp: AnyWorkpiece, target: str) -> CropEdit | None:
@@ -498,6 +567,12 @@ def run_pipeline(
     seg = task.add_contact_points(contacts)
     if seg is None:  # unreachable: validate_points refuses an empty array
         raise TaskError("no contact points to segment with")
+    if wp is not None and scene.truth is not None and info["contact_source"] != "file":
+        taps = simulated_corrections(task, scene.truth)
+        if len(taps):
+            seg = task.segmentation
+            contacts = np.vstack([contacts, taps])
+        info["contact_corrections"] = len(taps)
     if scene.truth is not None:
         info["iou"] = iou(seg.object_inliers, scene.truth)
     if scene.smooth_truth is not None:
