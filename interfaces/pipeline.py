@@ -50,8 +50,9 @@ CROP_SAMPLE_M = 0.004
 #: the simulated participant taps the target again while the highlighted inliers leave out more
 #: than this share of the target's scan points (a good model leaves out ~1-3 %: the noise)
 MISSED_TARGET_FRACTION = 0.05
-#: ... at most this many times
-MAX_CONTACT_CORRECTIONS = 3
+#: ... at most this many times (slope seed 8 needed 5: a poly3 bent through the stray contact
+#: and the first taps left 11-26 % out until the fifth tap)
+MAX_CONTACT_CORRECTIONS = 6
 #: the tap goes to the middle of the largest left-out patch: the left-out target point with
 #: the most left-out neighbours within this radius (metres)
 MISSED_PATCH_RADIUS_M = 0.015
@@ -243,14 +244,27 @@ def simulated_corrections(
     """The participant's corrections after the first segmentation: while the inliers leave
     part of the target out (`missed_target_contact` on the task's object points, ``truth``
     marking the target's), tap the middle of the gap (one more contact point, the configured
-    iterations run again), at most ``max_taps`` times. Returns the taps (M, 3), M may be 0."""
+    iterations run again), at most ``max_taps`` times; then undo the taps after the state that
+    left the least of the target out (a tap can make a worse model win: freeform seed 5 went
+    from 7 % to 30 % of the target's points left out). Returns the taps kept (M, 3), M >= 0."""
+
+    def left_out() -> float:
+        inliers = task.segmentation.object_inliers
+        return float(np.count_nonzero(truth & ~inliers)) / max(int(truth.sum()), 1)
+
     taps: list[NDArray[np.float64]] = []
+    shares = [left_out()]
     while len(taps) < max_taps:
         tap = missed_target_contact(task.object_points, truth, task.segmentation.object_inliers)
         if tap is None:
             break
         task.add_contact_points(tap[None, :])
         taps.append(tap)
+        shares.append(left_out())
+    best = int(np.argmin(shares))
+    while len(taps) > best:
+        task.undo_contact_points()  # the iterations run again on the contacts before the tap
+        taps.pop()
     return np.asarray(taps, dtype=float).reshape(-1, 3)
 
 

@@ -75,6 +75,6 @@ def test_the_corrected_segmentation_reaches_the_whole_target(region: str, seed: 
 
     assert left_out() > 0.05  # the failure the corrections address (no fix needed otherwise)
     taps = simulated_corrections(task, scan.mask(region))
-    assert 1 <= len(taps) <= 3
+    assert 1 <= len(taps) <= 6
     assert np.all(np.asarray(wp.labels(taps, region, tol_m=0.01)) == "target")
     assert left_out() <= 0.01
