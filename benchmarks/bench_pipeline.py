@@ -37,8 +37,8 @@ from interfaces.task import TaskConfig, TaskModel
 
 STAGE_TIMES: dict[str, float] = defaultdict(float)
 
-#: a target sample counts as "on" a stage's surface within this distance of it (m): about
-#: 3 sigma of the RGB-D noise; the pad's depth tolerance in `planning.coverage` is r / 4.
+#: a target sample counts as "on" a stage's surface within this distance of it (m), or within
+#: tau when larger (a sensor's suggested tau is ~3 sigma of its noise: 5 mm RGB-D, 25 mm HMD)
 ON_SURFACE_M = 0.005
 
 
@@ -94,7 +94,7 @@ def stage_losses(
 ) -> dict[str, float]:
     """Share of the target lost at each stage, from the ground truth's dense samples.
 
-    segmentation: not within `ON_SURFACE_M` of the Poisson surface of the inliers (the
+    segmentation: not within `ON_SURFACE_M` (or tau) of the Poisson surface of the inliers (the
     inliers miss it or the density trim cut it); crop: on that surface but not on the edited
     one; clean: dropped by `clean_surface`; planning: on the cleaned surface but not under the
     planned path's footprint (`planning.coverage`); execution: planned but not executed
@@ -105,8 +105,9 @@ def stage_losses(
     samples = wp.sample_surface(0.005, seed=seed)
     mask = np.asarray(samples.mask(region), dtype=bool)
     pts = np.asarray(samples.points)[mask]
+    near = max(ON_SURFACE_M, task.config.tau)
     on = [
-        float(np.mean(mesh.distance(pts) <= ON_SURFACE_M))
+        float(np.mean(mesh.distance(pts) <= near))
         for mesh in (task.surface, task.cropped, task.cleaned.mesh)
     ]
     planned = planning.coverage(
