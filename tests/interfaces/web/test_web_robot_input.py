@@ -4,12 +4,15 @@ the TaskModel as robot input, on the seat; none in free air; no thread outlives 
 
 from __future__ import annotations
 
-import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from web_sessions import LIVE_THREADS as THREADS
+from web_sessions import UP, wait_until
+from web_sessions import live_threads as _ours
+from web_sessions import seat as _seat
 
 import robot
 import workpieces
@@ -17,50 +20,16 @@ from interfaces import get_condition
 from interfaces.participant import ContactInput, Done, View
 from interfaces.task import TaskConfig, TaskModel
 from interfaces.web import BrowserParticipant, LiveRobot, SessionAborted, Tokens, WebServer
-from interfaces.web.robot_input import DRAW_THREAD
 from workpieces.chair import seat_height
-
-UP = np.array([0.0, 0.0, 1.0])
-THREADS = ("MujocoDriver", DRAW_THREAD)
-
-
-def _seat(x: float, y: float) -> np.ndarray:
-    return np.array([x, y, float(seat_height(np.array([x]), np.array([y]))[0])])
-
-
-def _ours() -> list[str]:
-    return [t.name for t in threading.enumerate() if t.name in THREADS and t.is_alive()]
-
-
-@pytest.fixture(scope="module")
-def chair():
-    wp = workpieces.get("chair")
-    return wp, robot.build_cell(wp, target="seat_area"), wp.scan("rgbd", seed=0).points
 
 
 @pytest.fixture
-def setup(chair):
-    wp, cell, cloud = chair
-
-    def make():
-        cell.reset()
-        return robot.MujocoDriver(cell)
-
-    server = WebServer(Tokens("P01"))
-    live = LiveRobot(server, make, world_mesh=wp.mesh()[:2])
-    bp = BrowserParticipant(server, live_robot=live, poll_s=0.02)
-    pool = ThreadPoolExecutor(1)
-    yield live, bp, pool, cloud
-    live.close()
-    pool.shutdown(wait=False, cancel_futures=True)
-    server.stop()
+def setup(make_live, chair):
+    s = make_live()
+    return s.live, s.bp, s.pool, chair[2]
 
 
-def _wait(cond, timeout, what):
-    t0 = time.monotonic()
-    while not cond():
-        assert time.monotonic() - t0 < timeout, what
-        time.sleep(0.02)
+_wait = wait_until
 
 
 def test_dragging_the_handle_onto_the_seat_gives_the_task_contacts_above_3_n_on_the_seat(setup):
@@ -252,77 +221,55 @@ def test_the_hmd_bridge_guides_the_live_robot_in_r_h_and_gets_the_arm_state(setu
 @pytest.mark.browser
 @pytest.mark.slow
 def test_a_mouse_drag_of_the_handle_in_chromium_presses_the_pad_onto_the_seat(setup, tmp_path):
-    import shutil
-
-    sync_api = pytest.importorskip("playwright.sync_api")
-    from chromium import ARGS, CHROMIUM
+    from chromium import (
+        ARGS,
+        CHROMIUM,
+        drag_until,
+        page_xy,
+        pixels,
+        sync_playwright_api,
+        viser_camera,
+    )
 
     from interfaces.participant import display_camera
-    from interfaces.web.scene import client_camera
 
-    if shutil.which(CHROMIUM) is None:
-        pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
+    sync_api = sync_playwright_api()
     live, bp, pool, cloud = setup
     cond = get_condition("R-T")
     camera = display_camera(cond, workpieces.get("chair"))
-    view = View("contacts", cond, np.empty((0, 3)), object_points=cloud, camera=camera)
+    # a twelfth of the scan on the page: the cloud is not what this test checks, and
+    # SwiftShader draws every frame of the moving arm on the page's main thread, which every
+    # Playwright call waits for
+    view = View("contacts", cond, np.empty((0, 3)), object_points=cloud[::12], camera=camera)
     fut = pool.submit(bp.contacts, view)
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        page = browser.new_page(viewport={"width": 900, "height": 700})
+        page = browser.new_page(viewport={"width": 640, "height": 480})
+        page.set_default_timeout(90_000)
         page.goto(bp.server.url())
         page.wait_for_function("document.body.dataset.step === 'contacts'", timeout=60_000)
-        cam = None
-        for _ in range(300):
-            clients = bp.server.tablet.get_clients()
-            try:
-                if clients and next(iter(clients.values())).camera.image_height > 0:
-                    cam = next(iter(clients.values())).camera
-                    break
-            except AssertionError:
-                pass
-            page.wait_for_timeout(100)
-        assert cam is not None and live.active
-        page.wait_for_timeout(2000)  # the gizmo is drawn
-        c = client_camera(
-            np.asarray(cam.position) + live.centre,
-            cam.wxyz,
-            cam.fov,
-            cam.image_width,
-            cam.image_height,
-        )
+        cam = viser_camera(bp.server.tablet)
+        assert live.active
         tcp = live.driver.state().tcp_position
         # grab the gizmo's z arrow (9 cm up the handle) and pull it 10 cm down: 2 cm below
         # the seat under the pad
-        uv, _ = c.project(np.array([tcp + 0.09 * UP, tcp - 0.01 * UP]))
-        box = page.locator("#scene").bounding_box()
-        sx, sy = box["width"] / cam.image_width, box["height"] / cam.image_height
-        (x0, y0), (x1, y1) = ((box["x"] + u * sx, box["y"] + v * sy) for u, v in uv)
+        start, end = page_xy(page, cam, live.centre, [tcp + 0.09 * UP, tcp - 0.01 * UP])
         h0 = np.array(live._handles["handle"].position)
-        for _ in range(3):  # on a loaded machine the gizmo may not be drawn yet: grab again
-            page.mouse.move(x0, y0)
-            page.mouse.down()
-            for i in range(1, 11):
-                page.mouse.move(x0 + (x1 - x0) * i / 10, y0 + (y1 - y0) * i / 10)
-                page.wait_for_timeout(50)
-            page.mouse.up()
-            page.wait_for_timeout(500)
-            if np.linalg.norm(np.array(live._handles["handle"].position) - h0) > 0.01:
-                break
-            page.wait_for_timeout(2000)
+
+        def moved() -> np.ndarray:
+            return np.array(live._handles["handle"].position) - h0
+
+        drag_until(page, start, end, lambda: np.linalg.norm(moved()) > 0.01)
         act = fut.result(60)
-        moved = np.array(live._handles["handle"].position) - h0
-        page.screenshot(path=str(tmp_path / "drag.png"))
+        moved_by = moved()
+        img = pixels(page.screenshot(path=str(tmp_path / "drag.png")))
         browser.close()
     # viser fired the handle's callback from the browser: straight down, about 10 cm
-    assert np.abs(moved[:2]).max() < 1e-6 and -0.13 < moved[2] < -0.07, moved
+    assert np.abs(moved_by[:2]).max() < 1e-6 and -0.13 < moved_by[2] < -0.07, moved_by
     assert isinstance(act, ContactInput) and act.source == "robot"
     assert act.meta["force_min_n"] > 3.0
     pts = act.points
     heights = pts[:, 2] - seat_height(pts[:, 0], pts[:, 1])
     assert heights.min() > -0.005 and heights.max() < 0.01
     assert np.linalg.norm(pts[:, :2] - tcp[:2], axis=1).max() < 0.02  # under the pad
-    from PIL import Image
-
-    img = np.asarray(Image.open(tmp_path / "drag.png").convert("RGB"))
     assert img.std() > 10  # not blank

@@ -1,0 +1,93 @@
+"""Browser sessions for the web-interface tests: a `BrowserParticipant` on its own `WebServer`,
+with or without the live simulated robot on the chair cell, and the waits the tests share
+(the fixtures that build them are in tests/interfaces/web/conftest.py)."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+UP = np.array([0.0, 0.0, 1.0])
+#: the threads a live robot runs (none may outlive its contact step)
+LIVE_THREADS = ("MujocoDriver", "LiveRobotDraw")
+
+
+def wait_until(cond: Callable[[], Any], timeout: float, what: str) -> None:
+    """Poll ``cond`` every 20 ms until it is true; fail naming ``what`` after ``timeout`` s."""
+    t0 = time.monotonic()
+    while not cond():
+        assert time.monotonic() - t0 < timeout, f"{what}: not within {timeout} s"
+        time.sleep(0.02)
+
+
+def wait_step(bp: Any, step: str, timeout: float = 5.0) -> None:
+    """Wait until the participant's page shows ``step``."""
+    wait_until(lambda: bp.page.get("step") == step, timeout, f"the page's step {step!r}")
+
+
+def seat(x: float, y: float) -> np.ndarray:
+    """The chair seat's top surface point above (x, y)."""
+    from workpieces.chair import seat_height
+
+    return np.array([x, y, float(seat_height(np.array([x]), np.array([y]))[0])])
+
+
+def live_threads() -> list[str]:
+    """Names of the live robot's threads still running."""
+    return [t.name for t in threading.enumerate() if t.name in LIVE_THREADS and t.is_alive()]
+
+
+@dataclass
+class WebSession:
+    """A participant's web session for a test: its server, participant, a one-thread pool
+    (the runner's calls block until the page answers), and the live robot when there is one."""
+
+    server: Any
+    bp: Any
+    pool: ThreadPoolExecutor
+    live: Any = None
+    extras: list[Callable[[], None]] = field(default_factory=list)
+
+    def close(self) -> None:
+        for stop in self.extras:
+            stop()
+        if self.live is not None:
+            self.live.close()
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        self.server.stop()
+
+
+def web_session(participant: str = "P01", **bp_kwargs: Any) -> WebSession:
+    """A tablet session without a robot; ``bp_kwargs`` go to `BrowserParticipant`."""
+    from interfaces.web import BrowserParticipant, Tokens, WebServer
+
+    server = WebServer(Tokens(participant))
+    try:
+        bp = BrowserParticipant(server, **bp_kwargs)
+    except BaseException:
+        server.stop()
+        raise
+    return WebSession(server, bp, ThreadPoolExecutor(1))
+
+
+def live_session(wp: Any, cell: Any, **live_kwargs: Any) -> WebSession:
+    """A session with the live simulated robot on ``cell`` (reset to home for every contact
+    step), the workpiece's mesh drawn where the condition shows no cloud; ``live_kwargs`` go
+    to `LiveRobot`."""
+    import robot
+    from interfaces.web import BrowserParticipant, LiveRobot, Tokens, WebServer
+
+    def make() -> Any:
+        cell.reset()
+        return robot.MujocoDriver(cell)
+
+    server = WebServer(Tokens("P01"))
+    live = LiveRobot(server, make, world_mesh=wp.mesh()[:2], **live_kwargs)
+    bp = BrowserParticipant(server, live_robot=live, poll_s=0.02)
+    return WebSession(server, bp, ThreadPoolExecutor(1), live=live)
