@@ -112,6 +112,22 @@ def pixels(png: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
 
 
+def settled_shot(
+    page: Any, clip: dict[str, float], *, timeout: float = 30.0, **kw: Any
+) -> np.ndarray:
+    """A screenshot of ``clip`` once two in a row 0.3 s apart agree and it is not blank (the
+    page has drawn what it was sent); after ``timeout`` s the last one (a page that keeps
+    changing is for the test's own asserts to catch). ``kw`` go to ``page.screenshot``."""
+    last, t0 = pixels(page.screenshot(clip=clip, **kw)), time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        page.wait_for_timeout(300)
+        now = pixels(page.screenshot(clip=clip, **kw))
+        if (np.abs(now - last).sum(axis=2) > 60).sum() == 0 and now.std() > 10:
+            return now
+        last = now
+    return last
+
+
 def clip_of(page: Any, selector: str = "#scene") -> dict[str, float]:
     """The screenshot clip of an element (its bounding box now)."""
     box = page.locator(selector).bounding_box()

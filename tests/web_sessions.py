@@ -53,8 +53,13 @@ class WebSession:
     pool: ThreadPoolExecutor
     live: Any = None
     extras: list[Callable[[], None]] = field(default_factory=list)
+    closed: bool = False
 
     def close(self) -> None:
+        """Stop everything (again: a no-op)."""
+        if self.closed:
+            return
+        self.closed = True
         for stop in self.extras:
             stop()
         if self.live is not None:

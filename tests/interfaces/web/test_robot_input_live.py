@@ -4,63 +4,29 @@ the console's own handle guiding the same arm."""
 
 from __future__ import annotations
 
-import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from web_sessions import UP, wait_until
+from web_sessions import live_threads as _ours
+from web_sessions import seat as _seat
 
 import robot
 import workpieces
 from interfaces import get_condition
 from interfaces.participant import ContactInput, Done, View
-from interfaces.web import BrowserParticipant, LiveRobot, SessionAborted, Tokens, WebServer
-from interfaces.web.robot_input import DRAW_THREAD
+from interfaces.web import SessionAborted
 from workpieces.chair import seat_height
 
-UP = np.array([0.0, 0.0, 1.0])
-THREADS = ("MujocoDriver", DRAW_THREAD)
-
-
-def _seat(x: float, y: float) -> np.ndarray:
-    return np.array([x, y, float(seat_height(np.array([x]), np.array([y]))[0])])
-
-
-def _ours() -> list[str]:
-    return [t.name for t in threading.enumerate() if t.name in THREADS and t.is_alive()]
-
-
-def _wait(cond, timeout, what):
-    t0 = time.monotonic()
-    while not cond():
-        assert time.monotonic() - t0 < timeout, what
-        time.sleep(0.02)
-
-
-@pytest.fixture(scope="module")
-def chair():
-    wp = workpieces.get("chair")
-    return wp, robot.build_cell(wp, target="seat_area"), wp.scan("rgbd", seed=0).points
+_wait = wait_until
 
 
 @pytest.fixture
-def live_setup(chair):
+def live_setup(make_live, chair):
     """A session whose strokes are handed over only after 60 s: every contact stays pending."""
-    wp, cell, cloud = chair
-
-    def make():
-        cell.reset()
-        return robot.MujocoDriver(cell)
-
-    server = WebServer(Tokens("P01"))
-    live = LiveRobot(server, make, world_mesh=wp.mesh()[:2], lift_off_s=60.0, flush_s=60.0)
-    bp = BrowserParticipant(server, live_robot=live, poll_s=0.02)
-    pool = ThreadPoolExecutor(1)
-    yield live, bp, pool, cloud, cell
-    live.close()
-    pool.shutdown(wait=False, cancel_futures=True)
-    server.stop()
+    s = make_live(lift_off_s=60.0, flush_s=60.0)
+    return s.live, s.bp, s.pool, chair[2], chair[1]
 
 
 def _drawn_poses(live, prefix=""):
@@ -147,18 +113,20 @@ def test_done_without_pending_contacts_is_done_and_console_drags_guide_the_arm(l
 @pytest.mark.browser
 @pytest.mark.slow
 def test_the_tablet_picture_of_the_arm_changes_when_the_arm_moves(live_setup, tmp_path):
-    import io
-    import shutil
-
-    sync_api = pytest.importorskip("playwright.sync_api")
     pytest.importorskip("PIL")
-    from chromium import ARGS, CHROMIUM
-    from PIL import Image
+    from chromium import (
+        ARGS,
+        CHROMIUM,
+        clip_of,
+        pixels,
+        settled_shot,
+        sync_playwright_api,
+        viser_camera,
+    )
 
     from interfaces.participant import display_camera
 
-    if shutil.which(CHROMIUM) is None:
-        pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
+    sync_api = sync_playwright_api()
     live, bp, pool, _, _ = live_setup
     # R-X: no cloud on the page, the workpiece's mesh in grey (a lighter page to render)
     cond = get_condition("R-X")
@@ -176,28 +144,15 @@ def test_the_tablet_picture_of_the_arm_changes_when_the_arm_moves(live_setup, tm
             page.set_default_timeout(90_000)
             page.goto(bp.server.url())
             page.wait_for_function("document.body.dataset.step === 'contacts'", timeout=60_000)
-            box = page.locator("#scene").bounding_box()
-            cam = None
-            for _ in range(300):
-                clients = bp.server.tablet.get_clients()
-                try:
-                    if clients and next(iter(clients.values())).camera.image_height > 0:
-                        cam = next(iter(clients.values())).camera
-                        break
-                except AssertionError:
-                    pass
-                page.wait_for_timeout(100)
-            assert cam is not None and live.active
-            page.wait_for_timeout(1500)  # the arm's meshes are drawn
-            clip = {k: box[k] for k in ("x", "y", "width", "height")}
+            viser_camera(bp.server.tablet)
+            assert live.active
+            clip = clip_of(page)
 
-            def shot(name):
-                png = page.screenshot(clip=clip, path=str(tmp_path / name))
-                return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
-
-            still = shot("arm_still.png")
-            page.wait_for_timeout(1000)
-            before = shot("arm_before.png")  # the arm at rest: the same picture
+            still = settled_shot(page, clip, path=str(tmp_path / "arm_still.png"))
+            page.wait_for_timeout(500)
+            before = pixels(
+                page.screenshot(clip=clip, path=str(tmp_path / "arm_before.png"))
+            )  # the arm at rest: the same picture
             start = live.driver.state().tcp_position
             target = start + np.array([0.0, 0.15, 0.1])  # free air, away from the seat
             live.move_handle(target - live.centre)
@@ -206,8 +161,7 @@ def test_the_tablet_picture_of_the_arm_changes_when_the_arm_moves(live_setup, tm
                 20,
                 "follow",
             )
-            page.wait_for_timeout(1500)
-            after = shot("arm_after.png")
+            after = settled_shot(page, clip, path=str(tmp_path / "arm_after.png"))
         finally:
             browser.close()
     assert not fut.done() and live.driver.contacts() == []
