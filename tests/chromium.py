@@ -94,12 +94,14 @@ def drag_until(
     steps: int = 10,
 ) -> bool:
     """`drag` until ``done()`` (checked every 50 ms for ``wait_s`` after each release): on a
-    loaded machine the grabbed gizmo may not be drawn yet when the first drag starts."""
+    loaded machine the grabbed gizmo may not be drawn yet when the first drag starts. Once
+    done, 0.3 s more for the drag's last updates still on their way to the server."""
     for _ in range(tries):
         drag(page, start, end, steps=steps)
         deadline = time.monotonic() + wait_s
         while time.monotonic() < deadline:
             if done():
+                time.sleep(0.3)
                 return True
             time.sleep(0.05)
     return bool(done())

@@ -96,3 +96,17 @@ def live_session(wp: Any, cell: Any, **live_kwargs: Any) -> WebSession:
     live = LiveRobot(server, make, world_mesh=wp.mesh()[:2], **live_kwargs)
     bp = BrowserParticipant(server, live_robot=live, poll_s=0.02)
     return WebSession(server, bp, ThreadPoolExecutor(1), live=live)
+
+
+def assert_pressed_on_seat(act: Any, xy: Any) -> None:
+    """``act`` is a robot `ContactInput` of contacts above 3 N on the seat's top (the pad's
+    centre within a few mm of it) under the pad at ``xy`` (within 2 cm)."""
+    from interfaces.participant import ContactInput
+    from workpieces.chair import seat_height
+
+    assert isinstance(act, ContactInput) and act.source == "robot"
+    assert act.meta["force_min_n"] > 3.0
+    pts = act.points
+    heights = pts[:, 2] - seat_height(pts[:, 0], pts[:, 1])
+    assert heights.min() > -0.005 and heights.max() < 0.01
+    assert np.linalg.norm(pts[:, :2] - np.asarray(xy)[:2], axis=1).max() < 0.02  # under the pad

@@ -8,15 +8,14 @@ import numpy as np
 import pytest
 import viser
 import websockets.sync.client
-from web_sessions import UP, live_threads, wait_until
+from web_sessions import UP, assert_pressed_on_seat, live_threads, wait_until
 from websockets.exceptions import InvalidStatus
 
 from interfaces import get_condition
-from interfaces.participant import ContactInput, View
+from interfaces.participant import View
 from interfaces.web import Tokens, WebServer
 from interfaces.web.auth import cookie_name
 from interfaces.web.console import SessionConsole
-from workpieces.chair import seat_height
 
 
 def test_the_console_scene_opens_only_with_the_console_token():
@@ -136,10 +135,5 @@ def test_a_mouse_drag_in_the_console_moves_the_arm_and_a_press_adds_contacts(tmp
     # the picture of the arm changed where it moved (not a blank or frozen frame)
     assert before.std() > 10 and after.std() > 10
     assert (np.abs(after - before).sum(axis=2) > 60).sum() > 300
-    assert isinstance(act, ContactInput) and act.source == "robot"
-    assert act.meta["force_min_n"] > 3.0
-    pts = act.points
-    heights = pts[:, 2] - seat_height(pts[:, 0], pts[:, 1])
-    assert heights.min() > -0.005 and heights.max() < 0.01
-    assert np.linalg.norm(pts[:, :2] - tcp[:2], axis=1).max() < 0.02  # under the pad
+    assert_pressed_on_seat(act, tcp)
     assert live_threads() == []

@@ -14,7 +14,6 @@ the analysis report names the five conditions with this participant's scores.
 
 from __future__ import annotations
 
-import shutil
 import threading
 import time
 from pathlib import Path
@@ -22,9 +21,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from chromium import ARGS, CHROMIUM
+from chromium import ARGS, CHROMIUM, drag_until, page_xy, sync_playwright_api, viser_camera
 
-from interfaces.web.scene import client_camera
 from study import Store, assign_orders
 from study.cli import main as surfstudy
 from study.cli_session import serve
@@ -51,9 +49,7 @@ def _answer(condition: str, q: dict, k: int) -> float:
 
 
 def test_one_participant_runs_all_five_chair_conditions_in_the_browser(tmp_path):
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if shutil.which(CHROMIUM) is None:
-        pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
+    sync_api = sync_playwright_api()
     study = tmp_path / "study"
     store = Store.create(study, PROTOCOL)
     proto = store.protocol
@@ -231,28 +227,12 @@ def _centre(server) -> np.ndarray:
 
 
 def _tap(page, server, taps) -> None:
-    for _ in range(300):
-        clients = server.tablet.get_clients()
-        try:
-            if clients and next(iter(clients.values())).camera.image_height > 0:
-                break
-        except AssertionError:
-            pass
-        page.wait_for_timeout(100)
-    page.wait_for_timeout(1000)
+    viser_camera(server.tablet)
+    page.wait_for_timeout(1000)  # first frames through SwiftShader
     centre = _centre(server)
     for p in taps:
         seq = int(page.evaluate("Number(document.body.dataset.seq)"))
-        cam = next(iter(server.tablet.get_clients().values())).camera
-        camera = client_camera(
-            np.asarray(cam.position) + centre, cam.wxyz, cam.fov, cam.image_width, cam.image_height
-        )
-        uv, _ = camera.project(p[None, :])
-        box = page.locator("#scene").bounding_box()
-        page.mouse.click(
-            box["x"] + uv[0, 0] * box["width"] / cam.image_width,
-            box["y"] + uv[0, 1] * box["height"] / cam.image_height,
-        )
+        page.mouse.click(*page_xy(page, viser_camera(server.tablet), centre, p)[0])
         page.wait_for_function(f"Number(document.body.dataset.seq) > {seq}", timeout=60_000)
 
 
@@ -292,27 +272,18 @@ def _wait_live(live) -> None:
 def _drag_axis(page, server, live, axis: np.ndarray, dist: float) -> None:
     """Drag the gizmo's arrow along ``axis`` (a world unit axis) by ``dist`` metres: grab it
     9 cm out from the handle, pull it along the axis as projected on the screen."""
-    cam = next(iter(server.tablet.get_clients().values())).camera
-    # The canvas's size as the page has it now: the server's copy of the camera's image size
-    # lags a resize (the step's toolbar), and projecting with it grabbed beside the arrow.
-    box = page.locator("#scene").bounding_box()
-    c = client_camera(
-        np.asarray(cam.position) + live.centre, cam.wxyz, cam.fov, box["width"], box["height"]
-    )
     h = np.asarray(live._handles["handle"].position) + live.centre
-    uv, _ = c.project(np.array([h + 0.09 * axis, h + (0.09 + dist) * axis]))
-    (x0, y0), (x1, y1) = ((box["x"] + u, box["y"] + v) for u, v in uv)
-    for _ in range(3):  # on a loaded machine the gizmo may not be drawn yet: grab again
-        page.mouse.move(x0, y0)
-        page.mouse.down()
-        for i in range(1, 11):
-            page.mouse.move(x0 + (x1 - x0) * i / 10, y0 + (y1 - y0) * i / 10)
-            page.wait_for_timeout(40)
-        page.mouse.up()
-        page.wait_for_timeout(500)
-        if np.linalg.norm(np.asarray(live._handles["handle"].position) + live.centre - h) > 0.01:
-            break
-        page.wait_for_timeout(2000)
+    start, end = page_xy(
+        page, viser_camera(server.tablet), live.centre, [h + 0.09 * axis, h + (0.09 + dist) * axis]
+    )
+    drag_until(
+        page,
+        start,
+        end,
+        lambda: (
+            np.linalg.norm(np.asarray(live._handles["handle"].position) + live.centre - h) > 0.01
+        ),
+    )
     moved = np.asarray(live._handles["handle"].position) + live.centre - h
     assert (
         abs(moved @ axis - dist) < 0.03 and np.linalg.norm(moved - (moved @ axis) * axis) < 1e-6

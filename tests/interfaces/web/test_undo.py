@@ -9,19 +9,16 @@ check (what the runner applied), the page only the way in.
 
 from __future__ import annotations
 
-import shutil
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from chromium import ARGS, CHROMIUM
+from chromium import ARGS, CHROMIUM, page_xy, sync_playwright_api, viser_camera
 
 from interfaces import get_condition
 from interfaces.participant import look_at_camera
 from interfaces.web import BrowserParticipant, Tokens, WebServer
-from interfaces.web.scene import client_camera
 from study import Store
 from study.commands.simulate import prepare
 from study.runner import Environment, run_session
@@ -54,37 +51,13 @@ participants: 1
 
 
 def _pixel(page, server, world: np.ndarray) -> tuple[float, float]:
-    cam = None
-    for _ in range(300):
-        clients = list(server.tablet.get_clients().values())
-        if clients:
-            try:
-                if clients[0].camera.image_height > 0:
-                    cam = clients[0].camera
-                    break
-            except AssertionError:  # no camera message yet
-                pass
-        time.sleep(0.1)
-    assert cam is not None, "the tablet page did not connect its scene"
-    camera = client_camera(
-        np.asarray(cam.position) + GRID.mean(axis=0),
-        cam.wxyz,
-        cam.fov,
-        cam.image_width,
-        cam.image_height,
-    )
-    uv, _ = camera.project(world.reshape(1, 3))
-    box = page.locator("#scene").bounding_box()
-    return (
-        box["x"] + uv[0, 0] * box["width"] / cam.image_width,
-        box["y"] + uv[0, 1] * box["height"] / cam.image_height,
-    )
+    # the participant frames the scene on the cloud's mean (BrowserParticipant._centre)
+    x, y = page_xy(page, viser_camera(server.tablet), GRID.mean(axis=0), world)[0]
+    return float(x), float(y)
 
 
 def test_undo_clear_and_undo_crop_from_the_page(tmp_path: Path) -> None:
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if shutil.which(CHROMIUM) is None:
-        pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
+    sync_api = sync_playwright_api()
     proto = tmp_path / "p.yaml"
     proto.write_text(PROTOCOL)
     study = prepare(None, str(proto), str(tmp_path / "s"), 1, 7)

@@ -9,21 +9,20 @@ Small clouds: software WebGL on two shared cores is slow.
 from __future__ import annotations
 
 import os
-import shutil
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
-from chromium import ARGS, CHROMIUM
+from chromium import ARGS, CHROMIUM, page_xy, sync_playwright_api, viser_camera
 
 import segmentation
 from interfaces import get_condition
 from interfaces.participant import Done, View, look_at_camera
 from interfaces.web import BrowserParticipant, ProjectorConfig, Tokens, WebServer
 from interfaces.web.console import SessionConsole
-from interfaces.web.scene import INLIER, client_camera
+from interfaces.web.scene import INLIER
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -43,9 +42,7 @@ PROJECTOR = {
 
 @pytest.fixture(scope="module")
 def pw_browser():
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if shutil.which(CHROMIUM) is None:
-        pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
+    sync_api = sync_playwright_api()
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         yield browser
@@ -105,34 +102,11 @@ def _yellow(img: np.ndarray) -> int:
     return int(((r > 150) & (g > 140) & (b < 0.7 * g)).sum())
 
 
-def _client(server, timeout=30.0):
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout:
-        clients = list(server.tablet.get_clients().values())
-        if clients:
-            cam = clients[0].camera
-            try:
-                if cam.image_height > 0:
-                    return clients[0]
-            except AssertionError:  # no camera message yet
-                pass
-        time.sleep(0.1)
-    raise AssertionError("the tablet page did not connect its scene")
-
-
 def _canvas_pixel(page, server, world: np.ndarray) -> tuple[float, float]:
     """Page coordinates where a world point appears in the scene iframe (client's camera)."""
-    cam = _client(server).camera
-    bp_centre = GRID.mean(axis=0)  # the participant frames the scene on the cloud's mean
-    # The canvas's size as the page has it now: the server's copy of the camera's image size
-    # lags a resize (the toolbar appearing after the first contact), and the page's tap
-    # carries its own size, so projecting with the lagging one clicked beside the point.
-    box = page.locator("#scene").bounding_box()
-    camera = client_camera(
-        np.asarray(cam.position) + bp_centre, cam.wxyz, cam.fov, box["width"], box["height"]
-    )
-    uv, _ = camera.project(world.reshape(1, 3))
-    return box["x"] + uv[0, 0], box["y"] + uv[0, 1]
+    # the participant frames the scene on the cloud's mean
+    x, y = page_xy(page, viser_camera(server.tablet), GRID.mean(axis=0), world)[0]
+    return float(x), float(y)
 
 
 def _wait(fut: Future, timeout: float = 30.0):
@@ -161,7 +135,7 @@ def test_taps_add_the_tapped_points_and_the_highlight_follows(page, session, scr
     view = View("contacts", TT, np.empty((0, 3)), object_points=GRID, camera=CAMERA)
     fut = pool.submit(bp.contacts, view)
     _wait_page(page, "document.body.dataset.step === 'contacts'")
-    _client(server)
+    viser_camera(server.tablet)
     page.wait_for_timeout(1500)  # first frames through SwiftShader
     before = _shot(page, screens, "s1_cloud")
     assert _count(before, INLIER) == 0

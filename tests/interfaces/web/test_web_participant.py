@@ -4,38 +4,27 @@ from __future__ import annotations
 
 import queue
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from web_sessions import wait_step as _wait_step
 
 import robot
 from interfaces import get_condition
 from interfaces.participant import ContactInput, Done, View
-from interfaces.web import BrowserParticipant, SessionAborted, Tokens, WebServer
+from interfaces.web import BrowserParticipant, SessionAborted
 from study.cli import CommandError
 
 GRID = np.c_[np.mgrid[-0.1:0.1001:0.02, -0.1:0.1001:0.02].reshape(2, -1).T, np.zeros(121)]
 
 
 @pytest.fixture
-def setup():
-    server = WebServer(Tokens("P01"))
+def setup(make_session):
     source: queue.Queue = queue.Queue()
-    bp = BrowserParticipant(server, contact_source=source, poll_s=0.02)
-    pool = ThreadPoolExecutor(1)
-    yield server, bp, pool, source
-    pool.shutdown(wait=False, cancel_futures=True)
-    server.stop()
-
-
-def _wait_step(bp, step, timeout=5.0):
-    t0 = time.monotonic()
-    while bp.page.get("step") != step:
-        assert time.monotonic() - t0 < timeout, bp.page
-        time.sleep(0.01)
+    s = make_session(contact_source=source, poll_s=0.02)
+    return s.server, s.bp, s.pool, source
 
 
 def _click(point):

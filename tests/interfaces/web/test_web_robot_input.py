@@ -10,7 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 from web_sessions import LIVE_THREADS as THREADS
-from web_sessions import UP, wait_until
+from web_sessions import UP, assert_pressed_on_seat, wait_until
 from web_sessions import live_threads as _ours
 from web_sessions import seat as _seat
 
@@ -266,10 +266,5 @@ def test_a_mouse_drag_of_the_handle_in_chromium_presses_the_pad_onto_the_seat(se
         browser.close()
     # viser fired the handle's callback from the browser: straight down, about 10 cm
     assert np.abs(moved_by[:2]).max() < 1e-6 and -0.13 < moved_by[2] < -0.07, moved_by
-    assert isinstance(act, ContactInput) and act.source == "robot"
-    assert act.meta["force_min_n"] > 3.0
-    pts = act.points
-    heights = pts[:, 2] - seat_height(pts[:, 0], pts[:, 1])
-    assert heights.min() > -0.005 and heights.max() < 0.01
-    assert np.linalg.norm(pts[:, :2] - tcp[:2], axis=1).max() < 0.02  # under the pad
+    assert_pressed_on_seat(act, tcp)
     assert img.std() > 10  # not blank

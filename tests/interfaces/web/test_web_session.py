@@ -7,16 +7,14 @@ holds the session done, the answers and the outcomes.
 
 from __future__ import annotations
 
-import shutil
 import threading
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from chromium import ARGS, CHROMIUM
+from chromium import ARGS, CHROMIUM, page_xy, sync_playwright_api, viser_camera
 
-from interfaces.web.scene import client_camera
 from study import Store
 from study.cli_session import serve
 
@@ -26,9 +24,7 @@ ROOT = Path(__file__).parents[3]
 
 
 def test_one_tt_session_in_the_browser_lands_in_the_store(tmp_path):
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if shutil.which(CHROMIUM) is None:
-        pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
+    sync_api = sync_playwright_api()
     proto = yaml.safe_load((ROOT / "protocols" / "chair_sanding.yaml").read_text())
     proto.update(
         conditions=["T-T", "R-T"],
@@ -74,46 +70,14 @@ def test_one_tt_session_in_the_browser_lands_in_the_store(tmp_path):
         page = browser.new_page(viewport={"width": 900, "height": 700})
         page.goto(server.url())
         page.wait_for_function("document.body.dataset.step === 'contacts'", timeout=120_000)
-        clients = {}
-        for _ in range(300):
-            clients = server.tablet.get_clients()
-            if clients:
-                try:
-                    if next(iter(clients.values())).camera.image_height > 0:
-                        break
-                except AssertionError:
-                    pass
-            page.wait_for_timeout(100)
-        page.wait_for_timeout(2000)
+        viser_camera(server.tablet)
+        page.wait_for_timeout(1000)  # first frames through SwiftShader
         bp_centre = _centre(server)
         for p in taps:
             seq = int(page.evaluate("Number(document.body.dataset.seq)"))
-            cam = next(iter(server.tablet.get_clients().values())).camera
-            camera = client_camera(
-                np.asarray(cam.position) + bp_centre,
-                cam.wxyz,
-                cam.fov,
-                cam.image_width,
-                cam.image_height,
-            )
-            uv, _ = camera.project(p[None, :])
-            box = page.locator("#scene").bounding_box()
-            page.mouse.click(
-                box["x"] + uv[0, 0] * box["width"] / cam.image_width,
-                box["y"] + uv[0, 1] * box["height"] / cam.image_height,
-            )
+            page.mouse.click(*page_xy(page, viser_camera(server.tablet), bp_centre, p)[0])
             page.wait_for_function(f"Number(document.body.dataset.seq) > {seq}", timeout=60_000)
-        page.wait_for_selector("#btn-done", timeout=60_000)
-        page.screenshot(path=str(tmp_path / "s1.png"))
-        page.click("#btn-done")
-        page.wait_for_function("document.body.dataset.step === 'edit'", timeout=120_000)
-        page.click("#btn-done")
-        page.wait_for_selector("#btn-approve", timeout=180_000)
-        page.click("#btn-approve")
-        page.wait_for_function("document.body.dataset.page === 'questionnaire'", timeout=120_000)
-        for i in range(1, 6):
-            page.check(f"input[name='q{i}'][value='{i}']")
-        page.click("#submit")
+        _done_to_questionnaire(page, tmp_path / "s1.png", lambda i: i)
         # R-T: robot input; without a robot driver the Demonstrate button runs a simulated
         # hand-guided stroke on the MuJoCo cell; a tap is not accepted
         page.wait_for_selector("#btn-demonstrate", timeout=120_000)
@@ -124,17 +88,7 @@ def test_one_tt_session_in_the_browser_lands_in_the_store(tmp_path):
         page.wait_for_timeout(500)
         assert int(page.evaluate("Number(document.body.dataset.seq)")) == seq
         page.click("#btn-demonstrate")
-        page.wait_for_selector("#btn-done", timeout=120_000)
-        page.screenshot(path=str(tmp_path / "rt_s1.png"))
-        page.click("#btn-done")
-        page.wait_for_function("document.body.dataset.step === 'edit'", timeout=120_000)
-        page.click("#btn-done")
-        page.wait_for_selector("#btn-approve", timeout=180_000)
-        page.click("#btn-approve")
-        page.wait_for_function("document.body.dataset.page === 'questionnaire'", timeout=120_000)
-        for i in range(1, 6):
-            page.check(f"input[name='q{i}'][value='3']")
-        page.click("#submit")
+        _done_to_questionnaire(page, tmp_path / "rt_s1.png", lambda i: 3)
         page.wait_for_function("document.body.dataset.page === 'end'", timeout=60_000)
         thread.join(60)
         browser.close()
@@ -161,6 +115,22 @@ def test_one_tt_session_in_the_browser_lands_in_the_store(tmp_path):
         assert not bool(store.participants().set_index("participant").loc["P01", "simulated"])
     finally:
         store.close()
+
+
+def _done_to_questionnaire(page, shot: Path, answer) -> None:
+    """S1 done (a screenshot first), S2 without a crop, S3 approved, the questionnaire's five
+    items answered ``answer(i)`` and submitted."""
+    page.wait_for_selector("#btn-done", timeout=120_000)
+    page.screenshot(path=str(shot))
+    page.click("#btn-done")
+    page.wait_for_function("document.body.dataset.step === 'edit'", timeout=120_000)
+    page.click("#btn-done")
+    page.wait_for_selector("#btn-approve", timeout=180_000)
+    page.click("#btn-approve")
+    page.wait_for_function("document.body.dataset.page === 'questionnaire'", timeout=120_000)
+    for i in range(1, 6):
+        page.check(f"input[name='q{i}'][value='{answer(i)}']")
+    page.click("#submit")
 
 
 def _centre(server) -> np.ndarray:

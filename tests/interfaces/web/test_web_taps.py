@@ -8,14 +8,14 @@ never sees a tap (no render starts on it) and still gets every drag (orbit) repl
 from __future__ import annotations
 
 import math
-import shutil
 import time
 from concurrent.futures import ThreadPoolExecutor
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from chromium import ARGS, CHROMIUM
+from chromium import ARGS, CHROMIUM, page_xy, sync_playwright_api, viser_camera
+from web_sessions import wait_step as _wait_step
 
 from interfaces import get_condition
 from interfaces.participant import View, look_at_camera
@@ -48,20 +48,9 @@ def test_the_pixel_ray_projects_back_onto_its_pixel_and_the_centre_ray_is_the_vi
 
 
 @pytest.fixture
-def served():
-    server = WebServer(Tokens("P01"))
-    bp = BrowserParticipant(server, poll_s=0.02)
-    pool = ThreadPoolExecutor(1)
-    yield server, bp, pool
-    pool.shutdown(wait=False, cancel_futures=True)
-    server.stop()
-
-
-def _wait_step(bp, step, timeout=5.0):
-    t0 = time.monotonic()
-    while bp.page.get("step") != step:
-        assert time.monotonic() - t0 < timeout, bp.page
-        time.sleep(0.01)
+def served(make_session):
+    s = make_session(poll_s=0.02)
+    return s.server, s.bp, s.pool
 
 
 def _fake_camera(bp):
@@ -157,9 +146,7 @@ def test_bad_or_untimely_page_taps_are_refused_with_the_reason(served):
 # ------------------------------------------------------------------ in Chromium
 @pytest.fixture(scope="module")
 def browser_session():
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if shutil.which(CHROMIUM) is None:
-        pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
+    sync_api = sync_playwright_api()
     server = WebServer(Tokens("P02"))
     bp = BrowserParticipant(server, point_size_m=0.006, seed=0)
     pool = ThreadPoolExecutor(1)
@@ -174,26 +161,12 @@ def browser_session():
 
 
 def _camera(server, timeout=30.0):
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout:
-        for client in server.tablet.get_clients().values():
-            try:
-                if client.camera.image_height > 0:
-                    return client.camera
-            except AssertionError:
-                pass
-        time.sleep(0.1)
-    raise AssertionError("the tablet page did not connect its scene")
+    return viser_camera(server.tablet, timeout)
 
 
 def _page_xy(page, server, world):
-    cam = _camera(server)
-    box = page.locator("#scene").bounding_box()  # the canvas now (the server's size lags)
-    camera = client_camera(
-        np.asarray(cam.position) + GRID.mean(axis=0), cam.wxyz, cam.fov, box["width"], box["height"]
-    )
-    uv, _ = camera.project(np.asarray(world).reshape(1, 3))
-    return box["x"] + uv[0, 0], box["y"] + uv[0, 1]
+    x, y = page_xy(page, _camera(server), GRID.mean(axis=0), world)[0]
+    return float(x), float(y)
 
 
 @pytest.mark.browser
