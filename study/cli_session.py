@@ -207,7 +207,7 @@ class HmdBridge:
         if self.condition is not None and self.condition.input_device == "robot":
             rtf = getattr(self.live.driver, "real_time_factor", float("nan"))
             extra = {"real_time_factor": float(rtf)} if np.isfinite(rtf) else {}
-            self.server.show_robot(state, **extra)
+            self.server.show_robot(state, cell=getattr(self.live.driver, "cell", None), **extra)
 
     def _act(self, action: Any) -> dict[str, Any]:
         from interfaces.hmd import CropAction, GuideAction, PickAction, StepAction

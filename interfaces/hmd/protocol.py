@@ -1,6 +1,8 @@
-"""The HMD bridge's message schema (version 2; version 1 clients are served too): JSON text
-frames over one WebSocket. Version 2 adds the ``execution`` message (the validation's recorded
-states, for replaying the arm) and the step commands ``approve`` / ``reject`` (S3).
+"""The HMD bridge's message schema (version 3; version 1 and 2 clients are served too): JSON
+text frames over one WebSocket. Version 2 adds the ``execution`` message (the validation's
+recorded states, for replaying the arm) and the step commands ``approve`` / ``reject`` (S3);
+version 3 adds the live arm's geoms to the ``robot`` message (``geoms``, ``geom_position``,
+``geom_wxyz``: the arm as MuJoCo draws it, not a polyline).
 
 Every message is a JSON object with a ``type``. Arrays travel as base64 of little-endian
 float32 (points, vertices: ``(n, 3)`` row-major, world frame, metres) or uint32 (triangles), and
@@ -43,9 +45,9 @@ __all__ = [
 ]
 
 PROTOCOL = "surfstudy-hmd"
-VERSION = 2
+VERSION = 3
 #: the versions a client may say in hello; the connection then speaks that version
-SUPPORTED_VERSIONS = (1, 2)
+SUPPORTED_VERSIONS = (1, 2, 3)
 #: messages the server sends
 SERVER_TYPES = (
     "hello",

@@ -95,7 +95,8 @@ class RobotLink:
         """Send the arm's current state as a ``robot`` message."""
         rtf = getattr(self.driver, "real_time_factor", None)
         extra = {} if rtf is None or not np.isfinite(rtf) else {"real_time_factor": float(rtf)}
-        self.server.show_robot(self.driver.state(), **extra)
+        cell = getattr(self.driver, "cell", None)  # a MuJoCo driver: the arm's geoms go too
+        self.server.show_robot(self.driver.state(), cell=cell, **extra)
 
     def start(self) -> None:
         """Publish the arm's state ``rate_hz`` times a second from a background thread."""

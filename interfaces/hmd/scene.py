@@ -17,7 +17,7 @@ from interfaces.hmd.actions import accepted_inputs, step_commands
 from interfaces.hmd.protocol import encode_f32, encode_mask, encode_u32
 from workpieces import as_rng
 
-__all__ = ["Scene", "dump"]
+__all__ = ["Scene", "dump", "geom_fields"]
 
 
 def dump(obj: dict[str, Any]) -> str:
@@ -39,6 +39,16 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
+def geom_fields(geoms: Any) -> dict[str, Any]:
+    """``geoms`` of a message: each `robot.RobotGeom`'s name, shape, MuJoCo size and RGBA."""
+    return {
+        "geoms": [
+            {"name": g.name, "shape": g.shape, "size": list(g.size), "rgba": list(g.rgba)}
+            for g in geoms
+        ]
+    }
+
+
 class Scene:
     """Turns views into messages; ``max_points``: the cloud's downsampling bound (``seed``)."""
 
@@ -54,9 +64,10 @@ class Scene:
         self._cloud_source: Any = None
 
     @staticmethod
-    def robot_message(state: Any, **extra: Any) -> str:
+    def robot_message(state: Any, poses: Any = None, **extra: Any) -> str:
         """The arm's state (a `robot.RobotState`; ``extra``: e.g. the real-time factor) as a
-        ``robot`` message."""
+        ``robot`` message; with ``poses`` (a one-frame `robot.GeomPoses`) the version-3 fields
+        ``geoms``, ``geom_position`` (g, 3) and ``geom_wxyz`` (g, 4): the arm as MuJoCo draws it."""
         msg = {
             "type": "robot",
             "mode": state.mode,
@@ -66,6 +77,10 @@ class Scene:
             "links": np.asarray(state.link_positions, dtype=float).tolist(),
             **_jsonable(extra),
         }
+        if poses is not None:
+            msg.update(geom_fields(poses.geoms))
+            msg["geom_position"] = encode_f32(np.asarray(poses.position).reshape(-1, 3))
+            msg["geom_wxyz"] = encode_f32(np.asarray(poses.wxyz).reshape(-1, 4))
         return dump(msg)
 
     def messages(self, view: Any) -> list[tuple[str, str]]:

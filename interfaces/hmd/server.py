@@ -17,7 +17,9 @@ Version 2 (a client saying version 1 is served version 1: no ``execution`` messa
 ``approve`` / ``reject``): in S3 the server sends the validation's recorded states as one
 ``execution`` message (joints, pad pose, and the robot geoms' world poses per frame, by MuJoCo
 forward kinematics of the recorded joints), and takes ``step`` ``approve`` / ``reject`` only in
-S3 of a condition whose display is the HMD.
+S3 of a condition whose display is the HMD. Version 3 (only to version-3 connections): the
+``robot`` message of a MuJoCo driver also carries every robot geom's world pose now, so the
+device draws the live arm as the tablet does.
 """
 
 from __future__ import annotations
@@ -62,10 +64,16 @@ from interfaces.hmd.protocol import (
     parse_client_message,
     protocol_js,
 )
-from interfaces.hmd.scene import Scene, dump
+from interfaces.hmd.scene import Scene, dump, geom_fields
 from interfaces.task import CropEdit
 
-__all__ = ["HMD_FOV_DEG", "MAX_EXECUTION_FRAMES", "HmdServer", "execution_message"]
+__all__ = [
+    "HMD_FOV_DEG",
+    "MAX_EXECUTION_FRAMES",
+    "HmdServer",
+    "execution_message",
+    "live_geom_poses",
+]
 
 #: HoloLens 2 hologram field of view, horizontal x vertical (degrees)
 HMD_FOV_DEG = (43.0, 29.0)
@@ -132,6 +140,7 @@ class HmdServer:
         self._clients: dict[ServerConnection, threading.Lock] = {}
         self._versions: dict[ServerConnection, int] = {}  # the version each connection speaks
         self._exec_source: Any = None  # the record the cached execution message is of
+        self._robot_before_v3 = ""  # the last robot message without the geoms (versions 1, 2)
         self._exec_text = ""
         self._url_authed: set[int] = set()
         self._state: dict[str, str] = {}  # last message text per type (stage, cloud, ...)
@@ -244,16 +253,24 @@ class HmdServer:
             self._exec_source = record
         return self._exec_text
 
-    def show_robot(self, state: Any, **extra: Any) -> None:
+    def show_robot(self, state: Any, *, cell: Any = None, **extra: Any) -> None:
         """Send the arm's state (a `robot.RobotState`; ``extra``: e.g. the real-time factor)
-        as a ``robot`` message, for the device to draw the arm."""
-        text = Scene.robot_message(state, **extra)
+        as a ``robot`` message, for the device to draw the arm. With the driver's MuJoCo
+        ``cell`` (a `robot.WorkCell`) a version-3 connection also gets every robot geom's
+        world pose now (`live_geom_poses`), the arm as the tablet draws it; older ones get
+        the joints and the polyline only."""
+        poses = None if cell is None else live_geom_poses(cell, state)
+        text = Scene.robot_message(state, poses, **extra)
+        old = text if poses is None else Scene.robot_message(state, **extra)
         with self._broadcast:
             with self._lock:
                 self._state["robot"] = text
-                clients = list(self._clients.items())
-            for conn, lock in clients:
-                self._send(conn, lock, text)
+                self._robot_before_v3 = old
+                clients = [
+                    (c, lk, self._versions.get(c, VERSION)) for c, lk in self._clients.items()
+                ]
+            for conn, lock, version in clients:
+                self._send(conn, lock, text if version >= 3 else old)
 
     # -- connections ------------------------------------------------------------------------
     def _token_ok(self, given: str | None) -> bool:
@@ -303,7 +320,7 @@ class HmdServer:
                     self._clients[conn] = lock
                     self._versions[conn] = version
                     snapshot = [
-                        text
+                        self._robot_before_v3 if kind == "robot" and version < 3 else text
                         for kind, text in self._state.items()
                         if version >= 2 or kind != "execution"
                     ]
@@ -335,7 +352,8 @@ class HmdServer:
         if not (url_ok or self._token_ok(msg.fields["token"])):
             return self._refuse(conn, lock, "wrong or missing session token")
         if msg.fields["version"] not in SUPPORTED_VERSIONS:
-            spoken = " and ".join(str(v) for v in SUPPORTED_VERSIONS)
+            *rest, last = (str(v) for v in SUPPORTED_VERSIONS)
+            spoken = f"{', '.join(rest)} and {last}" if rest else last
             self._send(
                 conn,
                 lock,
@@ -475,6 +493,28 @@ class HmdServer:
             raise HmdProtocolError("bad_message", f"{msg.type}: {err}") from None
 
 
+def live_geom_poses(cell: Any, state: Any) -> Any:
+    """The robot geoms' world poses (a one-frame `robot.GeomPoses`) of a `robot.RobotState`
+    on ``cell``: MuJoCo forward kinematics of the state's joints (`robot.geom_poses` on a
+    one-frame record, the S3 replay's code; the cell's own MjData is untouched)."""
+    from scipy.spatial.transform import Rotation
+
+    import robot  # interfaces -> robot is allowed; only needed with a MuJoCo cell
+
+    x, y, z, w = Rotation.from_matrix(np.asarray(state.tcp_rotation, dtype=float)).as_quat()
+    qpos = np.array(cell.model.qpos0, dtype=float)
+    qpos[cell.ids.qpos] = state.q
+    record = robot.ExecutionRecord(
+        time_s=np.array([state.time_s], dtype=np.float32),
+        qpos=qpos[None].astype(np.float32),
+        pad_position=np.asarray(state.tcp_position, dtype=np.float32)[None],
+        pad_wxyz=np.array([[w, x, y, z]], dtype=np.float32),
+        rate_hz=1.0,
+        model=cell.model,
+    )
+    return robot.geom_poses(record)
+
+
 def execution_message(record: Any, *, max_frames: int = MAX_EXECUTION_FRAMES) -> dict[str, Any]:
     """The ``execution`` message of a `robot.ExecutionRecord` (docs/HMD.md): at most
     ``max_frames`` evenly spaced frames (first and last kept) of the times, joints, pad pose
@@ -501,10 +541,7 @@ def execution_message(record: Any, *, max_frames: int = MAX_EXECUTION_FRAMES) ->
         "qpos": encode_f32(sub.qpos),
         "pad_position": encode_f32(sub.pad_position),
         "pad_wxyz": encode_f32(sub.pad_wxyz),
-        "geoms": [
-            {"name": g.name, "shape": g.shape, "size": list(g.size), "rgba": list(g.rgba)}
-            for g in poses.geoms
-        ],
+        **geom_fields(poses.geoms),
         "geom_position": encode_f32(poses.position),
         "geom_wxyz": encode_f32(poses.wxyz),
     }

@@ -2,9 +2,10 @@
 // speaking the surfstudy-hmd protocol (docs/HMD.md) to the session's bridge. Plain Canvas 2D:
 // no network, no libraries. Camera convention as segmentation.PinholeCamera (OpenCV: x right,
 // y down, z forward), so a crop rectangle drawn here is exactly the server's screen_rect.
-// Protocol version 2: the names, version and limits come from /hmd/protocol.js, generated from
+// Protocol version 3: the names, version and limits come from /hmd/protocol.js, generated from
 // interfaces/hmd/protocol.py (the one definition the server parses with); in S3 the validation's
-// recorded states (``execution``) replay the arm, and Approve / Edit again answer in the headset.
+// recorded states (``execution``) replay the arm, and Approve / Edit again answer in the headset;
+// the live arm of the robot-input conditions is drawn from its MuJoCo geoms (``robot``, v3).
 "use strict";
 (function () {
   const P = window.SURFSTUDY_HMD;
@@ -23,7 +24,7 @@
     connected: false, hello: null, stage: null, accepts: [], condition: null,
     cloud: new Float32Array(0), n: 0, inliers: null, contacts: [], model: null,
     mesh: null, path: null, robot: null, log: [], acks: 0, errors: 0, frames: 0,
-    commands: V1_COMMANDS.slice(), execution: null, replayFrame: -1, sent: [],
+    commands: V1_COMMANDS.slice(), execution: null, replayFrame: -1, sent: [], robotGeomsDrawn: 0,
   };
   const head = { eye: [0, -1, 0.8], yaw: Math.PI / 2, pitch: -0.5, placed: false };
   window.hmd = { state: S, head: head, camera: camera, send: (m) => send(m), project: project, protocol: P };
@@ -152,7 +153,10 @@
       }
     }
     if (S.execution) drawReplay(S.execution, a);
-    if (S.robot) {
+    if (S.robot && S.robot.geoms) { // v3: the arm's MuJoCo geoms, as the tablet draws it
+      drawGeoms(S.robot.geoms, S.robot.pos, S.robot.wxyz, 0, a);
+      S.robotGeomsDrawn++;
+    } else if (S.robot) { // a version-2 server, or a driver without a MuJoCo model: a polyline
       ctx.strokeStyle = "#ff9d2e"; ctx.lineWidth = 4; ctx.beginPath();
       let started = false;
       for (const l of S.robot.links) {
@@ -222,16 +226,21 @@
       started = true;
     }
     ctx.stroke();
-    const order = [];
-    for (let j = 0; j < E.g; j++) {
-      const o = 3 * (k * E.g + j), c = [E.pos[o], E.pos[o + 1], E.pos[o + 2]];
+    drawGeoms(E.geoms, E.pos, E.wxyz, k, a);
+  }
+  // Robot geoms at frame k of (frames, g, 3) positions and (frames, g, 4) wxyz: the replay's
+  // recorded frame, or the live arm's one frame (version 3 ``robot`` message).
+  function drawGeoms(geoms, pos, wxyz, k, a) {
+    const g = geoms.length, order = [];
+    for (let j = 0; j < g; j++) {
+      const o = 3 * (k * g + j), c = [pos[o], pos[o + 1], pos[o + 2]];
       const p = project(c, a);
       if (p) order.push([p[2], j, c]);
     }
     order.sort((u, v) => v[0] - u[0]);
     for (const [depth, j, c] of order) {
-      const gm = E.geoms[j], o = 4 * (k * E.g + j);
-      const q = [E.wxyz[o], E.wxyz[o + 1], E.wxyz[o + 2], E.wxyz[o + 3]];
+      const gm = geoms[j], o = 4 * (k * g + j);
+      const q = [wxyz[o], wxyz[o + 1], wxyz[o + 2], wxyz[o + 3]];
       const rgb = gm.rgba.slice(0, 3).map((v) => Math.round(255 * v));
       ctx.fillStyle = ctx.strokeStyle = "rgb(" + rgb.join(",") + ")";
       const r = gm.size[0], h = gm.size[1];
@@ -334,7 +343,10 @@
       case "contacts": S.contacts = m.points; break;
       case "model": S.model = m.primitive; break;
       case "mesh": S.mesh = m.nv ? { v: f32(m.vertices), t: u32(m.triangles) } : null; break;
-      case "robot": S.robot = m; break;
+      case "robot":
+        S.robot = m;
+        if (m.geoms) { m.pos = f32(m.geom_position); m.wxyz = f32(m.geom_wxyz); }
+        break;
       case "path": S.path = m.n ? { n: m.n, pos: f32(m.positions), contact: mask(m.in_contact, m.n) } : null; break;
       case "ack": S.acks++; note("ok: " + m.of + (m.point ? " at " + m.point.map((v) => v.toFixed(3)).join(", ") : ""), "ack"); break;
       case "error": S.errors++; note(m.code + ": " + m.message, "err"); break;

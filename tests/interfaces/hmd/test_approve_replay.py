@@ -51,7 +51,7 @@ def test_a_v2_client_gets_the_replay_of_the_validation(server, token, fake_view,
     rec = report.execution
     server.show(_s3(fake_view, chair, HH))
     with HmdClient(server.url, token) as c:
-        assert c.hello["version"] == 2
+        assert c.hello["version"] == 3  # the latest (v2 added the replay)
         c.wait_for("execution")
         ex = c.execution
         assert ex is not None and len(ex["time_s"]) == len(rec)  # under 600 frames: all

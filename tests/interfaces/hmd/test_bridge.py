@@ -35,7 +35,7 @@ def _ray_to(p, *, off_deg=0.0):
 
 def test_the_client_gets_hello_and_the_downsampled_cloud_as_exact_float32(hh_session, token, cloud):
     with _client(hh_session, token) as c:
-        assert c.hello["protocol"] == "surfstudy-hmd" and c.hello["version"] == 2
+        assert c.hello["protocol"] == "surfstudy-hmd" and c.hello["version"] == 3
         assert c.hello["fov_deg"] == [43.0, 29.0] and c.hello["session"] == "P01/H-H"
         idx = hh_session.server.cloud_indices
         assert len(idx) == 1000 and len(np.unique(idx)) == 1000  # 2581 points -> max_points
@@ -150,9 +150,9 @@ def test_a_wrong_or_missing_token_is_refused_before_any_data(hh_session, token):
 
 
 def test_another_protocol_version_is_refused_with_the_version_spoken(hh_session, token):
-    c = HmdClient(hh_session.server.url, token, version=3)
+    c = HmdClient(hh_session.server.url, token, version=4)
     assert c.log[0]["code"] == "unsupported_version"
-    assert c.log[0]["message"] == "this server speaks surfstudy-hmd versions 1 and 2; got 3"
+    assert c.log[0]["message"] == "this server speaks surfstudy-hmd versions 1, 2 and 3; got 4"
     with pytest.raises(Exception):  # noqa: B017
         c.recv(timeout_s=2.0)
     assert c.close_code == 4002

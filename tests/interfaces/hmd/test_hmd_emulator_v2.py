@@ -1,6 +1,7 @@
-"""The HMD emulator page speaks protocol version 2 (docs/HMD.md): its names and version come
-from protocol.py (``/hmd/protocol.js``), the S3 ``execution`` message replays the arm the
-validation ran, and Approve / Edit again answer in the headset only where the server allows."""
+"""The HMD emulator page speaks the protocol's latest version (3; version 2 added what this
+tests, docs/HMD.md): its names and version come from protocol.py (``/hmd/protocol.js``), the
+S3 ``execution`` message replays the arm the validation ran, and Approve / Edit again answer
+in the headset only where the server allows."""
 
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ def test_protocol_js_is_the_protocol_modules_definition(token):
             text = resp.read().decode()
     body = text[text.index("Object.freeze(") + len("Object.freeze(") : text.rindex(");")]
     got = json.loads(body)
-    assert got["version"] == proto.VERSION == 2 and got["protocol"] == proto.PROTOCOL
+    assert got["version"] == proto.VERSION == 3 and got["protocol"] == proto.PROTOCOL
     assert got["client_types"] == list(proto.CLIENT_TYPES)
     assert got["step_commands"] == list(proto.STEP_COMMANDS)
     assert got["v2_step_commands"] == list(proto.V2_STEP_COMMANDS)
