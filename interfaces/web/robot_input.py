@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from interfaces.participant import ContactInput
-from interfaces.web.scene import geom_mesh, quaternion_from_matrix
+from interfaces.web.scene import geom_mesh
 from interfaces.web.server import WebServer
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only (robot imports MuJoCo)
@@ -432,18 +432,8 @@ def _robot_geoms(driver: Any) -> tuple[Any, ...]:
 
 def _poses(driver: Any, state: Any, geoms: tuple[Any, ...]) -> Any:
     """The geoms' world poses now: MuJoCo forward kinematics of the driver's joints, by
-    `robot.geom_poses` on a one-frame record (the S3 replay's code; the cell is untouched)."""
-    import robot
+    `robot.geom_poses` on a one-frame record (the S3 replay's code; the cell is untouched),
+    as the HMD bridge sends them (`interfaces.hmd.server.live_geom_poses`)."""
+    from interfaces.hmd.server import live_geom_poses
 
-    cell = driver.cell
-    qpos = np.array(cell.model.qpos0, dtype=float)
-    qpos[cell.ids.qpos] = state.q
-    record = robot.ExecutionRecord(
-        time_s=np.array([state.time_s], dtype=np.float32),
-        qpos=qpos[None].astype(np.float32),
-        pad_position=np.asarray(state.tcp_position, dtype=np.float32)[None],
-        pad_wxyz=quaternion_from_matrix(state.tcp_rotation).astype(np.float32)[None],
-        rate_hz=1.0,
-        model=cell.model,
-    )
-    return robot.geom_poses(record)
+    return live_geom_poses(driver.cell, state)

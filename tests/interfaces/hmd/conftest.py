@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import secrets
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 
 from interfaces import Condition, TaskConfig, TaskModel, get_condition
-from interfaces.hmd import CropAction, HmdServer, PickAction, StepAction
+from interfaces.hmd import CropAction, GuideAction, HmdServer, PickAction, RobotLink, StepAction
 
 STEPS = ("contacts", "edit", "plan_validate")
 
@@ -112,3 +113,29 @@ def hh_session(token, cloud):
         session = Session(server, get_condition("H-H"), cloud)
         server.show(session.view())
         yield session
+
+
+@pytest.fixture()
+def robot_session(token):
+    """``with robot_session(driver, cloud, viewpoint) as (server, link)``: an R-H session on
+    an HmdServer whose guide requests go to the driver through a `RobotLink`; the driver
+    steps in real time and the link publishes the arm (both stopped on leaving)."""
+
+    @contextmanager
+    def make(driver, cloud, viewpoint):
+        with HmdServer(token, max_points=len(cloud), viewpoint=viewpoint) as server:
+            session = Session(server, get_condition("R-H"), cloud)
+            link = RobotLink(server, driver, rate_hz=20.0)
+            server.on_action = lambda a: (
+                link.handle(a) if isinstance(a, GuideAction) else session.on_action(a)
+            )
+            server.show(session.view())
+            driver.start()
+            link.start()
+            try:
+                yield server, link
+            finally:
+                link.stop()
+                driver.stop()
+
+    return make

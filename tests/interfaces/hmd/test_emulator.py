@@ -135,15 +135,13 @@ def _orange(img: np.ndarray) -> int:  # the arm #ff9d2e
 
 
 @pytest.mark.browser
-def test_ctrl_dragging_in_the_emulator_guides_the_arm_onto_the_seat(token, make_session, tmp_path):
+def test_ctrl_dragging_in_the_emulator_guides_the_arm_onto_the_seat(robot_session, tmp_path):
     sync_api = pytest.importorskip("playwright.sync_api")
     pytest.importorskip("PIL")
     if shutil.which(CHROMIUM) is None:
         pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
     import robot
     import workpieces
-    from interfaces import get_condition
-    from interfaces.hmd import GuideAction, HmdServer, RobotLink
     from workpieces.chair import seat_height
 
     wp = workpieces.get("chair")
@@ -151,46 +149,34 @@ def test_ctrl_dragging_in_the_emulator_guides_the_arm_onto_the_seat(token, make_
     driver = robot.MujocoDriver(cell)
     s = wp.sample_surface(0.01, seed=0)
     vp = wp.viewpoints[0]
-    with HmdServer(token, max_points=len(s.points), viewpoint=(vp.eye, vp.target, vp.up)) as server:
-        session = make_session(server, get_condition("R-H"), s.points)
-        link = RobotLink(server, driver, rate_hz=20.0)
-        server.on_action = lambda a: (
-            link.handle(a) if isinstance(a, GuideAction) else session.on_action(a)
-        )
-        server.show(session.view())
-        driver.start()
-        link.start()
-        try:
-            with sync_api.sync_playwright() as pw:
-                browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-                try:
-                    page = browser.new_page(viewport={"width": 1280, "height": 800})
-                    page.goto(server.page_url())
-                    page.wait_for_function(f"window.hmd && window.hmd.state.n === {len(s.points)}")
-                    page.wait_for_function("window.hmd.state.robot !== null")
-                    page.wait_for_timeout(200)
-                    assert _orange(_pixels(page)) > 100  # the arm, drawn from the MuJoCo state
-                    cam = _camera(page)
-                    i = int(np.argmin(np.linalg.norm(s.points - [0.1, 0.0, 0.2], axis=1)))
-                    uv, _ = cam.project(s.points[i : i + 1])
-                    u, v = uv[0]
-                    box = page.locator("#view").bounding_box()
-                    page.keyboard.down("Control")
-                    page.mouse.move(box["x"] + u, box["y"] + v)
-                    page.mouse.down()
-                    page.wait_for_timeout(3000)  # the hand brings the pad down and presses 10 N
-                    page.locator("#view").screenshot(path=str(tmp_path / "hmd_guiding.png"))
-                    page.mouse.up()
-                    page.keyboard.up("Control")
-                    page.wait_for_function("window.hmd.state.acks >= 2")
-                    assert page.evaluate("window.hmd.state.errors") == 0
-                finally:
-                    browser.close()
-        finally:
-            link.stop()
-            driver.stop()
-        pts = link.take_contacts()
-        assert len(pts) > 10
-        assert np.abs(pts[:, :2] - s.points[i, :2]).max() < 0.02
-        assert np.abs(pts[:, 2] - seat_height(pts[:, 0], pts[:, 1])).max() < 0.01
-        assert 0.3 < driver.real_time_factor <= 1.01  # real time, unless the machine is swamped
+    with robot_session(driver, s.points, (vp.eye, vp.target, vp.up)) as (server, link):
+        with sync_api.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+            try:
+                page = browser.new_page(viewport={"width": 1280, "height": 800})
+                page.goto(server.page_url())
+                page.wait_for_function(f"window.hmd && window.hmd.state.n === {len(s.points)}")
+                page.wait_for_function("window.hmd.state.robot !== null")
+                page.wait_for_timeout(200)
+                assert _orange(_pixels(page)) > 100  # the arm, drawn from the MuJoCo state
+                cam = _camera(page)
+                i = int(np.argmin(np.linalg.norm(s.points - [0.1, 0.0, 0.2], axis=1)))
+                uv, _ = cam.project(s.points[i : i + 1])
+                u, v = uv[0]
+                box = page.locator("#view").bounding_box()
+                page.keyboard.down("Control")
+                page.mouse.move(box["x"] + u, box["y"] + v)
+                page.mouse.down()
+                page.wait_for_timeout(3000)  # the hand brings the pad down and presses 10 N
+                page.locator("#view").screenshot(path=str(tmp_path / "hmd_guiding.png"))
+                page.mouse.up()
+                page.keyboard.up("Control")
+                page.wait_for_function("window.hmd.state.acks >= 2")
+                assert page.evaluate("window.hmd.state.errors") == 0
+            finally:
+                browser.close()
+    pts = link.take_contacts()
+    assert len(pts) > 10
+    assert np.abs(pts[:, :2] - s.points[i, :2]).max() < 0.02
+    assert np.abs(pts[:, 2] - seat_height(pts[:, 0], pts[:, 1])).max() < 0.01
+    assert 0.3 < driver.real_time_factor <= 1.01  # real time, unless the machine is swamped

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from chromium import ARGS, CHROMIUM, pixels, settled_shot, sync_playwright_api
 
-from interfaces.hmd import GuideAction, HmdClient, HmdServer, RobotLink
+from interfaces.hmd import HmdClient, HmdServer, RobotLink
 from interfaces.hmd.protocol import decode_f32
 
 
@@ -81,10 +81,9 @@ def test_the_robot_message_carries_the_mujoco_geoms_for_version_3_only(token, ch
 @pytest.mark.browser
 @pytest.mark.slow
 def test_the_emulator_draws_the_live_arm_s_geoms_and_the_picture_moves_with_it(
-    token, chair_cell, make_session, tmp_path
+    chair_cell, robot_session, tmp_path
 ):
     import robot
-    from interfaces import get_condition
 
     sync_api = sync_playwright_api()
     wp, cell = chair_cell
@@ -97,46 +96,34 @@ def test_the_emulator_draws_the_live_arm_s_geoms_and_the_picture_moves_with_it(
     reach = links[-1] - links[0]
     side = np.array([-reach[1], reach[0], 0.0]) / np.linalg.norm(reach[:2])
     eye = look + 2.2 * side + np.array([0.0, 0.0, 0.6])
-    with HmdServer(token, max_points=len(s.points), viewpoint=(eye, look, (0, 0, 1))) as server:
-        session = make_session(server, get_condition("R-H"), s.points)
-        link = RobotLink(server, driver, rate_hz=20.0)
-        server.on_action = lambda a: (
-            link.handle(a) if isinstance(a, GuideAction) else session.on_action(a)
-        )
-        server.show(session.view())
-        driver.start()
-        link.start()
-        try:
-            with sync_api.sync_playwright() as pw:
-                browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-                try:
-                    page = browser.new_page(viewport={"width": 1000, "height": 760})
-                    page.set_default_timeout(90_000)
-                    page.goto(server.page_url())
-                    page.wait_for_function(f"window.hmd && window.hmd.state.n === {len(s.points)}")
-                    page.wait_for_function("window.hmd.state.robotGeomsDrawn > 0")
-                    names = page.evaluate("window.hmd.state.robot.geoms.map((g) => g.name)")
-                    assert names == [g.name for g in robot.robot_geoms(cell.model)]
-                    box = page.locator("#view").bounding_box()
-                    clip = {k: box[k] for k in ("x", "y", "width", "height")}
-                    still = settled_shot(page, clip, path=str(tmp_path / "hmd_arm_still.png"))
-                    page.wait_for_timeout(500)
-                    before = pixels(page.screenshot(clip=clip))  # at rest: the same picture
-                    start = driver.state().tcp_position
-                    target = start + np.array([0.0, 0.15, 0.1])  # free air, away from the seat
-                    driver.set_mode("hand_guiding")
-                    driver.guide(target)
-                    t0 = time.monotonic()
-                    while np.linalg.norm(driver.state().tcp_position - target) > 0.01:
-                        assert time.monotonic() - t0 < 30, "the arm did not follow"
-                        page.wait_for_timeout(50)
-                    after = settled_shot(page, clip, path=str(tmp_path / "hmd_arm_moved.png"))
-                    assert page.evaluate("window.hmd.state.errors") == 0
-                finally:
-                    browser.close()
-        finally:
-            link.stop()
-            driver.stop()
+    with robot_session(driver, s.points, (eye, look, (0, 0, 1))) as (server, _):
+        with sync_api.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+            try:
+                page = browser.new_page(viewport={"width": 1000, "height": 760})
+                page.set_default_timeout(90_000)
+                page.goto(server.page_url())
+                page.wait_for_function(f"window.hmd && window.hmd.state.n === {len(s.points)}")
+                page.wait_for_function("window.hmd.state.robotGeomsDrawn > 0")
+                names = page.evaluate("window.hmd.state.robot.geoms.map((g) => g.name)")
+                assert names == [g.name for g in robot.robot_geoms(cell.model)]
+                box = page.locator("#view").bounding_box()
+                clip = {k: box[k] for k in ("x", "y", "width", "height")}
+                still = settled_shot(page, clip, path=str(tmp_path / "hmd_arm_still.png"))
+                page.wait_for_timeout(500)
+                before = pixels(page.screenshot(clip=clip))  # at rest: the same picture
+                start = driver.state().tcp_position
+                target = start + np.array([0.0, 0.15, 0.1])  # free air, away from the seat
+                driver.set_mode("hand_guiding")
+                driver.guide(target)
+                t0 = time.monotonic()
+                while np.linalg.norm(driver.state().tcp_position - target) > 0.01:
+                    assert time.monotonic() - t0 < 30, "the arm did not follow"
+                    page.wait_for_timeout(50)
+                after = settled_shot(page, clip, path=str(tmp_path / "hmd_arm_moved.png"))
+                assert page.evaluate("window.hmd.state.errors") == 0
+            finally:
+                browser.close()
     changed = int((np.abs(after - before).sum(axis=2) > 60).sum())
     unchanged = int((np.abs(before - still).sum(axis=2) > 60).sum())
     assert before.std() > 10 and changed > 1000, changed  # the picture moved with the arm
