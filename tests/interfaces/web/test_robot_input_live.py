@@ -119,7 +119,6 @@ def test_the_tablet_picture_of_the_arm_changes_when_the_arm_moves(live_setup, tm
         CHROMIUM,
         clip_of,
         pixels,
-        settled_shot,
         sync_playwright_api,
         viser_camera,
     )
@@ -148,7 +147,8 @@ def test_the_tablet_picture_of_the_arm_changes_when_the_arm_moves(live_setup, tm
             assert live.active
             clip = clip_of(page)
 
-            still = settled_shot(page, clip, path=str(tmp_path / "arm_still.png"))
+            # the page answers Playwright once its first frames (the arm among them) are drawn
+            still = pixels(page.screenshot(clip=clip, path=str(tmp_path / "arm_still.png")))
             page.wait_for_timeout(500)
             before = pixels(
                 page.screenshot(clip=clip, path=str(tmp_path / "arm_before.png"))
@@ -161,7 +161,9 @@ def test_the_tablet_picture_of_the_arm_changes_when_the_arm_moves(live_setup, tm
                 20,
                 "follow",
             )
-            after = settled_shot(page, clip, path=str(tmp_path / "arm_after.png"))
+
+            # the arm is there (within 1 cm): its picture, drawn at 25 Hz, moved with it
+            after = pixels(page.screenshot(clip=clip, path=str(tmp_path / "arm_after.png")))
         finally:
             browser.close()
     assert not fut.done() and live.driver.contacts() == []
