@@ -120,7 +120,8 @@ def test_the_emulator_draws_the_live_arm_s_geoms_and_the_picture_moves_with_it(
                 while np.linalg.norm(driver.state().tcp_position - target) > 0.01:
                     assert time.monotonic() - t0 < 30, "the arm did not follow"
                     page.wait_for_timeout(50)
-                after = settled_shot(page, clip, path=str(tmp_path / "hmd_arm_moved.png"))
+                # the arm is there (within 1 cm): the page redraws with every robot message
+                after = pixels(page.screenshot(clip=clip, path=str(tmp_path / "hmd_arm_moved.png")))
                 assert page.evaluate("window.hmd.state.errors") == 0
             finally:
                 browser.close()

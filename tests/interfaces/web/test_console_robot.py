@@ -85,7 +85,6 @@ def test_a_mouse_drag_in_the_console_moves_the_arm_and_a_press_adds_contacts(tmp
         drag_until,
         page_xy,
         pixels,
-        settled_shot,
         sync_playwright_api,
         viser_camera,
     )
@@ -109,7 +108,8 @@ def test_a_mouse_drag_in_the_console_moves_the_arm_and_a_press_adds_contacts(tmp
         assert live.active
         assert not server.tablet.get_clients()  # no participant page is open
         clip = clip_of(page)
-        before = settled_shot(page, clip)  # the gizmo and the arm are drawn
+        # the page answers Playwright once its first frames (the arm among them) are drawn
+        before = pixels(page.screenshot(clip=clip))
         tcp = live.driver.state().tcp_position
         h0 = np.array(live._handles["console/handle"].position)
 
