@@ -13,9 +13,11 @@ from typing import Any
 
 import numpy as np
 
+from interfaces.web.robot_input import DRAW_THREAD
+
 UP = np.array([0.0, 0.0, 1.0])
 #: the threads a live robot runs (none may outlive its contact step)
-LIVE_THREADS = ("MujocoDriver", "LiveRobotDraw")
+LIVE_THREADS = ("MujocoDriver", DRAW_THREAD)
 
 
 def wait_until(cond: Callable[[], Any], timeout: float, what: str) -> None:
