@@ -8,6 +8,16 @@ import numpy as np
 import pytest
 import viser
 import websockets.sync.client
+from chromium import (
+    ARGS,
+    CHROMIUM,
+    clip_of,
+    drag_until,
+    page_xy,
+    pixels,
+    sync_playwright_api,
+    viser_camera,
+)
 from web_sessions import UP, assert_pressed_on_seat, live_threads, wait_until
 from websockets.exceptions import InvalidStatus
 
@@ -78,16 +88,6 @@ class _Store:
 @pytest.mark.slow
 def test_a_mouse_drag_in_the_console_moves_the_arm_and_a_press_adds_contacts(tmp_path, make_live):
     pytest.importorskip("PIL")
-    from chromium import (
-        ARGS,
-        CHROMIUM,
-        clip_of,
-        drag_until,
-        page_xy,
-        pixels,
-        sync_playwright_api,
-        viser_camera,
-    )
 
     sync_api = sync_playwright_api()
     session = make_live()

@@ -9,6 +9,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from chromium import ARGS, CHROMIUM, drag_until, page_xy, pixels, sync_playwright_api, viser_camera
 from web_sessions import LIVE_THREADS as THREADS
 from web_sessions import UP, assert_pressed_on_seat, wait_until
 from web_sessions import live_threads as _ours
@@ -221,15 +222,6 @@ def test_the_hmd_bridge_guides_the_live_robot_in_r_h_and_gets_the_arm_state(setu
 @pytest.mark.browser
 @pytest.mark.slow
 def test_a_mouse_drag_of_the_handle_in_chromium_presses_the_pad_onto_the_seat(setup, tmp_path):
-    from chromium import (
-        ARGS,
-        CHROMIUM,
-        drag_until,
-        page_xy,
-        pixels,
-        sync_playwright_api,
-        viser_camera,
-    )
 
     from interfaces.participant import display_camera
 
