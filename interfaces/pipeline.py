@@ -335,6 +335,9 @@ class _Scene:
     truth: NDArray[np.bool_] | None = None
     smooth_truth: NDArray[np.bool_] | None = None
     info: dict[str, str] = field(default_factory=dict)
+    excluded: NDArray[np.bool_] | None = None
+    """Which points lie on regions to spare (the participant knows the protectors): the
+    planner keeps the excluded-region margin from those, a smaller one from walls."""
 
 
 def _builtin_scene(wp: workpieces.Workpiece, region: str | None, sensor: str, seed: int) -> _Scene:
@@ -355,6 +358,7 @@ def _builtin_scene(wp: workpieces.Workpiece, region: str | None, sensor: str, se
         truth=scan.mask(target),
         smooth_truth=scan.mask(smooth) if smooth != target else None,
         info={"workpiece": wp.name, "region": target, "sensor": sensor},
+        excluded=scan.labels(target) == "excluded",
     )
 
 
@@ -378,7 +382,10 @@ def _cloud_scene(
     if scale != 1.0:
         wp = workpieces.UserWorkpiece(wp.name, wp.points * scale, wp.point_labels, wp.normals)
     truth = wp.point_labels == "target"
-    return _Scene(wp.points, wp.default_target, workpiece=wp, truth=truth, info=info)
+    excluded = wp.point_labels == "excluded"
+    return _Scene(
+        wp.points, wp.default_target, workpiece=wp, truth=truth, info=info, excluded=excluded
+    )
 
 
 def _user_workpiece(task: TaskModel, name: str) -> workpieces.UserWorkpiece:
@@ -487,6 +494,7 @@ def run_pipeline(
         scene.points,
         TaskConfig(**{**config.__dict__, "iterations_per_update": iterations}),
         validator=validator,
+        excluded=scene.excluded,
     )
     seg = task.add_contact_points(contacts)
     if seg is None:  # unreachable: validate_points refuses an empty array

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
 
 import planning
 import robot
@@ -44,6 +45,11 @@ STAGES = (
 KEEP_OUT_MARGIN_M = 0.006
 #: ... or this many noise sigmas, when larger (the edge of a noisy obstacle is blurred).
 KEEP_OUT_NOISE_SCALES = 0.75
+#: A wall (a keep-out point farther than EXCLUDED_NEAR_M from every point of a region to
+#: spare) keeps the pad this far from its robust edge (metres, `planning.walls`).
+WALL_CLEARANCE_M = planning.WALL_CLEARANCE_M
+#: Keep-out points within this distance of a point of an excluded region belong to it.
+EXCLUDED_NEAR_M = 0.03
 
 
 class TaskError(ValueError):
@@ -192,6 +198,10 @@ class TaskModel:
     tenth of the cloud's largest side (a larger threshold makes every point an inlier).
     ``validator``: optional callable ``path -> report`` (e.g. ``functools.partial(robot.validate,
     cell)``); kept as a callable so this module needs no MuJoCo import.
+    ``excluded``: optional (N,) bool mask of the object points on regions the task spares
+    (the box's protectors). When given, keep-out points farther than 3 cm from all of them are
+    walls of the workpiece, which the pad only must not touch (`walls`); None (not known):
+    every keep-out point is kept out with the excluded-region margin.
     """
 
     def __init__(
@@ -200,6 +210,7 @@ class TaskModel:
         config: TaskConfig | None = None,
         *,
         validator: Callable[[ToolPath], Any] | None = None,
+        excluded: ArrayLike | None = None,
     ) -> None:
         self.config = config or TaskConfig()
         points = np.array(
@@ -218,6 +229,15 @@ class TaskModel:
             refit_rounds=self.config.refit_rounds,
         )
         self.object_points: NDArray[np.float64] = self.segmenter.object_points
+        self._excluded: NDArray[np.bool_] | None = None
+        if excluded is not None:
+            mask = np.asarray(excluded)
+            if mask.dtype != bool or mask.shape != (len(points),):
+                raise TaskError(
+                    f"excluded must be a bool mask of the {len(points)} object points; got "
+                    f"dtype {mask.dtype}, shape {mask.shape}"
+                )
+            self._excluded = mask.copy()
         self._validator = validator
         self._edits: list[CropEdit] = []
         self._cache = _Cache()
@@ -415,15 +435,22 @@ class TaskModel:
 
     @property
     def obstacles(self) -> NDArray[np.float64]:
-        """Object points that stand proud of the surface next to the region, (P, 3): keep-out
-        points for the planner (`planning.find_obstacles`, with `obstacle_height_m` as the
-        lowest median height that counts: default 3 tau, at most 1 cm, so a coarse tau for a
-        noisy sensor does not hide the box's 2 cm protectors (a median of 32 heights is
-        steady enough for that, where a single point's height was not); the noise is taken as tau / 3, the
-        sensors' suggested tau being about 3 sigma). The segmentation's inliers are not left
-        out: with a coarse tau the protectors' tops are inliers of the plane."""
+        """Object points that stand proud of the surface next to the region and the rim next
+        to them, (P, 3): keep-out points for the planner (`planning.find_obstacles`, with
+        `obstacle_height_m` as the lowest median height that counts: default 3 tau, at most
+        1 cm, so a coarse tau for a noisy sensor does not hide the box's 2 cm protectors (a
+        median of 32 heights is steady enough for that, where a single point's height was
+        not); the noise is taken as tau / 3, the sensors' suggested tau being about 3 sigma).
+        The segmentation's inliers are not left out: with a coarse tau the protectors' tops
+        are inliers of the plane. With `excluded` known, these are the walls and the keep-out
+        points of the excluded regions together (`keep_out`, `walls`)."""
+        proud, rim = self._obstacle_parts
+        return np.vstack([proud, rim])
+
+    @property
+    def _obstacle_parts(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         if "obstacles" not in self._cache.values:
-            self._cache.values["obstacles"] = planning.find_obstacles(
+            self._cache.values["obstacles"] = planning.find_obstacle_parts(
                 self.object_points,
                 self.cleaned.mesh,
                 tool_radius=self.config.tool_radius_m,
@@ -431,6 +458,32 @@ class TaskModel:
                 noise_m=self.noise_m,
             )
         return self._cache.values["obstacles"]
+
+    @property
+    def keep_out(self) -> NDArray[np.float64]:
+        """The keep-out points kept `keep_out_margin_m` away (P, 3): all `obstacles` unless
+        `excluded` is known, else those of the excluded regions (the proud points within 3 cm
+        of an excluded point, and the rim whose nearest proud point is one of them)."""
+        return self._split_obstacles()[0]
+
+    @property
+    def walls(self) -> NDArray[np.float64]:
+        """The proud points that are no excluded region (W, 3), kept WALL_CLEARANCE_M from
+        their robust edge (`planning.raster_path(walls=...)`); empty unless `excluded` is
+        known. The rim beside a wall is not kept out: it lies a few millimetres inside the
+        wall's edge (the Poisson surface ends short of it)."""
+        return self._split_obstacles()[1]
+
+    def _split_obstacles(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        proud, rim = self._obstacle_parts
+        if self._excluded is None or len(proud) == 0:
+            return np.vstack([proud, rim]), np.empty((0, 3))
+        spared = self._near_excluded(proud)
+        rim_spared = np.zeros(len(rim), dtype=bool)
+        if len(rim):
+            _, j = cKDTree(proud).query(rim)
+            rim_spared = spared[j]
+        return np.vstack([proud[spared], rim[rim_spared]]), proud[~spared]
 
     @property
     def path(self) -> ToolPath:
@@ -441,7 +494,8 @@ class TaskModel:
         """
         if "path" not in self._cache.values:
             mesh = self.cleaned.mesh
-            obstacles = self.obstacles
+            obstacles = self.keep_out
+            walls = self.walls
             try:
                 path = planning.raster_path(
                     mesh.vertices,
@@ -454,6 +508,9 @@ class TaskModel:
                     tool_body=robot.ToolSpec.of(self.config.tool).body_cylinders(),
                     body_clear_of=self._body_clear_of(mesh),
                     keep_out_margin_m=self.keep_out_margin_m,
+                    walls=walls if len(walls) else None,
+                    wall_clearance_m=WALL_CLEARANCE_M,
+                    body_clear_of_walls=self._body_clear_of_walls(mesh),
                 )
             except planning.RegionTooSmallError as err:
                 raise TaskError(too_small_message(err, self.config)) from err
@@ -463,8 +520,36 @@ class TaskModel:
     def _body_clear_of(self, mesh: Any) -> NDArray[np.float64]:
         """The scanned points the tool stack above the pad must clear: all but the region's
         own surface (farther than 3 tau, at least 1 cm, from the edited mesh)."""
+        pts = self._off_surface(mesh)
+        if self._excluded is None:
+            return pts
+        return pts[self._near_excluded(pts)]
+
+    def _off_surface(self, mesh: Any) -> NDArray[np.float64]:
         pts = self.object_points
         return pts[mesh.distance(pts) > max(3.0 * self.config.tau, 0.01)]
+
+    def _near_excluded(self, pts: NDArray[np.float64]) -> NDArray[np.bool_]:
+        assert self._excluded is not None
+        ex_pts = self.object_points[self._excluded]
+        if len(ex_pts) == 0 or len(pts) == 0:
+            return np.zeros(len(pts), dtype=bool)
+        d, _ = cKDTree(ex_pts).query(pts, distance_upper_bound=EXCLUDED_NEAR_M)
+        return np.isfinite(d)
+
+    def _body_clear_of_walls(self, mesh: Any) -> NDArray[np.float64] | None:
+        """The scanned points off the region's surface that are no excluded region and no
+        wall point (the walls go at their robust edge): the tool stack clears them by the wall
+        clearance. None unless `excluded` is known."""
+        if self._excluded is None:
+            return None
+        pts = self._off_surface(mesh)
+        pts = pts[~self._near_excluded(pts)]
+        walls = self.walls
+        if len(walls) and len(pts):
+            d, _ = cKDTree(walls).query(pts)
+            pts = pts[d > 1e-9]
+        return pts
 
     @property
     def validation(self) -> Any:

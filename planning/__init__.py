@@ -16,14 +16,16 @@ from planning.coverage import Coverage, coverage
 from planning.errors import PlanningError, RegionTooSmallError
 from planning.frame import PlaneFrame, fit_plane_frame
 from planning.metrics import DroppedRegion, PathMetrics
-from planning.obstacles import find_obstacles
+from planning.obstacles import find_obstacle_parts, find_obstacles
 from planning.raster import MIN_PIECE_FOOTPRINT_FRACTION, raster_path
 from planning.rectangle import Rectangle, canonical_sign, min_area_rectangle
 from planning.toolpath import MOVE_KINDS, ToolPath
+from planning.walls import WALL_CLEARANCE_M, robust_edge
 
 __all__ = [
     "MIN_PIECE_FOOTPRINT_FRACTION",
     "MOVE_KINDS",
+    "WALL_CLEARANCE_M",
     "Coverage",
     "DroppedRegion",
     "PathMetrics",
@@ -34,8 +36,10 @@ __all__ = [
     "ToolPath",
     "canonical_sign",
     "coverage",
+    "find_obstacle_parts",
     "find_obstacles",
     "fit_plane_frame",
     "min_area_rectangle",
     "raster_path",
+    "robust_edge",
 ]

@@ -26,6 +26,7 @@ __all__ = [
     "OBSTACLE_NEIGHBOURS",
     "OBSTACLE_NOISE_SCALES",
     "OBSTACLE_RADIUS_M",
+    "find_obstacle_parts",
     "find_obstacles",
 ]
 
@@ -126,8 +127,31 @@ def find_obstacles(
     noise_m: float = 0.0,
     ignore: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
-    """Keep-out points: object points that stand proud of `surface` next to it, and the
-    surface's rim next to them, (P, 3).
+    """Keep-out points: the object points that stand proud of `surface` next to it and the
+    surface's rim next to them, (P, 3) (`find_obstacle_parts`, stacked)."""
+    proud, rim = find_obstacle_parts(
+        object_points,
+        surface,
+        tool_radius=tool_radius,
+        min_height_m=min_height_m,
+        noise_m=noise_m,
+        ignore=ignore,
+    )
+    return np.vstack([proud, rim])
+
+
+def find_obstacle_parts(
+    object_points: ArrayLike,
+    surface: Any,
+    *,
+    tool_radius: float,
+    min_height_m: float,
+    noise_m: float = 0.0,
+    ignore: ArrayLike | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Keep-out points, in two parts: the object points that stand proud of `surface` next to
+    it (P, 3), and the surface's rim vertices next to them (R, 3) (apart, so a planner can
+    drop the rim beside a wall, whose robust edge it knows: `planning.walls`).
 
     The rule, for the points within tool_radius + 2 cm of a surface vertex:
 
@@ -207,8 +231,9 @@ def find_obstacles(
     reach = tool_radius + OBSTACLE_MARGIN_M
     dist, _ = cKDTree(vertices).query(pts_all, distance_upper_bound=reach + rho)
     near = np.flatnonzero(np.isfinite(dist) & ~skip)
+    none = (np.empty((0, 3)), np.empty((0, 3)))
     if len(near) == 0:
-        return np.empty((0, 3))
+        return none
     pts = pts_all[near]
     frame = fit_plane_frame(vertices)
     uvw = frame.to_plane(vertices)
@@ -232,14 +257,14 @@ def find_obstacles(
     # points); their medians are taken over every point around them.
     judged = np.flatnonzero((h >= half) & (dist[near] <= reach))
     if len(judged) == 0:
-        return np.empty((0, 3))
+        return none
     tree = cKDTree(pts)
     med, count, spread = _median_heights(tree, pts, h, judged, OBSTACLE_VOTE_RADII * rho)
     enough = count >= OBSTACLE_NEIGHBOURS
     edge = judged[enough & (med >= half) & (med <= OBSTACLE_MAX_HEIGHT_M)]
     core = judged[enough & (med >= min_height_m) & (med <= OBSTACLE_MAX_HEIGHT_M)]
     if len(core) == 0:
-        return np.empty((0, 3))
+        return none
     by_core, _ = cKDTree(pts[core]).query(pts[edge], distance_upper_bound=rho)
     keep = np.union1d(core, edge[np.isfinite(by_core)])
     found = pts[keep]
@@ -249,6 +274,7 @@ def find_obstacles(
     # Only the rim that faces what was found counts: the workpiece's own edge next to an
     # obstacle (the box's end beside a corner protector) is not where the obstacle begins.
     on_rim = _boundary_vertices(triangles, len(vertices))
+    rim_found = np.empty((0, 3))
     if on_rim.any():
         blur = float(np.median(spread[np.isin(judged, core)]))
         facing = _rim_facing(
@@ -257,8 +283,8 @@ def find_obstacles(
             frame.to_plane(found),
             blur,
         )
-        found = np.vstack([found, vertices[on_rim][facing]])
-    return found
+        rim_found = vertices[on_rim][facing]
+    return found, rim_found
 
 
 def _rim_normals(uv: NDArray[np.float64], triangles: NDArray[np.int64]) -> NDArray[np.float64]:

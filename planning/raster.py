@@ -107,6 +107,7 @@ from planning.resample import resample_segments
 from planning.surface import SurfaceProjector, check_model, project_with_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
+from planning.walls import WALL_CLEARANCE_M, robust_edge
 from workpieces import as_points
 
 __all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
@@ -114,6 +115,10 @@ __all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
 #: A move between passes stays on the surface only when at most this many spacings long
 #: (a step to the neighbouring line); a longer one would sand a diagonal across the region.
 LINK_MAX_SPACINGS = 1.5
+#: The tool-stack check against walls runs on a finer grid (a pad centre may come within half
+#: a cell's diagonal of a blocked cell's centre, so the coarse grid's slack would be twice
+#: the wall clearance).
+WALL_BODY_CELLS_PER_RADIUS = 16.0
 #: Pieces of region smaller than this fraction of the pad's footprint are dropped (reported).
 MIN_PIECE_FOOTPRINT_FRACTION = 0.05
 
@@ -146,6 +151,9 @@ def raster_path(
     keep_out_margin_m: float = 0.006,
     tool_body: Sequence[tuple[float, float, float]] | None = None,
     body_clear_of: ArrayLike | None = None,
+    walls: ArrayLike | None = None,
+    wall_clearance_m: float = WALL_CLEARANCE_M,
+    body_clear_of_walls: ArrayLike | None = None,
 ) -> ToolPath:
     """Plan a raster coverage path over a surface region.
 
@@ -181,6 +189,16 @@ def raster_path(
         body_clear_of: optional (B, 3) points the tool stack must clear (default: the
             keep-out points), e.g. everything scanned that is not the region's surface: a
             taller neighbouring part the stack leans over may lie beyond the keep-out search.
+        walls: optional (W, 3) points the footprint may not touch that are no excluded region
+            (a wall of the workpiece rising beside the region): the tool centre keeps
+            tool_radius + wall_clearance_m from their robust edge in the region's plane
+            (`planning.walls.robust_edge`), not keep_out_margin_m from each noisy point.
+        wall_clearance_m: the footprint's clearance from the walls' robust edge (default
+            2 mm), in [0, tool_radius]; the tool stack clears the walls (at their robust
+            edge) and `body_clear_of_walls` by as much.
+        body_clear_of_walls: optional (C, 3) further points the tool stack must clear by
+            wall_clearance_m rather than keep_out_margin_m (the scanned workpiece beyond the
+            region that is no excluded region and no wall point).
 
     Returns:
         The `ToolPath`; the policies are in this module's docstring.
@@ -213,9 +231,17 @@ def raster_path(
             f"keep_out_margin_m must be in [0, tool_radius = {tool_radius}] m; got "
             f"{keep_out_margin_m}"
         )
+    if not (np.isfinite(wall_clearance_m) and 0.0 <= wall_clearance_m <= tool_radius):
+        raise PlanningError(
+            f"wall_clearance_m must be in [0, tool_radius = {tool_radius}] m; got "
+            f"{wall_clearance_m}"
+        )
     keep_out_pts = None
     if keep_out is not None:
         keep_out_pts = as_points(keep_out, "keep_out", error=PlanningError)
+    wall_pts = None
+    if walls is not None:
+        wall_pts = as_points(walls, "walls", error=PlanningError)
     if model is not None:
         check_model(model)
 
@@ -252,15 +278,32 @@ def raster_path(
         keep_out_geom = keep_out_shape(
             frame.to_plane(keep_out_pts)[:, :2], tool_radius + keep_out_margin_m
         )
+    wall_edge = None
+    if wall_pts is not None and len(wall_pts):
+        # the walls moved back to their robust edge, in the plane (the body check uses them too)
+        w_uvw = frame.to_plane(wall_pts)
+        w_uvw[:, :2] = robust_edge(w_uvw[:, :2])
+        wall_geom = keep_out_shape(w_uvw[:, :2], tool_radius + wall_clearance_m)
+        keep_out_geom = wall_geom if keep_out_geom is None else keep_out_geom.union(wall_geom)
+        wall_edge = frame.to_world(w_uvw)
+    if body_clear_of_walls is not None:
+        extra = as_points(body_clear_of_walls, "body_clear_of_walls", error=PlanningError)
+        wall_edge = extra if wall_edge is None else np.vstack([wall_edge, extra])
     clear_of = keep_out_pts
     if body_clear_of is not None:
         clear_of = as_points(body_clear_of, "body_clear_of", error=PlanningError)
-    if tool_body and clear_of is not None and len(clear_of):
-        body = _body_keep_out(
-            pieces, frame, pts, model, clear_of, tool_body, tool_radius, keep_out_margin_m
-        )
-        if body is not None:
-            keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
+    if tool_body:
+        for points, margin, cells in (
+            (clear_of, keep_out_margin_m, BODY_CELLS_PER_RADIUS),
+            (wall_edge, wall_clearance_m, WALL_BODY_CELLS_PER_RADIUS),
+        ):
+            if points is None or not len(points):
+                continue
+            body = _body_keep_out(
+                pieces, frame, pts, model, points, tool_body, tool_radius, margin, cells
+            )
+            if body is not None:
+                keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
 
     plans: list[_PiecePlan] = []
     dropped: list[DroppedRegion] = []
@@ -329,8 +372,9 @@ def _body_keep_out(
     tool_body: Sequence[tuple[float, float, float]],
     tool_radius: float,
     margin: float,
+    cells_per_radius: float = BODY_CELLS_PER_RADIUS,
 ) -> BaseGeometry | None:
-    """Plane cells (pitch tool_radius / `BODY_CELLS_PER_RADIUS`) where the tilted tool stack
+    """Plane cells (pitch tool_radius / `cells_per_radius`) where the tilted tool stack
     would touch a keep-out point (`planning.clearance.body_blocked`), as one geometry; only
     cells within the stack's reach of a keep-out point are checked."""
     cyl = [(float(r), float(a), float(b)) for r, a, b in tool_body]
@@ -343,7 +387,7 @@ def _body_keep_out(
     shape = shapely.union_all([p.area_shape for p in pieces])
     if shape.is_empty:
         return None
-    cell = tool_radius / BODY_CELLS_PER_RADIUS
+    cell = tool_radius / cells_per_radius
     x0, y0, x1, y1 = shape.bounds
     nx = int(np.ceil((x1 - x0) / cell)) + 1
     ny = int(np.ceil((y1 - y0) / cell)) + 1

@@ -1,0 +1,90 @@
+"""Walls: what stands proud beside the region but is no excluded region, and its robust edge.
+
+A keep-out point of an excluded region (the box's corner protectors) keeps the pad
+``tool_radius + keep_out_margin_m`` away: the margin is the tolerance with which a validation
+attributes a pad contact to an excluded region (6 mm), plus the sensor's noise. A wall of the
+workpiece beside the region (the block beside the test object's slope, the ramp beside its
+freeform part) is no excluded region: the pad may sand right up to it and must only not
+touch it. So walls get a smaller clearance (`WALL_CLEARANCE_M`), measured from a robust
+estimate of where the wall begins, not from its nearest noisy point: a scanned edge frays
+towards the region by the noise (2 mm on the block's top edge under the RGB-D noise), and the
+nearest point would decide alone.
+
+The robust edge (`robust_edge`): around each wall point, in the region's plane, the wall
+points within `EDGE_RADIUS_M`; their mean lies behind the edge, so the direction from it to
+the point points out of the wall. A point further out along that direction than the
+`EDGE_QUANTILE` of its neighbours' offsets is moved back to it. On a straight edge of evenly
+spread points the quantile lies 0.04 radii (0.4 mm) behind the true edge; the clearance
+covers that and the tracking of the compliant pad.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+
+from planning.errors import PlanningError
+from workpieces import as_points
+
+__all__ = ["EDGE_QUANTILE", "EDGE_RADIUS_M", "WALL_CLEARANCE_M", "robust_edge"]
+
+#: The pad keeps this far from the robust edge of a wall (metres): no excluded region, so
+#: only the pad's tracking and the edge estimate's error need room.
+WALL_CLEARANCE_M = 0.002
+#: Neighbourhood of a wall point for its edge estimate (metres, in the plane) ...
+EDGE_RADIUS_M = 0.01
+#: ... and the quantile of the neighbours' offsets taken as the edge.
+EDGE_QUANTILE = 0.95
+#: A point with fewer neighbours than this (itself included) keeps its place.
+_EDGE_MIN_NEIGHBOURS = 8
+
+
+def robust_edge(
+    uv: ArrayLike, *, radius_m: float = EDGE_RADIUS_M, quantile: float = EDGE_QUANTILE
+) -> NDArray[np.float64]:
+    """(P, 2) the wall points ``uv`` (P, 2), in the region's plane, with each point that
+    frays out of the wall moved back to the robust edge of its neighbourhood (see the module
+    docstring). Points are only ever moved back into the wall, never out of it; a point with
+    fewer than 8 neighbours within `radius_m` keeps its place (it may be the whole wall)."""
+    pts = np.asarray(uv, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or not np.isfinite(pts).all():
+        raise PlanningError(f"wall points must be finite (P, 2) plane points; got {pts.shape}")
+    if not (np.isfinite(radius_m) and radius_m > 0):
+        raise PlanningError(f"radius_m must be > 0 m; got {radius_m!r}")
+    if not 0.5 <= quantile <= 1.0:
+        raise PlanningError(f"quantile must be in [0.5, 1]; got {quantile!r}")
+    out = pts.copy()
+    if len(pts) < _EDGE_MIN_NEIGHBOURS:
+        return out
+    for i, nb in enumerate(cKDTree(pts).query_ball_point(pts, r=radius_m)):
+        if len(nb) < _EDGE_MIN_NEIGHBOURS:
+            continue
+        q = pts[nb]
+        mean = q.mean(axis=0)
+        out_dir = pts[i] - mean
+        length = float(np.linalg.norm(out_dir))
+        if length <= 1e-12:
+            continue
+        out_dir /= length
+        edge = float(np.quantile((q - mean) @ out_dir, quantile))
+        if length > edge:
+            out[i] = mean + edge * out_dir
+    return out
+
+
+def split_walls(
+    keep_out: ArrayLike, excluded: ArrayLike | None, *, within_m: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(excluded keep-out points, wall points): the keep-out points within `within_m` of an
+    ``excluded`` point (a scanned point of a region to spare) and the rest. Without
+    ``excluded`` (None: not known) every keep-out point is kept out as excluded."""
+    ko = as_points(keep_out, "keep_out", error=PlanningError)
+    if excluded is None:
+        return ko, np.empty((0, 3))
+    ex = as_points(excluded, "excluded points", error=PlanningError)
+    if len(ex) == 0 or len(ko) == 0:
+        return np.empty((0, 3)), ko
+    d, _ = cKDTree(ex).query(ko, distance_upper_bound=within_m)
+    near = np.isfinite(d)
+    return ko[near], ko[~near]
