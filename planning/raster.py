@@ -286,9 +286,9 @@ def raster_path(
         wall_geom = keep_out_shape(w_uvw[:, :2], tool_radius + wall_clearance_m)
         keep_out_geom = wall_geom if keep_out_geom is None else keep_out_geom.union(wall_geom)
         wall_edge = frame.to_world(w_uvw)
+    extra = None
     if body_clear_of_walls is not None:
         extra = as_points(body_clear_of_walls, "body_clear_of_walls", error=PlanningError)
-        wall_edge = extra if wall_edge is None else np.vstack([wall_edge, extra])
     clear_of = keep_out_pts
     if body_clear_of is not None:
         clear_of = as_points(body_clear_of, "body_clear_of", error=PlanningError)
@@ -296,6 +296,7 @@ def raster_path(
         for points, margin, cells in (
             (clear_of, keep_out_margin_m, BODY_CELLS_PER_RADIUS),
             (wall_edge, wall_clearance_m, WALL_BODY_CELLS_PER_RADIUS),
+            (extra, wall_clearance_m, BODY_CELLS_PER_RADIUS),
         ):
             if points is None or not len(points):
                 continue
