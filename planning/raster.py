@@ -278,17 +278,22 @@ def raster_path(
         keep_out_geom = keep_out_shape(
             frame.to_plane(keep_out_pts)[:, :2], tool_radius + keep_out_margin_m
         )
-    wall_edge = None
     if wall_pts is not None and len(wall_pts):
-        # the walls moved back to their robust edge, in the plane (the body check uses them too)
-        w_uvw = frame.to_plane(wall_pts)
-        w_uvw[:, :2] = robust_edge(w_uvw[:, :2])
-        wall_geom = keep_out_shape(w_uvw[:, :2], tool_radius + wall_clearance_m)
+        w_uv = robust_edge(frame.to_plane(wall_pts)[:, :2])
+        wall_geom = keep_out_shape(w_uv, tool_radius + wall_clearance_m)
         keep_out_geom = wall_geom if keep_out_geom is None else keep_out_geom.union(wall_geom)
-        wall_edge = frame.to_world(w_uvw)
-    extra = None
+    # What the stack clears by the wall clearance: the walls and the further points, each
+    # moved back to its robust edge in the plane (a frayed edge would decide alone).
+    wall_body = [p for p in (wall_pts,) if p is not None and len(p)]
     if body_clear_of_walls is not None:
         extra = as_points(body_clear_of_walls, "body_clear_of_walls", error=PlanningError)
+        if len(extra):
+            wall_body.append(extra)
+    wall_edge = None
+    if wall_body:
+        w_uvw = frame.to_plane(np.vstack(wall_body))
+        w_uvw[:, :2] = robust_edge(w_uvw[:, :2])
+        wall_edge = frame.to_world(w_uvw)
     clear_of = keep_out_pts
     if body_clear_of is not None:
         clear_of = as_points(body_clear_of, "body_clear_of", error=PlanningError)
@@ -296,7 +301,6 @@ def raster_path(
         for points, margin, cells in (
             (clear_of, keep_out_margin_m, BODY_CELLS_PER_RADIUS),
             (wall_edge, wall_clearance_m, WALL_BODY_CELLS_PER_RADIUS),
-            (extra, wall_clearance_m, BODY_CELLS_PER_RADIUS),
         ):
             if points is None or not len(points):
                 continue
@@ -377,7 +381,10 @@ def _body_keep_out(
 ) -> BaseGeometry | None:
     """Plane cells (pitch tool_radius / `cells_per_radius`) where the tilted tool stack
     would touch a keep-out point (`planning.clearance.body_blocked`), as one geometry; only
-    cells within the stack's reach of a keep-out point are checked."""
+    cells within the stack's reach of a keep-out point are checked. A grid finer than
+    `BODY_CELLS_PER_RADIUS` checks only its cells within a coarse cell of where the coarse
+    grid, with the fine grid's slack added to the margin, is blocked (elsewhere the stack is
+    that much further from every point, so the fine cells there are free)."""
     cyl = [(float(r), float(a), float(b)) for r, a, b in tool_body]
     for r, a, b in cyl:
         if not (np.isfinite([r, a, b]).all() and r > 0 and 0 <= a < b):
@@ -388,27 +395,43 @@ def _body_keep_out(
     shape = shapely.union_all([p.area_shape for p in pieces])
     if shape.is_empty:
         return None
-    cell = tool_radius / cells_per_radius
     x0, y0, x1, y1 = shape.bounds
-    nx = int(np.ceil((x1 - x0) / cell)) + 1
-    ny = int(np.ceil((y1 - y0) / cell)) + 1
-    check_grid((nx, ny), cell, "the tool-body clearance check")
-    gi, gj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-    centres = np.column_stack([x0 + gi.ravel() * cell, y0 + gj.ravel() * cell])
     reach = max(b + r for r, _, b in cyl) + margin
-    near, _ = cKDTree(frame.to_plane(keep_out_pts)[:, :2]).query(
-        centres, distance_upper_bound=reach
-    )
-    check = np.flatnonzero(np.isfinite(near))
-    if len(check) == 0:
-        return None
+    ko_tree = cKDTree(frame.to_plane(keep_out_pts)[:, :2])
     lift = _pad_axis_lift(frame, pts, model, tool_radius, iterations=1)
 
-    # A pad centre anywhere in a free cell is within half a cell diagonal of its centre.
-    blocked = np.zeros(len(centres), dtype=bool)
-    blocked[check] = body_blocked(
-        centres[check], lift, keep_out_pts, cyl, margin + cell / np.sqrt(2.0)
-    )
+    def grid(cell: float) -> tuple[int, int, NDArray]:
+        nx = int(np.ceil((x1 - x0) / cell)) + 1
+        ny = int(np.ceil((y1 - y0) / cell)) + 1
+        check_grid((nx, ny), cell, "the tool-body clearance check")
+        gi, gj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+        return nx, ny, np.column_stack([x0 + gi.ravel() * cell, y0 + gj.ravel() * cell])
+
+    def blocked_at(centres: NDArray, cell: float, extra: float) -> NDArray:
+        # A pad centre anywhere in a free cell is within half a cell diagonal of its centre.
+        near, _ = ko_tree.query(centres, distance_upper_bound=reach + extra)
+        check = np.flatnonzero(np.isfinite(near))
+        out = np.zeros(len(centres), dtype=bool)
+        if len(check):
+            out[check] = body_blocked(
+                centres[check], lift, keep_out_pts, cyl, margin + extra + cell / np.sqrt(2.0)
+            )
+        return out
+
+    cell = tool_radius / cells_per_radius
+    nx, ny, centres = grid(cell)
+    if cells_per_radius > BODY_CELLS_PER_RADIUS:
+        coarse = tool_radius / BODY_CELLS_PER_RADIUS
+        _, _, c_centres = grid(coarse)
+        c_blocked = blocked_at(c_centres, coarse, cell / np.sqrt(2.0))
+        if not c_blocked.any():
+            return None
+        d, _ = cKDTree(c_centres[c_blocked]).query(centres, distance_upper_bound=coarse * 1.5)
+        blocked = np.zeros(len(centres), dtype=bool)
+        screen = np.flatnonzero(np.isfinite(d))
+        blocked[screen] = blocked_at(centres[screen], cell, 0.0)
+    else:
+        blocked = blocked_at(centres, cell, 0.0)
     if not blocked.any():
         return None
     return _mask_polygon(blocked.reshape(nx, ny), np.array([x0, y0]), cell)

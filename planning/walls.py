@@ -31,13 +31,16 @@ __all__ = ["EDGE_QUANTILE", "EDGE_RADIUS_M", "WALL_CLEARANCE_M", "robust_edge"]
 
 #: The pad keeps this far from the robust edge of a wall (metres): no excluded region, so
 #: only the pad's tracking and the edge estimate's error need room.
-WALL_CLEARANCE_M = 0.002
+WALL_CLEARANCE_M = 0.001
 #: Neighbourhood of a wall point for its edge estimate (metres, in the plane) ...
 EDGE_RADIUS_M = 0.01
 #: ... and the quantile of the neighbours' offsets taken as the edge.
 EDGE_QUANTILE = 0.95
 #: A point with fewer neighbours than this (itself included) keeps its place.
 _EDGE_MIN_NEIGHBOURS = 8
+#: The neighbourhood is at most this many nearest points (a 1 cm disc of a 2 mm-spaced scan
+#: holds ~80; the nearest 64 reach ~0.9 of its radius).
+_EDGE_NEIGHBOURS = 64
 
 
 def robust_edge(
@@ -57,19 +60,20 @@ def robust_edge(
     out = pts.copy()
     if len(pts) < _EDGE_MIN_NEIGHBOURS:
         return out
-    for i, nb in enumerate(cKDTree(pts).query_ball_point(pts, r=radius_m)):
-        if len(nb) < _EDGE_MIN_NEIGHBOURS:
-            continue
-        q = pts[nb]
-        mean = q.mean(axis=0)
-        out_dir = pts[i] - mean
-        length = float(np.linalg.norm(out_dir))
-        if length <= 1e-12:
-            continue
-        out_dir /= length
-        edge = float(np.quantile((q - mean) @ out_dir, quantile))
-        if length > edge:
-            out[i] = mean + edge * out_dir
+    k = min(_EDGE_NEIGHBOURS, len(pts))
+    d, j = cKDTree(pts).query(pts, k=k, distance_upper_bound=radius_m)
+    d, j = d.reshape(len(pts), k), j.reshape(len(pts), k)
+    ok = np.isfinite(d)
+    q = pts[np.where(ok, j, 0)]  # (P, k, 2)
+    count = ok.sum(axis=1)
+    mean = (q * ok[:, :, None]).sum(axis=1) / np.maximum(count, 1)[:, None]
+    out_dir = pts - mean
+    length = np.linalg.norm(out_dir, axis=1)
+    out_dir /= np.maximum(length, 1e-12)[:, None]
+    offsets = np.where(ok, np.einsum("pkj,pj->pk", q - mean[:, None, :], out_dir), np.nan)
+    edge = np.nanquantile(offsets, quantile, axis=1)
+    move = (count >= _EDGE_MIN_NEIGHBOURS) & (length > 1e-12) & (length > edge)
+    out[move] = mean[move] + edge[move, None] * out_dir[move]
     return out
 
 
