@@ -278,22 +278,20 @@ def raster_path(
         keep_out_geom = keep_out_shape(
             frame.to_plane(keep_out_pts)[:, :2], tool_radius + keep_out_margin_m
         )
+    # The walls moved back to their robust edge in the plane (a frayed edge would decide
+    # alone): the footprint and, on a fine grid, the tool stack keep the wall clearance from
+    # them; the further points the stack clears by as much as they are, on the coarse grid
+    # (they are many, and farther from where the pad works).
+    wall_edge = None
     if wall_pts is not None and len(wall_pts):
-        w_uv = robust_edge(frame.to_plane(wall_pts)[:, :2])
-        wall_geom = keep_out_shape(w_uv, tool_radius + wall_clearance_m)
+        w_uvw = frame.to_plane(wall_pts)
+        w_uvw[:, :2] = robust_edge(w_uvw[:, :2])
+        wall_geom = keep_out_shape(w_uvw[:, :2], tool_radius + wall_clearance_m)
         keep_out_geom = wall_geom if keep_out_geom is None else keep_out_geom.union(wall_geom)
-    # What the stack clears by the wall clearance: the walls and the further points, each
-    # moved back to its robust edge in the plane (a frayed edge would decide alone).
-    wall_body = [p for p in (wall_pts,) if p is not None and len(p)]
+        wall_edge = frame.to_world(w_uvw)
+    extra = None
     if body_clear_of_walls is not None:
         extra = as_points(body_clear_of_walls, "body_clear_of_walls", error=PlanningError)
-        if len(extra):
-            wall_body.append(extra)
-    wall_edge = None
-    if wall_body:
-        w_uvw = frame.to_plane(np.vstack(wall_body))
-        w_uvw[:, :2] = robust_edge(w_uvw[:, :2])
-        wall_edge = frame.to_world(w_uvw)
     clear_of = keep_out_pts
     if body_clear_of is not None:
         clear_of = as_points(body_clear_of, "body_clear_of", error=PlanningError)
@@ -301,6 +299,7 @@ def raster_path(
         for points, margin, cells in (
             (clear_of, keep_out_margin_m, BODY_CELLS_PER_RADIUS),
             (wall_edge, wall_clearance_m, WALL_BODY_CELLS_PER_RADIUS),
+            (extra, wall_clearance_m, BODY_CELLS_PER_RADIUS),
         ):
             if points is None or not len(points):
                 continue

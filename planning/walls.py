@@ -25,13 +25,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from planning.errors import PlanningError
-from workpieces import as_points
 
 __all__ = ["EDGE_QUANTILE", "EDGE_RADIUS_M", "WALL_CLEARANCE_M", "robust_edge"]
 
 #: The pad keeps this far from the robust edge of a wall (metres): no excluded region, so
 #: only the pad's tracking and the edge estimate's error need room.
-WALL_CLEARANCE_M = 0.001
+WALL_CLEARANCE_M = 0.002
 #: Neighbourhood of a wall point for its edge estimate (metres, in the plane) ...
 EDGE_RADIUS_M = 0.01
 #: ... and the quantile of the neighbours' offsets taken as the edge.
@@ -75,20 +74,3 @@ def robust_edge(
     move = (count >= _EDGE_MIN_NEIGHBOURS) & (length > 1e-12) & (length > edge)
     out[move] = mean[move] + edge[move, None] * out_dir[move]
     return out
-
-
-def split_walls(
-    keep_out: ArrayLike, excluded: ArrayLike | None, *, within_m: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(excluded keep-out points, wall points): the keep-out points within `within_m` of an
-    ``excluded`` point (a scanned point of a region to spare) and the rest. Without
-    ``excluded`` (None: not known) every keep-out point is kept out as excluded."""
-    ko = as_points(keep_out, "keep_out", error=PlanningError)
-    if excluded is None:
-        return ko, np.empty((0, 3))
-    ex = as_points(excluded, "excluded points", error=PlanningError)
-    if len(ex) == 0 or len(ko) == 0:
-        return np.empty((0, 3)), ko
-    d, _ = cKDTree(ex).query(ko, distance_upper_bound=within_m)
-    near = np.isfinite(d)
-    return ko[near], ko[~near]

@@ -73,3 +73,49 @@ def test_wall_clearance_is_checked() -> None:
     pts, loop = _region()
     with pytest.raises(PlanningError, match="wall_clearance_m"):
         raster_path(pts, tool_radius=R, boundary=[loop], walls=_wall_top(0), wall_clearance_m=-1)
+
+
+def _scalloped_wall_side() -> tuple[dict, object, object, float]:
+    """Raster lines across a wall (x = 0) ending where the room for the tool centre begins,
+    r + 2.4 mm from it (the wall clearance, its edge estimate and the keep-out grid): each
+    pass end's disc leaves a scallop at the wall between the lines, 40 mm apart (the nominal spacing)."""
+    from shapely.geometry import box
+
+    from planning.room import Room
+
+    e, wall_room = 0.8 * R, R + 0.0024
+    target = box(0.0, 0.0, 0.14, 0.165)
+    strict = box(wall_room, e, 0.14 - e, 0.165 - e)
+    room = Room(strict=strict, soft=box(wall_room, 0.5 * R, 0.14 - 0.5 * R, 0.165 - 0.5 * R))
+    rows = {float(y): [(wall_room, 0.14 - e)] for y in np.linspace(0.0225, 0.1425, 4)}
+    return rows, target, room, wall_room
+
+
+def test_a_contour_pass_takes_the_scallops_between_pass_ends_at_a_wall() -> None:
+    # Judged whole, the room's boundary near the uncovered pieces ran round the corners and
+    # along edges with only scraps uncovered, and it lay beyond 0.9 r of the wall's strip:
+    # no contour pass, the scallops (~2 % of the freeform region) stayed. Judged per window,
+    # the pass runs along the wall side, where it sands the scallops.
+    import shapely
+
+    from planning.fill import (
+        CONTOUR_SIMPLIFY_RADII,
+        contour_passes,
+        footprints,
+        trace_footprints,
+    )
+
+    rows, target, room, wall_room = _scalloped_wall_side()
+    chains = contour_passes(rows, target, room, R)
+    # a chain runs along the wall side of the room (its corners may turn onto the ends)
+    on_side = [np.asarray(c)[np.abs(np.asarray(c)[:, 0] - wall_room) < 1e-3] for c in chains]
+    assert max((np.ptp(p[:, 1]) for p in on_side if len(p)), default=0.0) >= 0.09
+    near_wall = shapely.geometry.box(0.0, 0.0, 0.01, 0.165)
+    before = near_wall.intersection(target.difference(footprints(rows, R))).area
+    swept = footprints(rows, R).union(trace_footprints(chains, R))
+    after = near_wall.intersection(target.difference(swept)).area
+    # the strip no pad centre on the (simplified, 0.02 r inset) room boundary reaches
+    unreachable = (wall_room + CONTOUR_SIMPLIFY_RADII * R - R) * 0.165
+    assert before > 1.8 * unreachable
+    # at least 2/3 of what the lines left beyond that strip is sanded
+    assert after - unreachable <= (before - unreachable) / 3.0
