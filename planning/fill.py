@@ -9,11 +9,8 @@ edge runs along the rim as a finishing engineer's edge pass does; then row fills
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import shapely
-import shapely.ops
 from shapely.geometry import LineString, MultiLineString, Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
@@ -45,18 +42,13 @@ FILL_MIN_GAIN_FRACTION = 0.1
 FILL_MIN_LENGTH_RADII = 0.25
 #: Rounds of fill passes.
 FILL_ROUNDS = 3
-#: A contour pass may run where its centre is within this many tool radii of an uncovered
-#: piece: beyond one radius its footprint misses the piece there, but a wall's strip lies a
-#: little more than a radius from the room's boundary while the scallops between the pass
-#: ends against it lie within reach; which stretches are run is decided by their gain
-#: (`_gaining_stretches`).
-CONTOUR_REACH_RADII = 1.25
+#: A contour pass runs where its centre is within this many tool radii of an uncovered piece
+#: (its footprint overlaps the piece by at least a lens 0.1 radius deep there).
+CONTOUR_REACH_RADII = 0.9
 #: A contour pass must sand, per metre of its length, at least this many tool radii of new
 #: width on average (a strip 1/10 of the footprint wide along it), else it mostly repeats the
 #: edge pass beside it.
-CONTOUR_MIN_GAIN_RADII = 0.07
-#: The gain of a contour pass is judged over windows of this many tool radii along it.
-CONTOUR_WINDOW_RADII = 2.0
+CONTOUR_MIN_GAIN_RADII = 0.1
 #: The room's boundary is taken this many tool radii inside the room, then simplified by
 #: as much: the simplified chain stays in the room.
 CONTOUR_SIMPLIFY_RADII = 0.02
@@ -117,42 +109,15 @@ def contour_passes(
         return []
     near = shapely.union_all([p.buffer(CONTOUR_REACH_RADII * radius, quad_segs=16) for p in pieces])
     chains: list[Chain] = []
-    for whole in _lines(inner.boundary.intersection(near)):
-        for line in _gaining_stretches(whole, uncovered, radius):
-            if line.length < FILL_MIN_LENGTH_RADII * radius:
-                continue
-            line = line.simplify(tol)
-            gain = line.buffer(radius, quad_segs=16).intersection(uncovered).area
-            if gain <= min_area or gain < CONTOUR_MIN_GAIN_RADII * radius * line.length:
-                continue
-            chains.append(tuple((float(x), float(y)) for x, y in np.asarray(line.coords)[:, :2]))
+    for line in _lines(inner.boundary.intersection(near)):
+        if line.length < FILL_MIN_LENGTH_RADII * radius:
+            continue
+        line = line.simplify(tol)
+        gain = line.buffer(radius, quad_segs=16).intersection(uncovered).area
+        if gain <= min_area or gain < CONTOUR_MIN_GAIN_RADII * radius * line.length:
+            continue
+        chains.append(tuple((float(x), float(y)) for x, y in np.asarray(line.coords)[:, :2]))
     return chains
-
-
-def _gaining_stretches(
-    line: LineString, uncovered: BaseGeometry, radius: float
-) -> list[LineString]:
-    """The stretches of `line` where a pass sands new width: the line cut into windows about
-    CONTOUR_WINDOW_RADII radii long, each kept when its footprint sands at least
-    CONTOUR_MIN_GAIN_RADII radii of new width per unit length, runs of kept windows joined.
-    The boundary near uncovered target may run on along edges with only scraps uncovered
-    (the corners' cusps): judged whole, the pass along a wall's strip (the scallops between
-    pass ends) would be refused for the length beside it that gains nothing."""
-    n = max(1, int(np.ceil(line.length / (CONTOUR_WINDOW_RADII * radius))))
-    cuts = np.linspace(0.0, line.length, n + 1)
-    keep = []
-    for a, b in itertools.pairwise(cuts):
-        window = shapely.ops.substring(line, float(a), float(b))
-        gain = window.buffer(radius, quad_segs=16).intersection(uncovered).area
-        keep.append(gain >= CONTOUR_MIN_GAIN_RADII * radius * (b - a))
-    out, start = [], None
-    for i, k in enumerate([*keep, False]):
-        if k and start is None:
-            start = i
-        elif not k and start is not None:
-            out.append(shapely.ops.substring(line, float(cuts[start]), float(cuts[i])))
-            start = None
-    return [g for g in out if isinstance(g, LineString) and g.length > 0]
 
 
 def merge(segs: list[Segment]) -> list[Segment]:

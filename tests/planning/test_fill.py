@@ -9,7 +9,7 @@ from shapely.geometry import Polygon, box
 
 import planning.passes
 from planning import coverage, raster_path
-from planning.fill import CONTOUR_REACH_RADII, contour_passes, footprints
+from planning.fill import contour_passes, footprints
 from planning.room import Room
 
 R = 0.025  # the detail pad
@@ -83,7 +83,7 @@ def test_contour_passes_follow_the_room_boundary_only_next_to_uncovered_target()
     assert max(ring.distance(shapely.Point(p)) for p in chain) <= 0.04 * R + 1e-9
     top = np.abs(chain[:, 1] - (0.13 - e)) <= 0.04 * R
     assert np.ptp(chain[top, 0]) >= 0.14 - 2 * e - 0.04 * R - 1e-6
-    assert chain[:, 1].min() >= 0.13 - 0.009 - CONTOUR_REACH_RADII * R - e - 1e-6
+    assert chain[:, 1].min() >= 0.13 - 0.009 - 0.9 * R - e - 1e-6
     swept = footprints(rows, R).union(shapely.buffer(shapely.LineString(chain), R))
     assert target.difference(swept).area <= 0.02 * target.area
     # nothing uncovered: no contour pass
