@@ -26,6 +26,7 @@ __all__ = [
     "pad_rotation",
     "reach_poses",
     "solve_pose",
+    "steadiest_choice",
     "wrist_posture",
 ]
 
@@ -42,6 +43,12 @@ WRIST_BEND_MIN_RAD = 0.5
 #: WRIST_POSTURE_COST on A6 instead of POSTURE_COST.
 WRIST_BEND_RAD = 1.0
 WRIST_POSTURE_COST = 1e-1
+#: A joint step between consecutive poses larger than STEP_MIN_RAD and than STEP_PER_M x the
+#: segment's length is re-solved pulled toward the previous solution: at the dome's planned
+#: 0.027 m/s, 40 rad/m turns A4 at 1.1 rad/s (its datasheet: 1.31 rad/s); the pull toward
+#: home jumped 1.2-1.4 rad within 5 mm segments (240-300 rad/m).
+STEP_MIN_RAD = 0.2
+STEP_PER_M = 40.0
 
 
 @dataclass(frozen=True)
@@ -109,12 +116,19 @@ class _Solver:
         return math.sqrt(px * px + py * py + pz * pz), math.acos(min(max(c, -1.0), 1.0))
 
     def solve(
-        self, position: np.ndarray, normal: np.ndarray, q0: np.ndarray, iters: int
+        self,
+        position: np.ndarray,
+        normal: np.ndarray,
+        q0: np.ndarray,
+        iters: int,
+        follow: bool = False,
     ) -> tuple[np.ndarray, float, float]:
         q = self.config.q.copy()
         q[self.qadr] = q0
         self.config.update(q)
-        self.posture.set_target(self.q_ref if self.cell.q_home.any() else q)
+        # follow: the pull is toward the warm start (the previous pose's solution), so the
+        # null space (the elbow, A5 / A7 at a straight wrist) stays where it was
+        self.posture.set_target(self.q_ref if self.cell.q_home.any() and not follow else q)
         z_now = self.config.data.site_xmat[self.site].reshape(3, 3)[:, 0]
         R = pad_rotation(normal, z_now)
         self.task.set_target(
@@ -171,23 +185,70 @@ def reach_poses(
     """IK for each pad pose in order, warm-started from the previous solution.
 
     A pose that fails is reported, and the next pose restarts from the last good solution.
-    The posture pull is toward the home posture; with ``hold_wrist``, also toward its
-    `wrist_posture` (a wrist near its singularity bent away from it, and held there), and
-    of the two solutions the one with every pose reached, then the smaller largest joint
-    step between consecutive poses, is kept: a held wrist may instead switch the arm to its
-    mirror branch (A3 + pi, -A4, A5 + pi: dome seed 8, A4 +1.9 -> -1.95 between two poses).
+    The posture pull is toward the home posture; where that makes a joint step larger than
+    STEP_MIN_RAD and STEP_PER_M x the segment's length, the pose is re-solved pulled toward
+    the previous solution instead (the pull toward home snaps the null space back where it
+    changes: dome seed 12, A5 -1.41 -> 0.01 within 4.8 mm as A6 reached 0). With
+    ``hold_wrist`` the path is also solved pulled toward the home's `wrist_posture` (a wrist
+    near its singularity bent away from it, and held there), and each pose's solution is
+    chosen between the two by `steadiest_choice` (every pose reached first, then the least
+    squared joint step per length): a held wrist may instead switch the arm to its mirror
+    branch (A3 + pi, -A4, A5 + pi: dome seed 8, A4 +1.9 -> -1.95 between two poses).
     """
     p, n = _check(positions, normals)
-    free = _reach(cell, p, n, q0, iters, False)
-    if not (hold_wrist and wrist_posture(cell.q_home)[1]):
-        return free
-    held = _reach(cell, p, n, q0, iters, True)
+    tracks = [_reach(cell, p, n, q0, iters, False)]
+    if hold_wrist and wrist_posture(cell.q_home)[1]:
+        tracks.append(_reach(cell, p, n, q0, iters, True))
+    if len(tracks) == 1:
+        return tracks[0]
+    pick = steadiest_choice(
+        np.stack([t.q for t in tracks], axis=1),
+        np.stack([t.reachable for t in tracks], axis=1),
+        np.linalg.norm(np.diff(p, axis=0), axis=1),
+    )
+    rows = np.arange(len(p))
 
-    def rank(r: IKResult) -> tuple[int, float]:
-        step = float(np.abs(np.diff(r.q, axis=0)).max()) if len(r.q) > 1 else 0.0
-        return int((~r.reachable).sum()), step
+    def take(name: str) -> np.ndarray:
+        return np.stack([getattr(t, name) for t in tracks], axis=1)[rows, pick]
 
-    return held if rank(held) <= rank(free) else free
+    return IKResult(
+        q=take("q"),
+        position_error_m=take("position_error_m"),
+        angle_error_rad=take("angle_error_rad"),
+        reachable=take("reachable"),
+    )
+
+
+#: A pose left unreached costs as much as this squared joint step per metre (rad^2 / m):
+#: more than any step a path of poses within reach makes.
+UNREACHED_COST = 1e6
+#: Segments shorter than this (a touch-down turning the tool in place) count as this long.
+MIN_SEGMENT_M = 1e-3
+
+
+def steadiest_choice(q: np.ndarray, reachable: np.ndarray, seg_len_m: np.ndarray) -> np.ndarray:
+    """Index of the candidate joint solution to take at each pose (dynamic programming).
+
+    ``q`` (K, T, nq) holds T candidate solutions per pose, ``reachable`` (K, T) whether each
+    reaches its pose, ``seg_len_m`` (K-1,) the length of each segment. The choice minimises
+    the sum over segments of (largest joint step)^2 / length (the squared joint speed at a
+    fixed feed, integrated over the path: a jump within a short segment costs most), plus
+    UNREACHED_COST per pose left unreached; ties go to the lower candidate index.
+    """
+    K, T = reachable.shape
+    length = np.maximum(np.asarray(seg_len_m, dtype=float), MIN_SEGMENT_M)
+    cost = np.where(reachable[0], 0.0, UNREACHED_COST)
+    back = np.zeros((K, T), dtype=int)
+    for k in range(1, K):
+        step = np.abs(q[k][None, :, :] - q[k - 1][:, None, :]).max(axis=2)  # (from, to)
+        total = cost[:, None] + step**2 / length[k - 1]
+        back[k] = np.argmin(total, axis=0)
+        cost = total[back[k], np.arange(T)] + np.where(reachable[k], 0.0, UNREACHED_COST)
+    pick = np.zeros(K, dtype=int)
+    pick[-1] = int(np.argmin(cost))
+    for k in range(K - 1, 0, -1):
+        pick[k - 1] = back[k, pick[k]]
+    return pick
 
 
 def _reach(
@@ -197,6 +258,7 @@ def _reach(
     q0: np.ndarray | None,
     iters: int,
     hold_wrist: bool,
+    follow: bool = False,
 ) -> IKResult:
     s = _Solver(cell, hold_wrist)
     q_prev = cell.q_home.copy() if q0 is None else np.asarray(q0, dtype=float)
@@ -205,7 +267,7 @@ def _reach(
     pe = np.zeros(K)
     ae = np.zeros(K)
     for k in range(K):
-        q, pe[k], ae[k] = s.solve(p[k], n[k], q_prev, iters)
+        q, pe[k], ae[k] = s.solve(p[k], n[k], q_prev, iters, follow)
         if pe[k] > POS_TOL_M or ae[k] > ANG_TOL_RAD:
             # A far jump (new pass, far pose): retry once from home before giving up.
             starts = [cell.q_home] + ([s.q_ref[s.qadr]] if hold_wrist else [])
@@ -214,6 +276,14 @@ def _reach(
                     break
                 q2, pe2, ae2 = s.solve(p[k], n[k], start, 3 * iters)
                 if pe2 + ae2 < pe[k] + ae[k]:
+                    q, pe[k], ae[k] = q2, pe2, ae2
+        elif k and not follow:
+            # A jump within a short segment (the pull toward the posture snapping the null
+            # space over): re-solve pulled toward the previous solution; keep the smaller step.
+            step = float(np.abs(q - q_prev).max())
+            if step > max(STEP_MIN_RAD, STEP_PER_M * float(np.linalg.norm(p[k] - p[k - 1]))):
+                q2, pe2, ae2 = s.solve(p[k], n[k], q_prev, iters, True)
+                if pe2 <= POS_TOL_M and ae2 <= ANG_TOL_RAD and np.abs(q2 - q_prev).max() < step:
                     q, pe[k], ae[k] = q2, pe2, ae2
         Q[k] = q
         if pe[k] <= POS_TOL_M and ae[k] <= ANG_TOL_RAD:
