@@ -192,7 +192,7 @@ def reach_poses(
     ``hold_wrist`` the path is also solved pulled toward the home's `wrist_posture` (a wrist
     near its singularity bent away from it, and held there), and each pose's solution is
     chosen between the two by `steadiest_choice` (every pose reached first, then the least
-    squared joint step per length): a held wrist may instead switch the arm to its mirror
+    squared joint step per length, STRAIGHT_WRIST_COST per pose of a nearly straight wrist): a held wrist may instead switch the arm to its mirror
     branch (A3 + pi, -A4, A5 + pi: dome seed 8, A4 +1.9 -> -1.95 between two poses).
     """
     p, n = _check(positions, normals)
@@ -201,10 +201,12 @@ def reach_poses(
         tracks.append(_reach(cell, p, n, q0, iters, True))
     if len(tracks) == 1:
         return tracks[0]
+    q = np.stack([t.q for t in tracks], axis=1)
     pick = steadiest_choice(
-        np.stack([t.q for t in tracks], axis=1),
+        q,
         np.stack([t.reachable for t in tracks], axis=1),
         np.linalg.norm(np.diff(p, axis=0), axis=1),
+        pose_cost=np.where(np.abs(q[:, :, -2]) < WRIST_BEND_MIN_RAD, STRAIGHT_WRIST_COST, 0.0),
     )
     rows = np.arange(len(p))
 
@@ -222,28 +224,54 @@ def reach_poses(
 #: A pose left unreached costs as much as this squared joint step per metre (rad^2 / m):
 #: more than any step a path of poses within reach makes.
 UNREACHED_COST = 1e6
+#: ... and a pose whose wrist is bent less than WRIST_BEND_MIN_RAD this much (with
+#: ``hold_wrist``): as much as a 0.16 rad joint step within a 5 mm segment, so the held
+#: wrist is kept unless the free one is steadier by more than that.
+STRAIGHT_WRIST_COST = 5.0
 #: Segments shorter than this (a touch-down turning the tool in place) count as this long.
 MIN_SEGMENT_M = 1e-3
 
 
-def steadiest_choice(q: np.ndarray, reachable: np.ndarray, seg_len_m: np.ndarray) -> np.ndarray:
+def steadiest_choice(
+    q: np.ndarray,
+    reachable: np.ndarray,
+    seg_len_m: np.ndarray,
+    pose_cost: np.ndarray | None = None,
+) -> np.ndarray:
     """Index of the candidate joint solution to take at each pose (dynamic programming).
 
     ``q`` (K, T, nq) holds T candidate solutions per pose, ``reachable`` (K, T) whether each
     reaches its pose, ``seg_len_m`` (K-1,) the length of each segment. The choice minimises
     the sum over segments of (largest joint step)^2 / length (the squared joint speed at a
     fixed feed, integrated over the path: a jump within a short segment costs most), plus
-    UNREACHED_COST per pose left unreached; ties go to the lower candidate index.
+    UNREACHED_COST per pose left unreached, plus ``pose_cost`` (K, T) when given; ties go
+    to the lower candidate index.
     """
-    K, T = reachable.shape
+    q = np.asarray(q, dtype=float)
+    reachable = np.asarray(reachable, dtype=bool)
+    if q.ndim != 3:
+        raise RobotError(f"q must be (K, T, nq) candidate joint solutions; got shape {q.shape}")
+    K, T = q.shape[:2]
+    if reachable.shape != (K, T):
+        raise RobotError(
+            f"reachable must have shape {(K, T)} (poses, candidates) of q; got {reachable.shape}"
+        )
+    if np.shape(seg_len_m) != (K - 1,):
+        raise RobotError(
+            f"seg_len_m must have shape {(K - 1,)} (one per segment); got {np.shape(seg_len_m)}"
+        )
+    extra = np.zeros((K, T)) if pose_cost is None else np.asarray(pose_cost, dtype=float)
+    if extra.shape != (K, T):
+        raise RobotError(f"pose_cost must have shape {(K, T)} of reachable; got {extra.shape}")
+    own = np.where(reachable, 0.0, UNREACHED_COST) + extra
     length = np.maximum(np.asarray(seg_len_m, dtype=float), MIN_SEGMENT_M)
-    cost = np.where(reachable[0], 0.0, UNREACHED_COST)
+    cost = own[0]
     back = np.zeros((K, T), dtype=int)
     for k in range(1, K):
         step = np.abs(q[k][None, :, :] - q[k - 1][:, None, :]).max(axis=2)  # (from, to)
         total = cost[:, None] + step**2 / length[k - 1]
         back[k] = np.argmin(total, axis=0)
-        cost = total[back[k], np.arange(T)] + np.where(reachable[k], 0.0, UNREACHED_COST)
+        cost = total[back[k], np.arange(T)] + own[k]
     pick = np.zeros(K, dtype=int)
     pick[-1] = int(np.argmin(cost))
     for k in range(K - 1, 0, -1):
