@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import mink
 import numpy as np
 
-from robot.arm import IIWA14
+from robot.arm import ARM_DOF, IIWA14
 from robot.errors import RobotError
 from robot.placement import D_MAX_M, target_samples, wrist_offset_m
 from robot.workcell import WorkCell
@@ -192,7 +192,8 @@ def reach_poses(
     ``hold_wrist`` the path is also solved pulled toward the home's `wrist_posture` (a wrist
     near its singularity bent away from it, and held there), and each pose's solution is
     chosen between the two by `steadiest_choice` (every pose reached first, then the least
-    squared joint step per length, STRAIGHT_WRIST_COST per pose of a nearly straight wrist): a held wrist may instead switch the arm to its mirror
+    squared joint step, in seconds at the datasheet speed, per length; STRAIGHT_WRIST_COST per
+    pose of a nearly straight wrist): a held wrist may instead switch the arm to its mirror
     branch (A3 + pi, -A4, A5 + pi: dome seed 8, A4 +1.9 -> -1.95 between two poses).
     """
     p, n = _check(positions, normals)
@@ -207,6 +208,9 @@ def reach_poses(
         np.stack([t.reachable for t in tracks], axis=1),
         np.linalg.norm(np.diff(p, axis=0), axis=1),
         pose_cost=np.where(np.abs(q[:, :, -2]) < WRIST_BEND_MIN_RAD, STRAIGHT_WRIST_COST, 0.0),
+        joint_speed=np.r_[
+            np.full(q.shape[2] - ARM_DOF, np.inf), np.asarray(IIWA14.joint_velocity_rad_s)
+        ],
     )
     rows = np.arange(len(p))
 
@@ -225,9 +229,9 @@ def reach_poses(
 #: more than any step a path of poses within reach makes.
 UNREACHED_COST = 1e6
 #: ... and a pose whose wrist is bent less than WRIST_BEND_MIN_RAD this much (with
-#: ``hold_wrist``): as much as a 0.16 rad joint step within a 5 mm segment, so the held
-#: wrist is kept unless the free one is steadier by more than that.
-STRAIGHT_WRIST_COST = 5.0
+#: ``hold_wrist``; steps in seconds at the datasheet speed): as much as a 0.2 rad step of
+#: A4 within a 5 mm segment, so the held wrist is kept unless the free one is steadier.
+STRAIGHT_WRIST_COST = 2.0
 #: Segments shorter than this (a touch-down turning the tool in place) count as this long.
 MIN_SEGMENT_M = 1e-3
 
@@ -237,6 +241,7 @@ def steadiest_choice(
     reachable: np.ndarray,
     seg_len_m: np.ndarray,
     pose_cost: np.ndarray | None = None,
+    joint_speed: np.ndarray | None = None,
 ) -> np.ndarray:
     """Index of the candidate joint solution to take at each pose (dynamic programming).
 
@@ -245,7 +250,8 @@ def steadiest_choice(
     the sum over segments of (largest joint step)^2 / length (the squared joint speed at a
     fixed feed, integrated over the path: a jump within a short segment costs most), plus
     UNREACHED_COST per pose left unreached, plus ``pose_cost`` (K, T) when given; ties go
-    to the lower candidate index.
+    to the lower candidate index. With ``joint_speed`` (nq,), each joint's step counts in
+    seconds at that speed (inf: not counted), so the joint slowest to follow decides.
     """
     q = np.asarray(q, dtype=float)
     reachable = np.asarray(reachable, dtype=bool)
@@ -264,6 +270,14 @@ def steadiest_choice(
     if extra.shape != (K, T):
         raise RobotError(f"pose_cost must have shape {(K, T)} of reachable; got {extra.shape}")
     own = np.where(reachable, 0.0, UNREACHED_COST) + extra
+    if joint_speed is not None:
+        speed = np.asarray(joint_speed, dtype=float)
+        if speed.shape != q.shape[2:] or not (speed > 0).all():
+            raise RobotError(
+                f"joint_speed must be {q.shape[2]} positive speeds (one per joint of q); "
+                f"got {speed.tolist()}"
+            )
+        q = q / speed
     length = np.maximum(np.asarray(seg_len_m, dtype=float), MIN_SEGMENT_M)
     cost = own[0]
     back = np.zeros((K, T), dtype=int)

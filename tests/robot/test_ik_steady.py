@@ -71,10 +71,11 @@ def test_steadiest_choice_is_the_cheapest_of_all_choices() -> None:
     for _ in range(5):
         K, T = 6, 3
         q = rng.normal(size=(K, T, 4))
+        speed = rng.uniform(0.5, 2.0, 4)
         ok = rng.random((K, T)) > 0.2
         seg = rng.uniform(0.0, 0.01, K - 1)
         extra = rng.uniform(0.0, 50.0, (K, T))
-        pick = steadiest_choice(q, ok, seg, pose_cost=extra)
+        pick = steadiest_choice(q * speed, ok, seg, pose_cost=extra, joint_speed=speed)
         assert pick.shape == (K,)
         c = sum(UNREACHED_COST for k, t in enumerate(pick) if not ok[k, t])
         c += sum(extra[k, t] for k, t in enumerate(pick))
@@ -106,6 +107,10 @@ def test_steadiest_choice_rejects_mismatched_shapes() -> None:
     with pytest.raises(RobotError, match=r"pose_cost must have shape \(4, 2\)"):
         steadiest_choice(
             np.zeros((4, 2, 7)), np.ones((4, 2), dtype=bool), np.ones(3), pose_cost=np.ones(4)
+        )
+    with pytest.raises(RobotError, match=r"joint_speed must be 7 positive speeds"):
+        steadiest_choice(
+            np.zeros((4, 2, 7)), np.ones((4, 2), dtype=bool), np.ones(3), joint_speed=np.ones(6)
         )
     with pytest.raises(RobotError, match=r"q must be \(K, T, nq\)"):
         steadiest_choice(np.zeros((4, 7)), np.ones((4, 2), dtype=bool), np.ones(3))
