@@ -364,18 +364,11 @@ def _body_keep_out(
         return None
     lift = _pad_axis_lift(frame, pts, model, tool_radius, iterations=1)
 
-    # A pad centre anywhere in a free cell is within half a cell diagonal of its centre; on a
-    # curved surface the stack also tilts across the cell (on the 6 cm dome at 30 deg its top,
-    # 12 cm up, swings ~5 mm over a half diagonal), so the cell's corners are checked too.
+    # A pad centre anywhere in a free cell is within half a cell diagonal of its centre.
     blocked = np.zeros(len(centres), dtype=bool)
-    sub = centres[check]
-    hit = body_blocked(sub, lift, keep_out_pts, cyl, margin + cell / np.sqrt(2.0))
-    for dx, dy in ((-0.5, -0.5), (-0.5, 0.5), (0.5, -0.5), (0.5, 0.5)):
-        rest = ~hit
-        if rest.any():
-            corner = sub[rest] + cell * np.array([dx, dy])
-            hit[rest] = body_blocked(corner, lift, keep_out_pts, cyl, margin + cell / 2.0)
-    blocked[check] = hit
+    blocked[check] = body_blocked(
+        centres[check], lift, keep_out_pts, cyl, margin + cell / np.sqrt(2.0)
+    )
     if not blocked.any():
         return None
     return _mask_polygon(blocked.reshape(nx, ny), np.array([x0, y0]), cell)
