@@ -412,9 +412,18 @@ def _body_keep_out(
         check = np.flatnonzero(np.isfinite(near))
         out = np.zeros(len(centres), dtype=bool)
         if len(check):
-            out[check] = body_blocked(
-                centres[check], lift, keep_out_pts, cyl, margin + extra + cell / np.sqrt(2.0)
-            )
+            sub = centres[check]
+            hit = body_blocked(sub, lift, keep_out_pts, cyl, margin + extra + cell / np.sqrt(2.0))
+            # On a curved surface the stack also tilts across the cell (on the 6 cm dome at
+            # 30 deg its top, 12 cm up, swings ~5 mm over a half diagonal): check the corners.
+            for dx, dy in ((-0.5, -0.5), (-0.5, 0.5), (0.5, -0.5), (0.5, 0.5)):
+                rest = ~hit
+                if rest.any():
+                    corner = sub[rest] + cell * np.array([dx, dy])
+                    hit[rest] = body_blocked(
+                        corner, lift, keep_out_pts, cyl, margin + extra + cell / 2.0
+                    )
+            out[check] = hit
         return out
 
     cell = tool_radius / cells_per_radius

@@ -39,14 +39,35 @@ def test_the_dome_path_plans_a_slower_feed_and_validates_at_it(dome_run):
     assert "planned feed" in s.line()
 
 
-def test_the_same_dome_path_at_the_requested_feed_fails_joint_speed(dome_run):
-    # the cause the planned feed fixes: at 0.05 m/s the joints cannot keep 80 % of the feed
+def test_the_same_dome_path_at_the_requested_feed_is_slowed_by_the_joints(dome_run):
+    # the cause the planned feed answers: at the requested 0.05 m/s the joints cannot keep the
+    # feed on the dome, so the validator slows many segments and the arm holds well under it.
+    # (With the path IK's steadier choice (robot/ik.py steadiest_choice) seed 0's flat-feed run
+    # holds 0.82 of 0.05 m/s, just over the check's 0.8, while seeds 1 and 2 still fail
+    # joint_speed at the flat feed; so this asserts the slowing, not the check's verdict.)
     path = dome_run.task.path
     cell = robot.build_cell(
         workpieces.get("test_object"), seed=0, tool="detail50", target="sphere_cap"
     )
     flat_out = replace(path, segment_feed_m_s=None, feed_note="")
     rep = robot.validate(cell, flat_out, target="sphere_cap")
-    assert "joint_speed" in rep.failed_checks
-    assert rep.feed_achieved_m_s < FEED_KEPT_FRACTION * 0.05
+    planned = dome_run.summary.validation
+    assert rep.feed_achieved_m_s < 0.9 * 0.05
+    assert rep.slowed_segments >= 3 * max(planned["slowed_segments"], 1)
     assert planning.curvature_feed(flat_out, max_turn_rad_s=1e3).segment_feed_m_s is None
+
+
+def test_the_tilting_stack_clears_the_neighbouring_block_on_the_dome():
+    # With the walls' 2 mm clearance the stack check judged each grid cell at its centre only;
+    # on the dome the stack tilts across a cell and the sander touched the block
+    # (sander_geom-wp_1_block on sampled seeds 1 and 2 of bench_pipeline at e15c7e0). The
+    # cell's corners are now checked too (planning/raster.py `_body_keep_out`).
+    wp = workpieces.get("test_object")
+    config = TaskConfig(
+        seed=1, tau=workpieces.SENSORS["rgbd"].suggested_tau_m, tool=wp.default_tool
+    )
+    result = interfaces.run_pipeline(
+        workpiece="test_object", region="sphere_cap", sensor="rgbd", config=config, render=False
+    )
+    s = result.summary
+    assert "collision" not in s.failed_checks, s.validation["failure_reasons"]
