@@ -55,14 +55,7 @@ from interfaces.participant import ContactInput, Done, View, look_at_camera  # n
 from interfaces.web import BrowserParticipant, Tokens, WebServer  # noqa: E402
 from interfaces.web.scene import client_camera, point_colours  # noqa: E402
 from interfaces.web.server import SCENE_RENDER, SCENE_TAPS  # noqa: E402
-from tests.chromium import ARGS, CHROMIUM  # noqa: E402  (the tests' one launch definition)
-
-#: Chromium's WebGL on Mesa's llvmpipe instead of SwiftShader (``--llvmpipe``)
-LLVMPIPE = [a for a in ARGS if a != "--disable-gpu"] + [
-    "--use-gl=angle",
-    "--use-angle=gl-egl",
-    "--ignore-gpu-blocklist",
-]
+from tests.chromium import ARGS, CHROMIUM, LLVMPIPE  # noqa: E402  (the tests' one launch definition)
 
 BIG = 150_000  # bytes: a message this large is the colour update (100k x 3 bytes)
 INIT = """

@@ -41,7 +41,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tests.chromium import ARGS, CHROMIUM  # noqa: E402
+from tests.chromium import ARGS, CHROMIUM, LLVMPIPE  # noqa: E402
 
 BIG = 2_500  # bytes: messages at least this large carry the colours (>= 1k points x 3 bytes)
 INIT = """
@@ -102,15 +102,6 @@ def _cloud(n: int) -> np.ndarray:
     side = int(np.ceil(np.sqrt(n)))
     g = np.mgrid[-0.15 : 0.15 : side * 1j, -0.15 : 0.15 : side * 1j].reshape(2, -1).T[:n]
     return np.c_[g, np.zeros(len(g))].astype(np.float32)
-
-
-#: Chromium's WebGL on Mesa's llvmpipe (a multi-threaded LLVM software rasteriser) instead of
-#: SwiftShader: the same machine without a GPU, another software renderer
-LLVMPIPE = [a for a in ARGS if a != "--disable-gpu"] + [
-    "--use-gl=angle",
-    "--use-angle=gl-egl",
-    "--ignore-gpu-blocklist",
-]
 
 
 def run_variant(

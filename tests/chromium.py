@@ -25,6 +25,15 @@ ARGS = [
     "--no-first-run",
 ]
 
+#: Chromium's WebGL on Mesa's llvmpipe (a multi-threaded LLVM software rasteriser) instead of
+#: SwiftShader: the same machine without a GPU, another software renderer (the benchmarks'
+#: ``--llvmpipe``)
+LLVMPIPE = [a for a in ARGS if a != "--disable-gpu"] + [
+    "--use-gl=angle",
+    "--use-angle=gl-egl",
+    "--ignore-gpu-blocklist",
+]
+
 
 def sync_playwright_api() -> Any:
     """Playwright's sync API (the test is skipped without Playwright; it fails without
