@@ -153,6 +153,17 @@ def test_the_tablet_picture_of_the_arm_changes_when_the_arm_moves(live_setup, tm
             before = pixels(
                 page.screenshot(clip=clip, path=str(tmp_path / "arm_before.png"))
             )  # the arm at rest: the same picture
+            # the scene may still be arriving (a fresh-clone CI run saw 17,956 pixels change
+            # between the first two pictures): take them again, for at most 10 s, until the
+            # page has settled; the assertions below are unchanged
+            deadline = time.monotonic() + 10.0
+            while (
+                int((np.abs(before - still).sum(axis=2) > 60).sum()) > 500
+                and time.monotonic() < deadline
+            ):
+                still = before
+                page.wait_for_timeout(500)
+                before = pixels(page.screenshot(clip=clip, path=str(tmp_path / "arm_before.png")))
             start = live.driver.state().tcp_position
             target = start + np.array([0.0, 0.15, 0.1])  # free air, away from the seat
             live.move_handle(target - live.centre)
