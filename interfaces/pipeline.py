@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+import planning
 import robot
 import segmentation
 import workpieces
@@ -424,20 +425,18 @@ def demonstration_strokes(
 
 def _rectangle_frame(uv: NDArray[np.float64]) -> NDArray[np.float64]:
     """``uv`` rotated in its plane so that its axes run along the sides of the points'
-    minimum-area rectangle, the long side first: a person sweeps parallel to the sides of the
-    area. (The principal axes of a nearly square area turn with any stray sample: on the
-    test object's 8 x 7 cm flat top a 2 cm tongue of fitting samples at one edge, seed 4,
-    turned them 30 degrees; the diagonal sweeps then ran 3.6, 11.2 and 0.8 cm, the long one
-    held 63 % of the contacts and a line won Algorithm 1.)"""
-    import shapely
-
-    rect = shapely.minimum_rotated_rectangle(shapely.MultiPoint(uv))
-    if not isinstance(rect, shapely.Polygon):  # collinear points: the principal axes
+    minimum-area rectangle (`planning.min_area_rectangle`), its long axis first: a person
+    sweeps parallel to the sides of the area. (The principal axes of a nearly square area turn
+    with any stray sample: on the test object's 8 x 7 cm flat top a 2 cm tongue of fitting
+    samples at one edge, seed 4, turned them 30 degrees; the diagonal sweeps then ran 3.6,
+    11.2 and 0.8 cm, the long one held 63 % of the contacts and a line won Algorithm 1.)
+    Sides within 2 % of each other: the one nearest the points' principal axis, i.e. nearest
+    ``uv``'s first axis, comes first."""
+    try:
+        rect = planning.min_area_rectangle(uv)
+    except planning.PlanningError:  # collinear points: the principal axes
         return uv
-    corners = np.asarray(rect.exterior.coords)[:3]
-    sides = np.diff(corners, axis=0)
-    u = sides[int(np.argmax(np.linalg.norm(sides, axis=1)))]
-    u = u / np.linalg.norm(u)
+    u = rect.axes[0]
     if u[0] < 0:  # keep the sweeps' order and direction close to the principal frame's
         u = -u
     return uv @ np.array([[u[0], -u[1]], [u[1], u[0]]])
