@@ -50,6 +50,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.web_timing import grid_cloud, init_script  # noqa: E402
 from interfaces import get_condition  # noqa: E402
 from interfaces.participant import ContactInput, Done, View, look_at_camera  # noqa: E402
 from interfaces.web import BrowserParticipant, Tokens, WebServer  # noqa: E402
@@ -58,51 +59,12 @@ from interfaces.web.server import SCENE_RENDER, SCENE_TAPS  # noqa: E402
 from tests.chromium import ARGS, CHROMIUM, LLVMPIPE  # noqa: E402  (the tests' one launch definition)
 
 BIG = 150_000  # bytes: a message this large is the colour update (100k x 3 bytes)
-INIT = """
-(() => {
-  // viser receives its websocket in a Web Worker, which posts each decoded batch to the page;
-  // the batch's typed arrays view the websocket message's buffer, whose size we read.
-  window.__big = [];
-  const now = () => performance.timeOrigin + performance.now();
-  const size = (v, depth) => {
-    if (!v || typeof v !== "object" || depth > 4) return 0;
-    if (ArrayBuffer.isView(v)) return v.buffer.byteLength;
-    let n = 0;
-    for (const k in v) n = Math.max(n, size(v[k], depth + 1));
-    return n;
-  };
-  const Orig = window.Worker;
-  class Timed extends Orig {
-    constructor(...a) {
-      super(...a);
-      this.addEventListener("message", (ev) => {
-        const d = ev.data;
-        if (!d || d.type !== "message_batch") return;
-        const n = size(d.messages, 0);
-        if (n < __BIG__) return;
-        const t = now();
-        requestAnimationFrame(() => requestAnimationFrame(() => window.__big.push([t, now(), n])));
-      });
-    }
-  }
-  window.Worker = Timed;
-  window.addEventListener("pointerdown", () => { window.__tap = now(); }, true);
-  // long tasks of the page's main thread (the scene iframe shares it with the shell page):
-  // in software WebGL a frame of 100k points is one
-  window.__long = [];
-  try {
-    new PerformanceObserver((l) => {
-      for (const e of l.getEntries()) window.__long.push([performance.timeOrigin + e.startTime, e.duration]);
-    }).observe({ type: "longtask", buffered: true });
-  } catch (e) {}
-})();
-""".replace("__BIG__", str(BIG))
-
-
-def _cloud(n: int) -> np.ndarray:
-    side = int(np.ceil(np.sqrt(n)))
-    g = np.mgrid[-0.15 : 0.15 : side * 1j, -0.15 : 0.15 : side * 1j].reshape(2, -1).T[:n]
-    return np.c_[g, np.zeros(len(g))]
+INIT = init_script(
+    BIG,
+    # the colour batch's arrival, its painted frame and its size
+    "requestAnimationFrame(() => requestAnimationFrame(() => window.__big.push([t, now(), n])));",
+    prelude='window.addEventListener("pointerdown", () => { window.__tap = now(); }, true);',
+)
 
 
 def main() -> int:
@@ -136,7 +98,7 @@ def main() -> int:
     args = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
-    pts = _cloud(args.points)
+    pts = grid_cloud(args.points)
     cond = get_condition("T-T")
     cam = look_at_camera((0.0, -0.3, 0.4), (0.0, 0.0, 0.0), fov_deg=(69.0, 54.0), width=640)
     server = WebServer(Tokens("BENCH"))

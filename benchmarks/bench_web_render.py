@@ -41,15 +41,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from benchmarks.web_timing import grid_cloud, init_script  # noqa: E402
 from tests.chromium import ARGS, CHROMIUM, LLVMPIPE  # noqa: E402
 
 BIG = 2_500  # bytes: messages at least this large carry the colours (>= 1k points x 3 bytes)
-INIT = """
-(() => {
-  window.__big = [];
+#: the WebGL context made with the variant's options (``window.__glopts``), and its draw calls
+#: counted (``window.__draws``)
+GL_HOOKS = """
   window.__draws = 0;
-  window.__frames = [];  // [rAF time, draw calls since the previous rAF]
-  const now = () => performance.now();
   const opts = window.__glopts || {};
   const get = HTMLCanvasElement.prototype.getContext;
   HTMLCanvasElement.prototype.getContext = function (kind, attrs) {
@@ -62,46 +61,16 @@ INIT = """
       C.prototype[f] = function (...a) { window.__draws++; return o.apply(this, a); };
     }
   }
-  const size = (v, depth) => {
-    if (!v || typeof v !== "object" || depth > 4) return 0;
-    if (ArrayBuffer.isView(v)) return v.buffer.byteLength;
-    let n = 0;
-    for (const k in v) n = Math.max(n, size(v[k], depth + 1));
-    return n;
-  };
-  const Orig = window.Worker;
-  class Timed extends Orig {
-    constructor(...a) {
-      super(...a);
-      this.addEventListener("message", (ev) => {
-        const d = ev.data;
-        if (!d || d.type !== "message_batch") return;
-        if (size(d.messages, 0) < __BIG__) return;
-        const t = performance.timeOrigin + now();
+"""
+#: per colour batch: [arrival, painted frame, draw calls until then, draw calls of the first frame]
+ON_BATCH = """
         const d0 = window.__draws;
         requestAnimationFrame(() => {
           const d1 = window.__draws;
-          requestAnimationFrame(() =>
-            window.__big.push([t, performance.timeOrigin + now(), window.__draws - d0, d1 - d0]));
+          requestAnimationFrame(() => window.__big.push([t, now(), window.__draws - d0, d1 - d0]));
         });
-      });
-    }
-  }
-  window.Worker = Timed;
-  window.__long = [];
-  try {
-    new PerformanceObserver((l) => {
-      for (const e of l.getEntries()) window.__long.push([performance.timeOrigin + e.startTime, e.duration]);
-    }).observe({ type: "longtask", buffered: true });
-  } catch (e) {}
-})();
-""".replace("__BIG__", str(BIG))
-
-
-def _cloud(n: int) -> np.ndarray:
-    side = int(np.ceil(np.sqrt(n)))
-    g = np.mgrid[-0.15 : 0.15 : side * 1j, -0.15 : 0.15 : side * 1j].reshape(2, -1).T[:n]
-    return np.c_[g, np.zeros(len(g))].astype(np.float32)
+"""
+INIT = init_script(BIG, ON_BATCH, prelude=GL_HOOKS)
 
 
 def run_variant(
@@ -118,7 +87,7 @@ def run_variant(
     n = 10_000 if "pts10k" in parts else 1_000 if "pts1k" in parts else 100_000
     size = 0.0005 if "tiny" in parts else 0.008 if "big" in parts else 0.002
     vw, vh = (450, 350) if "small" in parts else (900, 700)
-    pts = _cloud(n)
+    pts = grid_cloud(n, np.float32)
     srv = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     if "noshadow" in parts:
         srv.scene.configure_default_lights(True, cast_shadow=False)
