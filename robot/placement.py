@@ -11,7 +11,7 @@ from scipy.spatial import cKDTree
 
 from robot.arm import IIWA14, TOOL, ToolSpec
 from robot.errors import RobotError
-from workpieces import WorkpieceLike
+from workpieces import SurfaceSample, WorkpieceLike
 
 __all__ = [
     "BASE_CLEARANCE_M",
@@ -88,14 +88,11 @@ class BasePose:
                 )
 
 
-def target_samples(
-    workpiece: WorkpieceLike,
-    *,
-    targets: Sequence[str] | None = None,
-    spacing_m: float = 0.02,
-    seed: int = 0,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Surface samples (points, normals) of the target regions (default: all) of ``workpiece``."""
+def _target_sample(
+    workpiece: WorkpieceLike, targets: Sequence[str] | None, spacing_m: float, seed: int
+) -> tuple[SurfaceSample, np.ndarray, tuple[str, ...]]:
+    """The workpiece's surface sample, which of its samples lie on the targets (default: all)
+    and the targets' names; a clear error when none does."""
     names = tuple(workpiece.targets if targets is None else targets)
     s = workpiece.sample_surface(spacing_m, seed=seed)
     mask = np.zeros(len(s.points), dtype=bool)
@@ -105,6 +102,18 @@ def target_samples(
         raise RobotError(
             f"workpiece {workpiece.name!r} has no surface samples in its targets {names}"
         )
+    return s, mask, names
+
+
+def target_samples(
+    workpiece: WorkpieceLike,
+    *,
+    targets: Sequence[str] | None = None,
+    spacing_m: float = 0.02,
+    seed: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Surface samples (points, normals) of the target regions (default: all) of ``workpiece``."""
+    s, mask, _ = _target_sample(workpiece, targets, spacing_m, seed)
     return np.asarray(s.points, dtype=float)[mask], np.asarray(s.normals, dtype=float)[mask]
 
 
@@ -119,15 +128,7 @@ def pad_centre_samples(
     """Surface samples (points, normals) of the targets where the pad centre can be: at
     least ``inset_m`` from every sample outside the targets (the region's rim, measured in
     3D). A region with nothing outside it, or too narrow to keep any sample, keeps all."""
-    names = tuple(workpiece.targets if targets is None else targets)
-    s = workpiece.sample_surface(spacing_m, seed=seed)
-    mask = np.zeros(len(s.points), dtype=bool)
-    for t in names:
-        mask |= s.mask(t)
-    if not mask.any():
-        raise RobotError(
-            f"workpiece {workpiece.name!r} has no surface samples in its targets {names}"
-        )
+    s, mask, names = _target_sample(workpiece, targets, spacing_m, seed)
     pts = np.asarray(s.points, dtype=float)
     nrm = np.asarray(s.normals, dtype=float)
     keep = mask.copy()
