@@ -21,7 +21,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -45,6 +45,9 @@ from study.simulated import (
     sample_demographics,
 )
 from study.store import StoreError
+
+if TYPE_CHECKING:
+    from segmentation import SegmentationResult
 
 __all__ = [
     "OUTCOMES",
@@ -311,6 +314,10 @@ class _Session:
         if len(points) == 0:
             return
         result = self.task.add_contact_points(points)
+        self._log_segmentation(result)
+
+    def _log_segmentation(self, result: SegmentationResult | None) -> None:
+        """Log the model Algorithm 1 now selects (``None``: no model yet, nothing logged)."""
         if result is not None:
             self.log(
                 "segmentation",
@@ -341,14 +348,7 @@ class _Session:
             removed=before - len(self.task.contact_points),
             contacts=len(self.task.contact_points),
         )
-        if result is not None:
-            self.log(
-                "segmentation",
-                contacts=len(self.task.contact_points),
-                model=result.model,
-                inliers=int(result.object_inliers.sum()),
-                score=round(float(result.score), 6),
-            )
+        self._log_segmentation(result)
 
     def _inliers(self) -> int:
         if not self.task.stage_ready("segmentation"):
