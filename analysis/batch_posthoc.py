@@ -13,11 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from analysis.batch_anova import replicate_array
 from analysis.errors import AnalysisError
-from analysis.posthoc import PADJUST_METHODS, POSTHOC_COLUMNS, pairs
+from analysis.posthoc import POSTHOC_COLUMNS, padjust_method, paired_t, pairs
 
 __all__ = ["BatchPosthoc", "batch_adjust_p", "batch_posthoc"]
 
@@ -29,12 +28,8 @@ def batch_adjust_p(p_values: object, padjust: str) -> np.ndarray:
     times the i-th, running maximum, capped at 1, as statsmodels and R's p.adjust); "none": a
     copy. NaN p-values count in m and stay NaN (sorted last, as statsmodels sorts them).
     """
-    if padjust not in PADJUST_METHODS:
-        raise AnalysisError(
-            f"padjust must be one of {', '.join(map(repr, PADJUST_METHODS))}; got {padjust!r}"
-        )
+    method = padjust_method(padjust)
     p = np.asarray(p_values, dtype=float)
-    method = PADJUST_METHODS[padjust]
     if method is None or p.size == 0:
         return p.copy()
     m = p.shape[-1]
@@ -110,34 +105,21 @@ def batch_posthoc(y: object, *, padjust: str = "bonf") -> BatchPosthoc:
     "holm" or "none"), dz = diff / SD. A zero SD of the differences gives t = ±inf (p = 0) or
     NaN (diff 0), exactly as `posthoc`.
     """
-    if padjust not in PADJUST_METHODS:
-        raise AnalysisError(
-            f"padjust must be one of {', '.join(map(repr, PADJUST_METHODS))}; got {padjust!r}"
-        )
+    padjust_method(padjust)
     arr = replicate_array(y)
-    n, k = arr.shape[1], arr.shape[2]
-    i, j = pairs(k)
-    d = arr[:, :, i] - arr[:, :, j]
-    mean_d = d.mean(axis=1)
-    sd_d = d.std(axis=1, ddof=1)
-    se = sd_d / np.sqrt(n)
-    df = float(n - 1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = mean_d / se
-        dz = mean_d / sd_d
-    p_unc = 2.0 * stats.t.sf(np.abs(t), df)
-    q = stats.t.ppf(0.975, df)
+    i, j = pairs(arr.shape[2])
+    pt = paired_t(arr[:, :, i] - arr[:, :, j], axis=1)
     return BatchPosthoc(
         i=i,
         j=j,
         means=arr.mean(axis=1),
-        diff=mean_d,
-        ci_low=mean_d - q * se,
-        ci_high=mean_d + q * se,
-        t=t,
-        df=df,
-        p_unc=p_unc,
-        p_adj=batch_adjust_p(p_unc, padjust),
-        dz=dz,
+        diff=pt.diff,
+        ci_low=pt.ci_low,
+        ci_high=pt.ci_high,
+        t=pt.t,
+        df=pt.df,
+        p_unc=pt.p_unc,
+        p_adj=batch_adjust_p(pt.p_unc, padjust),
+        dz=pt.dz,
         padjust=padjust,
     )

@@ -7,8 +7,7 @@ import pandas as pd
 from scipy import stats
 
 from analysis._validate import to_wide
-from analysis.errors import AnalysisError
-from analysis.posthoc import PADJUST_METHODS, adjust_p, pairs
+from analysis.posthoc import adjust_p, padjust_method, pairs
 
 __all__ = ["FRIEDMAN_COLUMNS", "WILCOXON_COLUMNS", "friedman", "wilcoxon_posthoc"]
 
@@ -90,10 +89,7 @@ def wilcoxon_posthoc(
     "normal": normal approximation with continuity correction, as R's default). Complete cases
     only, levels ordered as in `posthoc`.
     """
-    if padjust not in PADJUST_METHODS:
-        raise AnalysisError(
-            f"padjust must be one of {', '.join(map(repr, PADJUST_METHODS))}; got {padjust!r}"
-        )
+    padjust_method(padjust)
     wide = to_wide(data, dv, within, subject)
     y = wide.values
     labels = wide.cell_labels

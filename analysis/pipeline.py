@@ -20,7 +20,7 @@ from analysis.hypotheses import Hypothesis, HypothesisError, Verdict, evaluate_h
 from analysis.nonparametric import friedman
 from analysis.outcomes import validate_outcomes
 from analysis.participants import validate_participants
-from analysis.posthoc import PADJUST_METHODS, posthoc
+from analysis.posthoc import padjust_method, posthoc
 from analysis.questionnaires import QuestionnaireRegistry, builtin_registry
 from analysis.result import AnalysisResult
 from analysis.scoring import KEYS, measure_catalog, score_responses, validate_responses
@@ -87,10 +87,7 @@ def analyze(
         raise AnalysisError(f"alpha must be a number in (0, 1); got {alpha!r}")
     if not (isinstance(hf_threshold, int | float) and 0 < float(hf_threshold) <= 1):
         raise AnalysisError(f"hf_threshold must be a number in (0, 1]; got {hf_threshold!r}")
-    if padjust not in PADJUST_METHODS:
-        raise AnalysisError(
-            f"padjust must be one of {', '.join(map(repr, PADJUST_METHODS))}; got {padjust!r}"
-        )
+    padjust_method(padjust)
     get_benchmark(benchmark)
     people = None if participants is None else validate_participants(participants)
     reg = builtin_registry() if registry is None else registry

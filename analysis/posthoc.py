@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
 from scipy import stats
@@ -30,14 +32,19 @@ POSTHOC_COLUMNS = [
 PADJUST_METHODS = {"bonf": "bonferroni", "bonferroni": "bonferroni", "holm": "holm", "none": None}
 
 
-def adjust_p(p_values: np.ndarray, padjust: str) -> np.ndarray:
-    """Adjust p-values as R's `p.adjust`: "bonf" (Bonferroni, capped at 1), "holm" or "none"."""
+def padjust_method(padjust: str) -> str | None:
+    """The statsmodels method of a `padjust` name (None for "none"); a clear error otherwise."""
     if padjust not in PADJUST_METHODS:
         raise AnalysisError(
             f"padjust must be one of {', '.join(map(repr, PADJUST_METHODS))}; got {padjust!r}"
         )
+    return PADJUST_METHODS[padjust]
+
+
+def adjust_p(p_values: np.ndarray, padjust: str) -> np.ndarray:
+    """Adjust p-values as R's `p.adjust`: "bonf" (Bonferroni, capped at 1), "holm" or "none"."""
+    method = padjust_method(padjust)
     p = np.asarray(p_values, dtype=float)
-    method = PADJUST_METHODS[padjust]
     if method is None or p.size == 0:
         return p.copy()
     return np.asarray(multipletests(p, method=method)[1], dtype=float)
@@ -49,14 +56,28 @@ def pairs(k: int) -> tuple[np.ndarray, np.ndarray]:
     return i, j
 
 
-def posthoc_from_wide(wide: WideTable, *, padjust: str = "bonf") -> pd.DataFrame:
-    """`posthoc` on an already validated complete-case table (see `posthoc`)."""
-    y = wide.values
-    n = y.shape[0]
-    i, j = pairs(y.shape[1])
-    d = y[:, i] - y[:, j]
-    mean_d = d.mean(axis=0)
-    sd_d = d.std(axis=0, ddof=1)
+@dataclass(frozen=True, eq=False)
+class PairedT:
+    """Paired t statistics of differences, one value per pair (each array has the shape of the
+    differences without the subjects' axis): diff = mean difference, its 95 % CI,
+    t = diff / (SD / sqrt(n)), df = n - 1, two-sided p_unc, dz = diff / SD. A zero SD gives
+    t = +-inf (p = 0) or NaN (diff 0)."""
+
+    diff: np.ndarray
+    ci_low: np.ndarray
+    ci_high: np.ndarray
+    t: np.ndarray
+    df: float
+    p_unc: np.ndarray
+    dz: np.ndarray
+
+
+def paired_t(d: np.ndarray, axis: int) -> PairedT:
+    """`PairedT` of the differences ``d`` whose subjects run along ``axis`` (shared by
+    `posthoc` and `batch_posthoc`, so both give the same figures)."""
+    n = d.shape[axis]
+    mean_d = d.mean(axis=axis)
+    sd_d = d.std(axis=axis, ddof=1)
     se = sd_d / np.sqrt(n)
     df = float(n - 1)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -64,6 +85,15 @@ def posthoc_from_wide(wide: WideTable, *, padjust: str = "bonf") -> pd.DataFrame
         dz = mean_d / sd_d
     p_unc = 2.0 * stats.t.sf(np.abs(t), df)
     q = stats.t.ppf(0.975, df)
+    return PairedT(mean_d, mean_d - q * se, mean_d + q * se, t, df, p_unc, dz)
+
+
+def posthoc_from_wide(wide: WideTable, *, padjust: str = "bonf") -> pd.DataFrame:
+    """`posthoc` on an already validated complete-case table (see `posthoc`)."""
+    y = wide.values
+    n = y.shape[0]
+    i, j = pairs(y.shape[1])
+    pt = paired_t(y[:, i] - y[:, j], axis=0)
     labels = np.asarray(wide.cell_labels, dtype=object)
     means = y.mean(axis=0)
     result = pd.DataFrame(
@@ -72,14 +102,14 @@ def posthoc_from_wide(wide: WideTable, *, padjust: str = "bonf") -> pd.DataFrame
             "B": labels[j],
             "mean_A": means[i],
             "mean_B": means[j],
-            "diff": mean_d,
-            "ci_low": mean_d - q * se,
-            "ci_high": mean_d + q * se,
-            "t": t,
-            "df": df,
-            "p_unc": p_unc,
-            "p_adj": adjust_p(p_unc, padjust),
-            "dz": dz,
+            "diff": pt.diff,
+            "ci_low": pt.ci_low,
+            "ci_high": pt.ci_high,
+            "t": pt.t,
+            "df": pt.df,
+            "p_unc": pt.p_unc,
+            "p_adj": adjust_p(pt.p_unc, padjust),
+            "dz": pt.dz,
         },
         columns=POSTHOC_COLUMNS,
     )
@@ -106,8 +136,5 @@ def posthoc(
     factors the pairs run over all cells, labelled "a:b". Complete cases only: incomplete
     participants are dropped listwise and listed in `result.attrs["dropped"]`.
     """
-    if padjust not in PADJUST_METHODS:
-        raise AnalysisError(
-            f"padjust must be one of {', '.join(map(repr, PADJUST_METHODS))}; got {padjust!r}"
-        )
+    padjust_method(padjust)
     return posthoc_from_wide(to_wide(data, dv, within, subject), padjust=padjust)
