@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robot.errors import RobotError
-from robot.report import ExecutionRecord
+from robot.report import ExecutionRecord, even_frames
 
 __all__ = ["GeomPoses", "RobotGeom", "geom_poses", "robot_geoms"]
 
@@ -99,9 +99,7 @@ def geom_poses(
     n = len(record.time_s)
     if max_frames is not None and max_frames < 1:
         raise RobotError(f"max_frames must be >= 1 or None; got {max_frames!r}")
-    frames = np.arange(n)
-    if max_frames is not None and n > max_frames:
-        frames = np.unique(np.linspace(0, n - 1, max_frames).round().astype(int))
+    frames = np.arange(n) if max_frames is None else even_frames(n, max_frames)
     geoms = robot_geoms(m)
     ids = np.array([g.id for g in geoms], dtype=int)
     d = mujoco.MjData(m)

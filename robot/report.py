@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robot.errors import RobotError
+
 __all__ = ["CHECKS", "FEED_KEPT_FRACTION", "Collision", "ExecutionRecord", "ValidationReport"]
 
 #: The joint_speed check also fails when, to keep the joints within their limits, the feed
@@ -67,6 +69,32 @@ class ExecutionRecord:
 
     def __len__(self) -> int:
         return len(self.time_s)
+
+    def decimated(self, max_frames: int) -> ExecutionRecord:
+        """The record at `even_frames` of its frames (itself when it has no more than
+        ``max_frames``); ``rate_hz`` becomes the kept frames' mean rate."""
+        keep = even_frames(len(self), max_frames)
+        n, m = len(self), len(keep)
+        if m == n:
+            return self
+        return replace(
+            self,
+            time_s=self.time_s[keep],
+            qpos=self.qpos[keep],
+            pad_position=self.pad_position[keep],
+            pad_wxyz=self.pad_wxyz[keep],
+            rate_hz=self.rate_hz * (m - 1) / (n - 1) if m > 1 else self.rate_hz,
+        )
+
+
+def even_frames(n: int, max_frames: int) -> NDArray[np.int64]:
+    """Indices of at most ``max_frames`` evenly spaced frames of ``n`` (all when n is no more),
+    the first and (for ``max_frames`` >= 2) the last kept: what a replay draws of a long run."""
+    if max_frames < 1:
+        raise RobotError(f"max_frames must be >= 1; got {max_frames!r}")
+    if n <= max_frames:
+        return np.arange(n, dtype=np.int64)
+    return np.unique(np.linspace(0, n - 1, max_frames).round().astype(np.int64))
 
 
 @dataclass(frozen=True)

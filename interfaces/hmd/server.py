@@ -24,7 +24,6 @@ device draws the live arm as the tablet does.
 
 from __future__ import annotations
 
-import dataclasses
 import hmac
 import json
 import math
@@ -522,16 +521,9 @@ def execution_message(record: Any, *, max_frames: int = MAX_EXECUTION_FRAMES) ->
     import robot  # interfaces -> robot is allowed; only needed when there is a record
 
     n = len(record.time_s)
-    keep = np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
-    sub = dataclasses.replace(
-        record,
-        time_s=record.time_s[keep],
-        qpos=record.qpos[keep],
-        pad_position=record.pad_position[keep],
-        pad_wxyz=record.pad_wxyz[keep],
-    )
+    sub = record.decimated(max_frames)
     poses = robot.geom_poses(sub)
-    m, nq = len(keep), int(sub.qpos.shape[1])
+    m, nq = len(sub), int(sub.qpos.shape[1])
     return {
         "type": "execution",
         "n": m,

@@ -17,7 +17,7 @@ of their shapes, in the scene's centred frame.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -257,14 +257,7 @@ def arm_animation(record: Any, centre: ArrayLike, *, max_frames: int = 1500) -> 
     n = len(record.time_s)
     if n == 0:
         raise ValueError("the execution record has no frames")
-    keep = np.unique(np.linspace(0, n - 1, min(n, max_frames)).round().astype(int))
-    sub = replace(
-        record,
-        time_s=record.time_s[keep],
-        qpos=record.qpos[keep],
-        pad_position=record.pad_position[keep],
-        pad_wxyz=record.pad_wxyz[keep],
-    )
+    sub = record.decimated(max_frames)
     poses = robot.geom_poses(sub)
     c = np.asarray(centre, dtype=np.float32).reshape(3)
     meshes = tuple(geom_mesh(g.shape, g.size) for g in poses.geoms)
