@@ -37,6 +37,7 @@ from interfaces.participant import (
     build_view,
     display_camera,
 )
+from study.protocol import OUTCOME_MEASURES
 from study.simulated import (
     SimulatedParticipant,
     SimulationParams,
@@ -60,15 +61,8 @@ __all__ = [
     "run_study",
 ]
 
-#: objective outcome measures of every session
-OUTCOMES = (
-    "time_on_task_s",
-    "contact_points",
-    "iou",
-    "coverage",
-    "off_target_area_m2",
-    "validation_ok",
-)
+#: objective outcome measures of every session (the protocol's list: hypotheses may name them)
+OUTCOMES = OUTCOME_MEASURES
 #: the study directory's record of how it was simulated (master seed), read by `resume`
 SIMULATION_FILE = "simulation.json"
 #: a guard against a participant that never says Done
