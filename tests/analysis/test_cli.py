@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from chromium import ARGS, CHROMIUM, sync_playwright_api
 
 from study.cli import main
 
 DATA = Path(__file__).resolve().parents[1] / "data"
-CHROMIUM = "/usr/bin/chromium"
 EXPECTED = (
     "scores.csv",
     "descriptives.csv",
@@ -126,9 +126,7 @@ def test_bad_input_exits_with_code_2_and_the_reason(tmp_path: Path, capsys):
 
 @pytest.mark.browser
 def test_every_figure_of_the_html_report_loads_in_chromium(example_report: Path, tmp_path: Path):
-    sync_api = pytest.importorskip("playwright.sync_api")
-    if shutil.which(CHROMIUM) is None:
-        pytest.fail(f"{CHROMIUM} missing: run SURFSTUDY_BROWSER=1 bash scripts/setup.sh")
+    sync_api = sync_playwright_api()
     assert (
         main(
             [
@@ -145,15 +143,7 @@ def test_every_figure_of_the_html_report_loads_in_chromium(example_report: Path,
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(
             executable_path=CHROMIUM,
-            args=[
-                "--headless",
-                "--no-sandbox",
-                "--disable-gpu",
-                "--disable-background-networking",
-                "--disable-component-update",
-                "--disable-sync",
-                "--no-first-run",
-            ],
+            args=ARGS,
         )
         try:
             page = browser.new_page(viewport={"width": 1200, "height": 900})
