@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from grid_meshes import grid_arrays
 
 from segmentation.errors import SegmentationError
 from segmentation.surface import SurfaceMesh
@@ -38,15 +39,8 @@ def _closest_on_triangle(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndar
 
 def _bumpy_mesh(n: int = 6) -> SurfaceMesh:
     """A small curved height-field mesh z = 0.1 sin(2x) cos(3y) over [0, 1]²."""
-    xs = np.linspace(0.0, 1.0, n + 1)
-    X, Y = np.meshgrid(xs, xs, indexing="ij")
-    V = np.c_[X.ravel(), Y.ravel(), 0.1 * np.sin(2 * X.ravel()) * np.cos(3 * Y.ravel())]
-    T = []
-    for i in range(n):
-        for j in range(n):
-            a, b = i * (n + 1) + j, (i + 1) * (n + 1) + j
-            T += [[a, b, b + 1], [a, b + 1, a + 1]]
-    return SurfaceMesh.from_arrays(V, np.array(T))
+    V, T = grid_arrays(n, height=lambda x, y: 0.1 * np.sin(2 * x) * np.cos(3 * y))
+    return SurfaceMesh.from_arrays(V, T)
 
 
 def _unit_square() -> SurfaceMesh:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from grid_meshes import grid_arrays
 from scipy.spatial import Delaunay
 from scipy.spatial.transform import Rotation
 
@@ -14,16 +15,7 @@ from segmentation.surface_boundary import boundary_contours, boundary_loops
 
 def grid(n: int, size: float = 1.0, drop: frozenset = frozenset(), flip: bool = False):
     """Square grid in z = 0 without the cells in `drop`; vertex i (n+1) + j at (i, j) size/n."""
-    xs = np.linspace(0.0, size, n + 1)
-    X, Y = np.meshgrid(xs, xs, indexing="ij")
-    V = np.c_[X.ravel(), Y.ravel(), np.zeros(X.size)]
-    T = []
-    for i in range(n):
-        for j in range(n):
-            if (i, j) not in drop:
-                a, b = i * (n + 1) + j, (i + 1) * (n + 1) + j
-                T += [[a, b, b + 1], [a, b + 1, a + 1]]
-    T = np.array(T)
+    V, T = grid_arrays(n, size, drop=drop)
     return SurfaceMesh.from_arrays(V, T[:, ::-1] if flip else T)
 
 

@@ -4,22 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from grid_meshes import grid_arrays
 
 from segmentation import SegmentationError, SurfaceMesh, boundary_contours, clean_surface
 
 
 def grid(n: int, size: float, origin=(0.0, 0.0), drop=frozenset()):
     """(V, T) of a square grid of n x n cells in z = 0, counter-clockwise about +z."""
-    xs = np.linspace(0.0, size, n + 1)
-    X, Y = np.meshgrid(xs, xs, indexing="ij")
-    V = np.c_[X.ravel() + origin[0], Y.ravel() + origin[1], np.zeros(X.size)]
-    T = []
-    for i in range(n):
-        for j in range(n):
-            if (i, j) not in drop:
-                a, b = i * (n + 1) + j, (i + 1) * (n + 1) + j
-                T += [[a, b, b + 1], [a, b + 1, a + 1]]
-    return V, np.array(T)
+    return grid_arrays(n, size, origin=origin, drop=drop)
 
 
 def join(*meshes):

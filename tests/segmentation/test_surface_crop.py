@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from grid_meshes import grid_arrays
 
 from segmentation.errors import SegmentationError
 from segmentation.surface import SurfaceMesh
@@ -16,15 +17,7 @@ N = 10  # cells per side of the unit-square grid; spacing 0.1 m
 def grid(n: int = N) -> SurfaceMesh:
     """Unit square in z = 0, (n+1)² vertices (index i (n+1) + j at x = i/n, y = j/n), each
     cell split along its (i, j)-(i+1, j+1) diagonal, wound counter-clockwise about +z."""
-    xs = np.linspace(0.0, 1.0, n + 1)
-    X, Y = np.meshgrid(xs, xs, indexing="ij")
-    V = np.c_[X.ravel(), Y.ravel(), np.zeros(X.size)]
-    T = []
-    for i in range(n):
-        for j in range(n):
-            a, b = i * (n + 1) + j, (i + 1) * (n + 1) + j
-            T += [[a, b, b + 1], [a, b + 1, a + 1]]
-    return SurfaceMesh.from_arrays(V, np.array(T))
+    return SurfaceMesh.from_arrays(*grid_arrays(n))
 
 
 def index(i: int, j: int, n: int = N) -> int:
