@@ -230,14 +230,15 @@ def _planned(name: str, region: str, seed: int):
     return t.path, cov
 
 
-def test_the_simulated_crop_of_a_noisy_hmd_surface_keeps_the_top_whole() -> None:
-    # The HMD surface (1 cm noise) waves and curls by about tau; a crop that kept only vertices
-    # within 1 cm of the true top cut dents into its rim and holes into it (4 to 8 loops, 0.63
-    # of the 0.68 m²), which cut the raster lines.
+@pytest.fixture(scope="module")
+def hmd_box_crops() -> list[TaskModel]:
+    """The box top from an HMD scan (tau 0.025, 8 sampled contacts) after the simulated crop,
+    seeds 0-2 (the two crop tests look at the same three)."""
     import workpieces
     from interfaces.pipeline import simulated_crop
 
     wp = workpieces.get("box")
+    out = []
     for seed in range(3):
         scan = wp.scan("hmd", seed=seed)
         t = TaskModel(scan.points, TaskConfig(seed=seed, tau=0.025, tool=wp.default_tool))
@@ -245,28 +246,27 @@ def test_the_simulated_crop_of_a_noisy_hmd_surface_keeps_the_top_whole() -> None
         edit = simulated_crop(t, wp, "top")
         assert edit is not None
         t.crop(edit)
+        out.append(t)
+    return out
+
+
+def test_the_simulated_crop_of_a_noisy_hmd_surface_keeps_the_top_whole(hmd_box_crops) -> None:
+    # The HMD surface (1 cm noise) waves and curls by about tau; a crop that kept only vertices
+    # within 1 cm of the true top cut dents into its rim and holes into it (4 to 8 loops, 0.63
+    # of the 0.68 m²), which cut the raster lines.
+    for seed, t in enumerate(hmd_box_crops):
         assert t.cropped.area_m2 >= 0.64, seed
         assert len(t.boundary) <= 2, seed
 
 
-def test_the_simulated_crop_of_a_noisy_hmd_surface_ends_at_the_top_s_rims() -> None:
+def test_the_simulated_crop_of_a_noisy_hmd_surface_ends_at_the_top_s_rims(hmd_box_crops) -> None:
     # The HMD surface balloons 1.5-2.5 cm out beyond the back rim (which the sensor does not
     # see) and rounds down at the front rim. The crop keeps what lies over the top (beside it
     # at most 1 cm, along its normal within tau): the kept surface ends within 1.2 cm of both
     # long rims. The rule it replaces (within tau of the top, closest point on it) kept the
     # back overhang (to y = 0.24-0.25) and cut the rounded front (to y = -0.214), shifting
     # every raster line towards the back and leaving a strip along the front unsanded.
-    import workpieces
-    from interfaces.pipeline import simulated_crop
-
-    wp = workpieces.get("box")
-    for seed in range(3):
-        scan = wp.scan("hmd", seed=seed)
-        t = TaskModel(scan.points, TaskConfig(seed=seed, tau=0.025, tool=wp.default_tool))
-        t.add_contact_points(wp.sample_contacts("top", 8, seed=seed))
-        edit = simulated_crop(t, wp, "top")
-        assert edit is not None
-        t.crop(edit)
+    for seed, t in enumerate(hmd_box_crops):
         v = np.asarray(t.cropped.vertices)
         mid = v[np.abs(v[:, 0]) < 0.5]
         assert 0.225 - 0.012 <= mid[:, 1].max() <= 0.225 + 0.012, seed
