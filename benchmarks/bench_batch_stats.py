@@ -32,6 +32,7 @@ from analysis.batch_anova import batch_rm_anova
 from analysis.batch_hypotheses import batch_analysis, batch_confirmed
 from analysis.hypotheses import Hypothesis
 from analysis.posthoc import posthoc
+from tests.stats_tables import long_table  # bench_power.py imports it from here
 
 
 def simulated(seed: int, measures: int, r: int, n: int, k: int) -> np.ndarray:
@@ -43,17 +44,6 @@ def simulated(seed: int, measures: int, r: int, n: int, k: int) -> np.ndarray:
         effects
         + rng.normal(size=(measures, r, n, k)) * scales
         + rng.normal(size=(measures, r, n, 1))
-    )
-
-
-def long_table(y: np.ndarray) -> pd.DataFrame:
-    n, k = y.shape
-    return pd.DataFrame(
-        {
-            "participant": np.repeat([f"P{i:02d}" for i in range(n)], k),
-            "condition": np.tile([f"C{j}" for j in range(k)], n),
-            "value": y.ravel(),
-        }
     )
 
 

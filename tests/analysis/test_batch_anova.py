@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy import stats
+from stats_tables import long_table
 
 from analysis.anova import ANOVA_COLUMNS, rm_anova
 from analysis.batch_anova import batch_rm_anova
@@ -16,18 +17,6 @@ from analysis.errors import AnalysisError, DataError
 
 RTOL = 1e-10
 FIELDS = [c for c in ANOVA_COLUMNS if c not in ("source", "correction")]
-
-
-def long_table(y: np.ndarray) -> pd.DataFrame:
-    """One replicate (n, k) as the long table rm_anova reads; labels sort in column order."""
-    n, k = y.shape
-    return pd.DataFrame(
-        {
-            "participant": np.repeat([f"P{i:02d}" for i in range(n)], k),
-            "condition": np.tile([f"C{j}" for j in range(k)], n),
-            "value": y.ravel(),
-        }
-    )
 
 
 def assert_matches_rm_anova(y: np.ndarray, **options: float) -> Counter[str]:

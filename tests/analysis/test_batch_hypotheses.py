@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from stats_tables import long_table
 from statsmodels.stats.proportion import proportion_confint
 
 from analysis.anova import rm_anova
@@ -73,22 +74,11 @@ HYPOTHESES = parse_hypotheses(
 )
 
 
-def long_table(y: np.ndarray) -> pd.DataFrame:
-    n, k = y.shape
-    return pd.DataFrame(
-        {
-            "participant": np.repeat([f"P{i:02d}" for i in range(n)], k),
-            "condition": np.tile(list(CONDITIONS), n),
-            "value": y.ravel(),
-        }
-    )
-
-
 def reference_inputs(y: np.ndarray, *, alpha: float = 0.05) -> dict[str, object]:
     """What the analysis pipeline hands evaluate_hypothesis for one replicate: descriptives'
     means, rm_anova's p_corr (None when the ANOVA is undefined, and then no post-hoc table)
     and posthoc's table."""
-    data = long_table(y)
+    data = long_table(y, CONDITIONS)
     d = descriptives(data, "value", "condition", "participant")
     means = {str(c): float(m) for c, m in zip(d["condition"], d["mean"])}
     try:

@@ -8,6 +8,7 @@ from collections.abc import Iterator
 import numpy as np
 import pandas as pd
 import pytest
+from stats_tables import long_table
 from statsmodels.stats.multitest import multipletests
 
 from analysis.batch_posthoc import batch_adjust_p, batch_posthoc
@@ -28,17 +29,6 @@ def frozen_heap() -> Iterator[None]:
 
 
 PAIR_FIELDS = ["diff", "ci_low", "ci_high", "t", "p_unc", "p_adj", "dz"]
-
-
-def long_table(y: np.ndarray) -> pd.DataFrame:
-    n, k = y.shape
-    return pd.DataFrame(
-        {
-            "participant": np.repeat([f"P{i:02d}" for i in range(n)], k),
-            "condition": np.tile([f"C{j}" for j in range(k)], n),
-            "value": y.ravel(),
-        }
-    )
 
 
 def assert_matches_posthoc(y: np.ndarray, padjust: str) -> None:
