@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -56,25 +56,12 @@ def pairs(k: int) -> tuple[np.ndarray, np.ndarray]:
     return i, j
 
 
-@dataclass(frozen=True, eq=False)
-class PairedT:
-    """Paired t statistics of differences, one value per pair (each array has the shape of the
-    differences without the subjects' axis): diff = mean difference, its 95 % CI,
-    t = diff / (SD / sqrt(n)), df = n - 1, two-sided p_unc, dz = diff / SD. A zero SD gives
-    t = +-inf (p = 0) or NaN (diff 0)."""
-
-    diff: np.ndarray
-    ci_low: np.ndarray
-    ci_high: np.ndarray
-    t: np.ndarray
-    df: float
-    p_unc: np.ndarray
-    dz: np.ndarray
-
-
-def paired_t(d: np.ndarray, axis: int) -> PairedT:
-    """`PairedT` of the differences ``d`` whose subjects run along ``axis`` (shared by
-    `posthoc` and `batch_posthoc`, so both give the same figures)."""
+def paired_t(d: np.ndarray, axis: int) -> dict[str, Any]:
+    """Paired t statistics of the differences ``d`` whose subjects run along ``axis``, one
+    value per pair, by `posthoc`'s column names: diff = mean difference, its 95 % CI
+    (ci_low, ci_high), t = diff / (SD / sqrt(n)), df = n - 1, two-sided p_unc, dz = diff / SD.
+    A zero SD gives t = +-inf (p = 0) or NaN (diff 0). Shared by `posthoc` and
+    `batch_posthoc`, so both give the same figures."""
     n = d.shape[axis]
     mean_d = d.mean(axis=axis)
     sd_d = d.std(axis=axis, ddof=1)
@@ -85,7 +72,15 @@ def paired_t(d: np.ndarray, axis: int) -> PairedT:
         dz = mean_d / sd_d
     p_unc = 2.0 * stats.t.sf(np.abs(t), df)
     q = stats.t.ppf(0.975, df)
-    return PairedT(mean_d, mean_d - q * se, mean_d + q * se, t, df, p_unc, dz)
+    return {
+        "diff": mean_d,
+        "ci_low": mean_d - q * se,
+        "ci_high": mean_d + q * se,
+        "t": t,
+        "df": df,
+        "p_unc": p_unc,
+        "dz": dz,
+    }
 
 
 def posthoc_from_wide(wide: WideTable, *, padjust: str = "bonf") -> pd.DataFrame:
@@ -102,14 +97,8 @@ def posthoc_from_wide(wide: WideTable, *, padjust: str = "bonf") -> pd.DataFrame
             "B": labels[j],
             "mean_A": means[i],
             "mean_B": means[j],
-            "diff": pt.diff,
-            "ci_low": pt.ci_low,
-            "ci_high": pt.ci_high,
-            "t": pt.t,
-            "df": pt.df,
-            "p_unc": pt.p_unc,
-            "p_adj": adjust_p(pt.p_unc, padjust),
-            "dz": pt.dz,
+            **pt,
+            "p_adj": adjust_p(pt["p_unc"], padjust),
         },
         columns=POSTHOC_COLUMNS,
     )
