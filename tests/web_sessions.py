@@ -7,7 +7,8 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import wait as wait_futures
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -45,6 +46,35 @@ def live_threads() -> list[str]:
     return [t.name for t in threading.enumerate() if t.name in LIVE_THREADS and t.is_alive()]
 
 
+class Calls(ThreadPoolExecutor):
+    """A one-thread pool for the participant's calls, as the runner makes them (each blocks
+    until the page answers), that remembers them: `end` stops the ones a test left waiting (a
+    failed test's page never answered; a call left waiting would hold the thread, and every
+    later call of the same participant would queue behind it)."""
+
+    def __init__(self) -> None:
+        super().__init__(1)
+        self.calls: list[Future[Any]] = []
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        fut = super().submit(fn, *args, **kwargs)
+        self.calls.append(fut)
+        return fut
+
+    def end(self, bp: Any, timeout: float = 10.0) -> None:
+        """Abort ``bp``'s call still waiting (`SessionAborted`), cancel those queued behind
+        it, and leave ``bp`` with no abort pending (its next call runs)."""
+        pending = [f for f in self.calls if not f.done()]
+        for f in pending:
+            f.cancel()  # the queued ones; the running one is aborted below
+        if any(not f.done() for f in pending):
+            bp.abort("the test ended")
+            _, left = wait_futures(pending, timeout)
+            assert not left, f"a participant call did not end within {timeout} s of its abort"
+        bp._abort = None  # an abort that raced a call ending by itself must not hit the next
+        self.calls.clear()
+
+
 @dataclass
 class WebSession:
     """A participant's web session for a test: its server, participant, a one-thread pool
@@ -52,7 +82,7 @@ class WebSession:
 
     server: Any
     bp: Any
-    pool: ThreadPoolExecutor
+    pool: Calls
     live: Any = None
     extras: list[Callable[[], None]] = field(default_factory=list)
     closed: bool = False
@@ -62,12 +92,15 @@ class WebSession:
         if self.closed:
             return
         self.closed = True
-        for stop in self.extras:
-            stop()
-        if self.live is not None:
-            self.live.close()
-        self.pool.shutdown(wait=False, cancel_futures=True)
-        self.server.stop()
+        try:
+            for stop in self.extras:
+                stop()
+            self.pool.end(self.bp)  # no call left polling a stopped server
+        finally:
+            if self.live is not None:
+                self.live.close()
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.server.stop()
 
 
 def web_session(participant: str = "P01", **bp_kwargs: Any) -> WebSession:
@@ -80,7 +113,7 @@ def web_session(participant: str = "P01", **bp_kwargs: Any) -> WebSession:
     except BaseException:
         server.stop()
         raise
-    return WebSession(server, bp, ThreadPoolExecutor(1))
+    return WebSession(server, bp, Calls())
 
 
 def live_session(wp: Any, cell: Any, **live_kwargs: Any) -> WebSession:
@@ -97,7 +130,7 @@ def live_session(wp: Any, cell: Any, **live_kwargs: Any) -> WebSession:
     server = WebServer(Tokens("P01"))
     live = LiveRobot(server, make, world_mesh=wp.mesh()[:2], **live_kwargs)
     bp = BrowserParticipant(server, live_robot=live, poll_s=0.02)
-    return WebSession(server, bp, ThreadPoolExecutor(1), live=live)
+    return WebSession(server, bp, Calls(), live=live)
 
 
 def assert_pressed_on_seat(act: Any, xy: Any) -> None:

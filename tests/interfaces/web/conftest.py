@@ -1,5 +1,6 @@
 """Fixtures of the web-interface tests: the chair's cell and scan, and sessions (tablet only,
-or with the live robot) that are closed after each test (tests/web_sessions.py)."""
+or with the live robot) that are closed after each test (tests/web_sessions.py); each test's
+outcome is kept on it (`failed`) for the teardown of fixtures shared by a module."""
 
 from __future__ import annotations
 
@@ -8,6 +9,22 @@ from typing import Any
 
 import pytest
 from web_sessions import WebSession, live_session, web_session
+
+_REPORTS = pytest.StashKey[dict[str, pytest.TestReport]]()
+
+
+@pytest.hookimpl(wrapper=True, tryfirst=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Any:
+    """Keep the report of each phase (setup, call) on the test item."""
+    report = yield
+    item.stash.setdefault(_REPORTS, {})[report.when] = report
+    return report
+
+
+@pytest.fixture
+def failed(request: pytest.FixtureRequest) -> Callable[[], bool]:
+    """``failed()``, in a teardown: whether the test failed (in its set-up or body)."""
+    return lambda: any(r.failed for r in request.node.stash.get(_REPORTS, {}).values())
 
 
 @pytest.fixture(scope="module")

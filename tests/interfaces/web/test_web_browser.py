@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from chromium import ARGS, CHROMIUM, page_xy, sync_playwright_api, viser_camera
+from web_sessions import Calls, wait_until
 
 import segmentation
 from interfaces import get_condition
@@ -50,23 +51,48 @@ def pw_browser():
 
 
 @pytest.fixture(scope="module")
-def session():
+def served():
+    """The module's server and participant (one page loads the scene once for every test)."""
     server = WebServer(Tokens("P01"))
     projector = ProjectorConfig.from_mapping(PROJECTOR)
     bp = BrowserParticipant(server, projector=projector, point_size_m=0.006, seed=0)
-    pool = ThreadPoolExecutor(1)
-    yield server, bp, pool
-    pool.shutdown(wait=False, cancel_futures=True)
+    yield server, bp
     server.stop()
 
 
+@pytest.fixture
+def session(served):
+    """(server, participant, the test's own call pool). Each test starts as if first in the
+    module (xdist gives a module's tests to both workers, each with its own page): no page
+    input left over from an earlier test, and the call a failed test left waiting is aborted
+    after it, so the next test's call does not queue behind it."""
+    server, bp = served
+    while not server.participant_actions.empty():
+        server.participant_actions.get_nowait()
+    pool = Calls()
+    yield server, bp, pool
+    try:
+        pool.end(bp)
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
 @pytest.fixture(scope="module")
-def page(pw_browser, session):
-    server, _, _ = session
+def _module_page(pw_browser, served):
+    server, _ = served
     pg = pw_browser.new_page(viewport={"width": 800, "height": 640})
     pg.goto(server.url())
     yield pg
     pg.close()
+
+
+@pytest.fixture
+def page(_module_page, failed):
+    """The module's tablet page; reloaded after a failed test (its scene client as new)."""
+    yield _module_page
+    if failed():
+        _module_page.mouse.up()  # a drag the failure interrupted
+        _module_page.reload()
 
 
 @pytest.fixture(scope="module")
@@ -90,6 +116,22 @@ def _shot(page, screens: Path, name: str, *, check: bool = True) -> np.ndarray:
     if check:
         assert img.reshape(-1, 3).std(axis=0).max() > 5, f"screenshot {name} is blank"
     return img
+
+
+def _drawn(page, screens: Path, name: str, ok, settle: int = 40, timeout: float = 30.0):
+    """`_shot` once ``ok(shot)`` holds and (``settle`` > 0) the shot agrees with the one 0.3 s
+    before it to ``settle`` pixels (the page has drawn all it was sent); after ``timeout`` s
+    the last one (the test's asserts say what is missing). It must not be blank."""
+    last, t0 = _shot(page, screens, name, check=False), time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        page.wait_for_timeout(300)
+        now = _shot(page, screens, name, check=False)
+        diff = int((np.abs(now.astype(int) - last.astype(int)).max(axis=2) > 40).sum())
+        last = now
+        if ok(now) and (settle <= 0 or diff <= settle):
+            break
+    assert last.reshape(-1, 3).std(axis=0).max() > 5, f"screenshot {name} is blank"
+    return last
 
 
 def _count(img: np.ndarray, colour, tol: int = 30) -> int:
@@ -117,6 +159,24 @@ def _wait_page(page, what: str, timeout_ms: int = 30000) -> None:
     page.wait_for_function(what, timeout=timeout_ms)
 
 
+def _show(page, bp, pool, call, *args, until: str = "true") -> Future:
+    """Make the runner's ``call(*args)`` and wait until the page shows the state it published
+    (its seq: an earlier test's page may look the same) and ``until`` holds on the page."""
+    seq0 = bp.page["seq"]
+    fut = pool.submit(call, *args)
+    wait_until(lambda: bp.page["seq"] > seq0 or fut.done(), 30, "the call's page state")
+    if fut.done():
+        fut.result()  # the call's own error
+    _wait_page(page, f"Number(document.body.dataset.seq) >= {bp.page['seq']} && ({until})")
+    return fut
+
+
+def _scene_ready(server) -> None:
+    """Wait until the page's scene client is connected and has reported its camera: a tap
+    before that is lost (nothing on the page takes it yet)."""
+    viser_camera(server.tablet)
+
+
 def test_a_page_without_the_token_gets_nothing(pw_browser, session, screens):
     server, _, _ = session
     pg = pw_browser.new_page()
@@ -133,9 +193,10 @@ def test_a_page_without_the_token_gets_nothing(pw_browser, session, screens):
 def test_taps_add_the_tapped_points_and_the_highlight_follows(page, session, screens):
     server, bp, pool = session
     view = View("contacts", TT, np.empty((0, 3)), object_points=GRID, camera=CAMERA)
-    fut = pool.submit(bp.contacts, view)
-    _wait_page(page, "document.body.dataset.step === 'contacts'")
-    viser_camera(server.tablet)
+    fut = _show(
+        page, bp, pool, bp.contacts, view, until="document.body.dataset.step === 'contacts'"
+    )
+    _scene_ready(server)
     page.wait_for_timeout(1500)  # first frames through SwiftShader
     before = _shot(page, screens, "s1_cloud")
     assert _count(before, INLIER) == 0
@@ -170,8 +231,7 @@ def test_taps_add_the_tapped_points_and_the_highlight_follows(page, session, scr
         inlier_mask=GRID[:, 0] < 0,
         camera=CAMERA,
     )
-    fut = pool.submit(bp.contacts, view)
-    _wait_page(page, "document.querySelector('#btn-done') !== null")
+    fut = _show(page, bp, pool, bp.contacts, view, until="!!document.querySelector('#btn-done')")
     deadline = time.monotonic() + 20
     while True:
         after = _shot(page, screens, "s1_highlight")
@@ -191,8 +251,10 @@ def test_taps_add_the_tapped_points_and_the_highlight_follows(page, session, scr
 def test_a_tap_in_the_edit_step_or_on_nothing_adds_no_contact(page, session):
     server, bp, pool = session
     view = View("contacts", TT, np.empty((0, 3)), object_points=GRID, camera=CAMERA)
-    fut = pool.submit(bp.contacts, view)
-    _wait_page(page, "document.body.dataset.step === 'contacts'")
+    fut = _show(
+        page, bp, pool, bp.contacts, view, until="document.body.dataset.step === 'contacts'"
+    )
+    _scene_ready(server)  # first on its page (xdist), the scene client may still be loading
     box = page.locator("#scene").bounding_box()
     page.mouse.click(box["x"] + 15, box["y"] + box["height"] - 15)  # the table corner: no point
     _wait_page(page, "document.getElementById('status').textContent.includes('No point')")
@@ -221,10 +283,9 @@ def test_a_rectangle_removes_the_surface_under_it(page, session, screens):
     server, bp, pool = session
     mesh = _plane_mesh()
     view = View("edit", TT, np.empty((0, 3)), object_points=GRID, surface=mesh, camera=CAMERA)
-    fut = pool.submit(bp.edit, view)
-    _wait_page(page, "document.body.dataset.step === 'edit'")
-    page.wait_for_timeout(1500)
-    full = _shot(page, screens, "s2_surface")
+    fut = _show(page, bp, pool, bp.edit, view, until="document.body.dataset.step === 'edit'")
+    _scene_ready(server)
+    full = _drawn(page, screens, "s2_surface", lambda img: _yellow(img) > 1000)
     yellow_before = _yellow(full)
     assert yellow_before > 1000
     # drag over the surface's left half (x in [-0.2, -0.02])
@@ -240,11 +301,8 @@ def test_a_rectangle_removes_the_surface_under_it(page, session, screens):
     # everything left of x = -0.03 (with the rect's edge and the triangle rule) went
     assert cropped.vertices[:, 0].min() > -0.04
     assert cropped.vertices[:, 0].max() == pytest.approx(0.15)
-    fut = pool.submit(
-        bp.edit,
-        View("edit", TT, np.empty((0, 3)), object_points=GRID, surface=cropped, camera=CAMERA),
-    )
-    _wait_page(page, "document.body.dataset.step === 'edit'")
+    view = View("edit", TT, np.empty((0, 3)), object_points=GRID, surface=cropped, camera=CAMERA)
+    fut = _show(page, bp, pool, bp.edit, view, until="document.body.dataset.step === 'edit'")
     deadline = time.monotonic() + 20
     while True:
         after = _shot(page, screens, "s2_cropped")
@@ -260,10 +318,16 @@ def test_the_questionnaire_refuses_incomplete_submits_and_resumes_after_reload(
     page, session, screens
 ):
     _, bp, pool = session
-    fut = pool.submit(
-        bp.answer, "tlx", ["mental", "physical", "temporal", "performance", "effort", "frustration"]
+    items = ["mental", "physical", "temporal", "performance", "effort", "frustration"]
+    fut = _show(
+        page,
+        bp,
+        pool,
+        bp.answer,
+        "tlx",
+        items,
+        until="document.body.dataset.page === 'questionnaire'",
     )
-    _wait_page(page, "document.body.dataset.page === 'questionnaire'")
     assert page.is_disabled("#submit")
     values = {"mental": 35, "physical": 80, "temporal": 5, "performance": 50, "effort": 100}
     for name, v in values.items():
@@ -286,10 +350,14 @@ def test_the_questionnaire_refuses_incomplete_submits_and_resumes_after_reload(
 
 def test_ueq_page_has_26_differentials_and_needs_every_one(page, session):
     _, bp, pool = session
-    fut = pool.submit(bp.answer, "ueq", None)
-    _wait_page(
+    fut = _show(
         page,
-        "document.body.dataset.page === 'questionnaire' && document.querySelectorAll('#q-form .item').length === 26",
+        bp,
+        pool,
+        bp.answer,
+        "ueq",
+        None,
+        until="document.body.dataset.page === 'questionnaire' && document.querySelectorAll('#q-form .item').length === 26",
     )
     first = page.locator("#q-form .item").first
     assert first.locator(".end.left").inner_text() == "annoying"
@@ -413,14 +481,17 @@ def test_s3_replays_the_validated_arm_and_the_picture_moves(page, session, scree
         validation=report,
         camera=camera,
     )
-    fut = pool.submit(bp.approve, view)
-    _wait_page(page, "document.body.dataset.step === 'plan_validate'")
+    fut = _show(
+        page, bp, pool, bp.approve, view, until="document.body.dataset.step === 'plan_validate'"
+    )
     assert bp._arm is not None and len(bp._arm) == len(report.execution)
+    _scene_ready(bp.server)
     page.wait_for_timeout(5000)  # the scene faded in and rendered
-    first = _shot(page, screens, "s3_replay_a")
+    orange = (230, 128, 25)  # the arm's orange links (shaded)
+    # first on its page (xdist), the scene client may still be loading the arm
+    first = _drawn(page, screens, "s3_replay_a", lambda img: _count(img, orange, 60) > 500, 0)
     page.wait_for_timeout(2000)
     second = _shot(page, screens, "s3_replay_b")
-    orange = (230, 128, 25)  # the arm's orange links (shaded)
     assert _count(first, orange, 60) > 500 and _count(second, orange, 60) > 500
     changed = int((np.abs(first.astype(int) - second.astype(int)).max(axis=2) > 40).sum())
     assert changed > 100, f"the S3 picture did not move ({changed} pixels changed)"
