@@ -136,3 +136,22 @@ def test_hmd_input_takes_page_taps_only_without_an_hmd_client(setup):
     got = fut.result(5)
     assert got.source == "hmd"
     np.testing.assert_allclose(got.points, GRID[None, 60])
+
+
+def test_a_call_a_test_left_waiting_is_ended_and_the_next_call_runs(setup):
+    """The test pools' `end` (tests/web_sessions.py): the call no page answered is aborted,
+    the one queued behind it cancelled, and the participant's next call waits for input."""
+    _, bp, pool, source = setup
+    view = View("contacts", get_condition("R-T"), np.empty((0, 3)), object_points=GRID)
+    waiting = pool.submit(bp.contacts, view)
+    queued = pool.submit(bp.answer, "ueq", None)
+    _wait_step(bp, "contacts")
+    pool.end(bp)
+    with pytest.raises(SessionAborted):
+        waiting.result(0)
+    assert queued.cancelled()
+    nxt = pool.submit(bp.contacts, view)  # no abort left over: it waits for its input
+    time.sleep(0.3)
+    assert not nxt.done()
+    source.put(Done())
+    assert isinstance(nxt.result(5), Done)

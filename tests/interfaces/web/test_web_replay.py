@@ -5,12 +5,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+from web_sessions import Calls
 
 import planning
 import robot
@@ -94,10 +94,13 @@ def test_geom_meshes_are_closed_outward_and_of_the_shapes_volume(shape, size, vo
 def participant():
     server = WebServer(Tokens("P01"))
     bp = BrowserParticipant(server, poll_s=0.02, replay_s=2.0)
-    pool = ThreadPoolExecutor(1)
+    pool = Calls()
     yield server, bp, pool
-    pool.shutdown(wait=False, cancel_futures=True)
-    server.stop()
+    try:
+        pool.end(bp)  # a call a failed test left waiting
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+        server.stop()
 
 
 def _s3(bp, pool, chair, condition):

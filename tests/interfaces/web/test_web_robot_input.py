@@ -5,13 +5,12 @@ the TaskModel as robot input, on the seat; none in free air; no thread outlives 
 from __future__ import annotations
 
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
 from chromium import ARGS, CHROMIUM, drag_until, page_xy, pixels, sync_playwright_api, viser_camera
 from web_sessions import LIVE_THREADS as THREADS
-from web_sessions import UP, assert_pressed_on_seat, wait_until
+from web_sessions import UP, Calls, assert_pressed_on_seat, wait_until
 from web_sessions import live_threads as _ours
 from web_sessions import seat as _seat
 
@@ -123,7 +122,7 @@ def test_a_step_change_ends_the_live_robot_and_the_fallback_button_stays(chair):
     live = LiveRobot(server, make)
     stroke = ContactInput("robot", strokes=(robot.Stroke(cloud[:2]),))
     bp = BrowserParticipant(server, live_robot=live, demonstrate=lambda i: stroke, poll_s=0.02)
-    pool = ThreadPoolExecutor(1)
+    pool = Calls()
     try:
         view = View("contacts", get_condition("R-H"), np.empty((0, 3)), object_points=cloud)
         fut = pool.submit(bp.contacts, view)
@@ -148,9 +147,12 @@ def test_a_step_change_ends_the_live_robot_and_the_fallback_button_stays(chair):
         with pytest.raises(SessionAborted):
             fut.result(10)
     finally:
-        live.close()
-        pool.shutdown(wait=False, cancel_futures=True)
-        server.stop()
+        try:
+            pool.end(bp)  # a call the failure left waiting
+        finally:
+            live.close()
+            pool.shutdown(wait=False, cancel_futures=True)
+            server.stop()
     assert _ours() == []
 
 

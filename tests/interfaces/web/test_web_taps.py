@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import math
 import time
-from concurrent.futures import ThreadPoolExecutor
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from chromium import ARGS, CHROMIUM, page_xy, sync_playwright_api, viser_camera
+from web_sessions import Calls
 from web_sessions import wait_step as _wait_step
 
 from interfaces import get_condition
@@ -149,15 +149,18 @@ def browser_session():
     sync_api = sync_playwright_api()
     server = WebServer(Tokens("P02"))
     bp = BrowserParticipant(server, point_size_m=0.006, seed=0)
-    pool = ThreadPoolExecutor(1)
+    pool = Calls()
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         page = browser.new_page(viewport={"width": 800, "height": 600})
         page.goto(server.url())
         yield server, bp, pool, page
         browser.close()
-    pool.shutdown(wait=False, cancel_futures=True)
-    server.stop()
+    try:
+        pool.end(bp)  # a call a failed test left waiting
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+        server.stop()
 
 
 def _camera(server, timeout=30.0):
