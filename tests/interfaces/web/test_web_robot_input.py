@@ -51,8 +51,9 @@ def test_dragging_the_handle_onto_the_seat_gives_the_task_contacts_above_3_n_on_
     frames = live.frames
     pad = np.asarray(live._handles["arm/pad"].position)
     np.testing.assert_allclose(pad, live.driver.state().tcp_position - centre, atol=0.01)
-    time.sleep(1.0)
-    assert live.frames - frames >= 8  # ~25 Hz asked; a busy 2-core machine draws fewer
+    # drawn continuously (~25 Hz asked): 8 more frames arrive. The rate itself is a speed
+    # figure, not a unit-test assertion: at 1 s a starved CI core drew 4 (flake branch)
+    _wait(lambda: live.frames - frames >= 8, 10, "8 more arm frames drawn")
     # the handle 2 cm below the seat: the hand's spring presses the pad on (about 8 N)
     live.move_handle(_seat(0.1, 0.0) - 0.02 * UP - centre)
     act = fut.result(30)
