@@ -26,7 +26,13 @@
       const msg = JSON.parse(ev.data);
       if (msg.type === "state") state = msg;
     };
-    ws.onclose = () => { state = {}; setTimeout(connect, 1000); };
+    // the page says when taps can be taken here (the browser tests wait for it)
+    ws.onopen = () => { document.documentElement.dataset.tapSocket = "open"; };
+    ws.onclose = () => {
+      delete document.documentElement.dataset.tapSocket;
+      state = {};
+      setTimeout(connect, 1000);
+    };
   }
 
   const active = () => state.page === "scene" && state.step === "contacts" && state.taps === true;

@@ -183,7 +183,11 @@ def test_in_chromium_a_tap_skips_viser_and_a_drag_still_orbits(browser_session):
     fut = pool.submit(bp.contacts, view)
     page.wait_for_function("document.body.dataset.step === 'contacts'", timeout=30_000)
     _camera(server)
-    page.wait_for_timeout(1500)  # first frames through SwiftShader, the page's /api socket
+    # the page's own /api socket is open (scene_taps.js), then the first software frames
+    scene = page.locator("#scene").element_handle().content_frame()  # the scene's iframe
+    assert scene is not None
+    scene.wait_for_function("document.documentElement.dataset.tapSocket === 'open'", timeout=30_000)
+    page.wait_for_timeout(500)
     target = GRID[15 * 31 + 10]
     page.mouse.click(*_page_xy(page, server, target))
     np.testing.assert_allclose(fut.result(20).points, target[None, :])
