@@ -66,17 +66,22 @@ RETIME_AFTER_S = 0.1
 RETIME_MAX_STRETCH = 2.0
 #: How much faster than the tool turns the arm's joints turn on a curved surface, at most:
 #: measured on the test object's dome (R 6 cm, feed 0.05 m/s, the tool turning 0.83 rad/s),
-#: the IK's median A5 speed is 1.5x and A1's 0.8x the tool's turn rate, with peaks past 2x
-#: (a 5 mm step near the top where A5 turns 1.24 rad). With 2.0 (0.52 rad/s) 2 of 8 dome
-#: seeds kept only 76-79 % of the planned feed; with 2.5 (0.42 rad/s) the worst of the 8
-#: keeps ~85 % (0.45 rad/s: 83 %, 0.40 rad/s: 87 %).
-TURN_JOINT_FACTOR = 2.5
+#: the IK's median A5 speed is 1.5x and A1's 0.8x the tool's turn rate, with peaks past 2x.
+#: Chosen so the worst seed keeps >= 0.85 of the planned feed (the joint_speed check needs 0.8)
+#: and every seed validates. With the path IK's steadier choice (`robot.ik.steadiest_choice`),
+#: benchmarks/bench_turn_limit.py over 10 dome seeds, sampled / demonstrated: 2.0 (0.52 rad/s,
+#: median planned 0.032 / 0.033 m/s) keeps median 0.94 / 0.94, worst 0.87 / 0.85, 20/20
+#: validate; 1.75 worst 0.83 / 0.81 and sampled seed 9 fails the collision check; 1.5 worst
+#: 0.79 / 0.77 (3 of 20 fail joint_speed); 2.5 (0.026 / 0.027 m/s) worst 0.93 / 0.92. The
+#: freeform and chair paths (5 sampled seeds each) plan >= 0.049 m/s of the requested 0.05
+#: at 1.5 and 2.5 alike.
+TURN_JOINT_FACTOR = 2.0
 
 
 def tool_turn_limit_rad_s(fraction: float = JOINT_SPEED_FRACTION) -> float:
     """The fastest the planner should turn the tool (rad/s) so the joints stay within
     ``fraction`` of their datasheet speeds: ``fraction`` x the slowest joint's datasheet speed
-    (A4, 75 deg/s) / TURN_JOINT_FACTOR; 0.42 rad/s at 0.8, 0.025 m/s on a 6 cm dome
+    (A4, 75 deg/s) / TURN_JOINT_FACTOR; 0.52 rad/s at 0.8, 0.031 m/s on a 6 cm dome
     (`planning.curvature_feed` plans the feed from it)."""
     if not (math.isfinite(fraction) and 0.0 < fraction <= 1.0):
         raise RobotError(f"fraction must be in (0, 1] of the datasheet speeds; got {fraction}")

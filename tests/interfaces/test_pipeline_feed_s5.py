@@ -27,11 +27,14 @@ def dome_run() -> interfaces.PipelineResult:
 
 def test_the_dome_path_plans_a_slower_feed_and_validates_at_it(dome_run):
     # Before the planned feed the dome's paths ran at 0.05 m/s and failed joint_speed on 19 of
-    # 20 seeds (the arm held 0.021-0.039 m/s). Now the path plans ~omega R = 0.42 x 0.06 m/s
+    # 20 seeds (the arm held 0.021-0.039 m/s). Now the path plans ~omega R: the turn limit
+    # (0.52 rad/s) x the dome's 6 cm radius; the in-contact mean is a little higher where a
+    # segment's window reads less curvature (bench_turn_limit.py: 0.0313-0.0327 m/s, 10 sampled seeds)
     s = dome_run.summary
     path = dome_run.task.path
     assert s.ok, s.validation["failure_reasons"]
-    assert s.planned_feed_m_s is not None and 0.02 < s.planned_feed_m_s < 0.035
+    assert s.planned_feed_m_s is not None
+    assert s.planned_feed_m_s == pytest.approx(robot.tool_turn_limit_rad_s() * 0.06, rel=0.08)
     assert s.feed_note and "requested 0.05 m/s" in s.feed_note
     v = s.validation
     assert v["feed_achieved_m_s"] >= FEED_KEPT_FRACTION * v["feed_planned_m_s"]

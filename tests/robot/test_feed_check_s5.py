@@ -73,8 +73,8 @@ def test_the_feed_check_compares_with_the_planned_feed():
 def test_the_tool_turn_limit_comes_from_the_slowest_joint():
     slowest = min(IIWA14.joint_velocity_rad_s)
     assert slowest == pytest.approx(math.radians(75.0))  # A4's datasheet speed
-    assert robot.tool_turn_limit_rad_s() == pytest.approx(0.8 * slowest / 2.5)
-    assert robot.tool_turn_limit_rad_s(0.5) == pytest.approx(0.5 * slowest / 2.5)
+    assert robot.tool_turn_limit_rad_s() == pytest.approx(0.8 * slowest / 2.0)
+    assert robot.tool_turn_limit_rad_s(0.5) == pytest.approx(0.5 * slowest / 2.0)
     for bad in (0.0, 1.5, float("nan")):
         with pytest.raises(RobotError, match=r"fraction must be in \(0, 1\]"):
             robot.tool_turn_limit_rad_s(bad)
