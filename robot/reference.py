@@ -1,7 +1,10 @@
 """The reference a validation run tracks: pad pose, joints and control mode at each control tick.
 
 Computed before the run so the control loop only indexes arrays. Times come from the feed
-along the path's polyline plus a dwell after each touch-down, where the pressing force ramps up.
+along the path's polyline plus a dwell after each touch-down, where the pressing force ramps up,
+and a hold on the last pose of each run in contact before the tool lifts: the pad trails the
+reference by a few millimetres while it moves (the friction against the impedance), so without
+the hold the lift starts before the pad has reached the pass end.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ class Reference:
     normal: np.ndarray  # (n, 3) unit outward surface normal
     q: np.ndarray  # (n, nq) joints, interpolated between the poses' IK solutions
     force_mode: np.ndarray  # (n,) bool: press along the normal (else position mode)
-    dwell: np.ndarray  # (n,) bool: dwelling on a touch-down pose
+    dwell: np.ndarray  # (n,) bool: dwelling on a touch-down pose or holding a lift-off pose
     ramp: np.ndarray  # (n,) fraction of the commanded force (ramps up while dwelling)
     durations: np.ndarray  # (K-1,) moving time of each path segment (dwells excluded)
     feed_durations: np.ndarray  # (K-1,) the same at the feed alone (before any slow-down)
@@ -95,18 +98,27 @@ def timeline(
     joint_speed_max: np.ndarray | None = None,
     joint_accel_max: np.ndarray | None = None,
     min_durations: np.ndarray | None = None,
+    end_hold_s: float = 0.0,
 ) -> np.ndarray:
     """Arrival time at each pose: feed along the polyline (slower where the joints need it,
-    see `segment_durations`), plus a dwell after each touch-down."""
+    see `segment_durations`), plus a dwell after each touch-down and a hold of ``end_hold_s``
+    on each lift-off pose (the last in contact before a move off the surface)."""
     dur = segment_durations(p, feed, q, joint_speed_max, joint_accel_max, min_durations)
-    return _arrivals(dur, ic, dwell_s)
+    return _arrivals(dur, ic, dwell_s, end_hold_s)
 
 
-def _arrivals(seg: np.ndarray, ic: np.ndarray, dwell_s: float) -> np.ndarray:
+def _holds(ic: np.ndarray, dwell_s: float, end_hold_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(touch-down flags, the hold at each pose before its segment starts moving, s)."""
     touch = ic & np.r_[True, ~ic[:-1]]
+    leave = ic & np.r_[~ic[1:], True]  # the last pose in contact before a lift
+    return touch, np.where(touch, dwell_s, 0.0) + np.where(leave, end_hold_s, 0.0)
+
+
+def _arrivals(seg: np.ndarray, ic: np.ndarray, dwell_s: float, end_hold_s: float) -> np.ndarray:
+    _, hold = _holds(ic, dwell_s, end_hold_s)
     t = np.zeros(len(ic))
     if len(ic) > 1:
-        t[1:] = np.cumsum(seg + dwell_s * touch[:-1])
+        t[1:] = np.cumsum(seg + hold[:-1])
     return t
 
 
@@ -123,6 +135,7 @@ def reference(
     joint_speed_max: np.ndarray | None = None,
     joint_accel_max: np.ndarray | None = None,
     min_durations: np.ndarray | None = None,
+    end_hold_s: float = 0.0,
 ) -> Reference:
     """The reference of poses ``P``/``N`` (K, 3), contact flags ``IC`` and IK joints ``Q``.
 
@@ -131,21 +144,23 @@ def reference(
     and at least ``min_durations`` (K-1,) when given (a run retimed after a first execution).
 
     Force mode on a segment whose both ends touch the surface (and while dwelling on a
-    touch-down pose); position mode on approach, lifts and retract. The control period is the
+    touch-down pose, and while holding a lift-off pose for ``end_hold_s``: the pad catches up
+    with the pass end before the lift); position mode on approach, lifts and retract. The
+    control period is the
     whole number of physics steps nearest to 1 / ``control_hz``; the run lasts to 0.2 s after
     the last pose.
     """
     K = len(P)
     dur = segment_durations(P, feed, Q, joint_speed_max, joint_accel_max, min_durations)
-    T = _arrivals(dur, IC, dwell_s)
+    T = _arrivals(dur, IC, dwell_s, end_hold_s)
     nstep = max(1, round(1.0 / (control_hz * dt_sim)))
     dt_c = nstep * dt_sim
     t_end = float(T[-1]) + 0.2
     n_tick = math.ceil(t_end / dt_c)
     tt = np.arange(n_tick) * dt_c
     seg = np.clip(np.searchsorted(T, tt, side="right") - 1, 0, max(K - 2, 0))
-    touch = IC & np.r_[True, ~IC[:-1]]  # touch-down poses: the reference dwells there first
-    hold = np.where(touch, dwell_s, 0.0)
+    # touch-down poses: the reference dwells there first; lift-off poses: it holds them
+    touch, hold = _holds(IC, dwell_s, end_hold_s)
     if K > 1:
         span = np.maximum(T[seg + 1] - T[seg] - hold[seg], 1e-12)
         a = np.clip((tt - T[seg] - hold[seg]) / span, 0.0, 1.0)[:, None]
@@ -158,10 +173,11 @@ def reference(
     ref_n /= np.linalg.norm(ref_n, axis=1, keepdims=True)
     ref_q = (1 - a) * Q[seg] + a * Q[nxt]
     mode = IC[seg] & IC[nxt]
-    dwell = touch[seg] & (tt < T[seg] + hold[seg])
+    dwell = IC[seg] & (tt < T[seg] + hold[seg])
     mode |= dwell
     ramp = np.ones(n_tick)
-    ramp[dwell] = np.clip((tt[dwell] - T[seg][dwell]) / (0.5 * dwell_s), 0.0, 1.0)
+    down = dwell & touch[seg]
+    ramp[down] = np.clip((tt[down] - T[seg][down]) / max(0.5 * dwell_s, 1e-12), 0.0, 1.0)
     return Reference(
         dt_c=dt_c,
         nstep=nstep,

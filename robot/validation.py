@@ -64,6 +64,11 @@ RETIME_AFTER_S = 0.1
 #: spinning at many times its limit) is no lag, and stretching by it ran a dome path for
 #: 340 s without curing it.
 RETIME_MAX_STRETCH = 2.0
+#: The reference holds the last pose of each run in contact this long, pressing, before the
+#: tool lifts (`robot.reference`): moving, the pad trails the reference by ~1 mm (median) to
+#: 5 mm (95th percentile) on the test object's freeform part, and lifted at once it left the
+#: last millimetres of every pass end unsanded (0.3-0.7 % of the target per seed).
+END_HOLD_S = 0.2
 #: How much faster than the tool turns the arm's joints turn on a curved surface, at most:
 #: measured on the test object's dome (R 6 cm, feed 0.05 m/s, the tool turning 0.83 rad/s),
 #: the IK's median A5 speed is 1.5x and A1's 0.8x the tool's turn rate, with peaks past 2x
@@ -347,6 +352,18 @@ def _feed_achieved(P: np.ndarray, IC: np.ndarray, ref: Reference) -> tuple[float
     return (L / t if t > 0 else float("nan")), (L / t0 if t0 > 0 else float("nan")), slowed
 
 
+def contact_ticks(executed: np.ndarray, step: int) -> np.ndarray:
+    """Every ``step``-th tick, and the first and last tick of each run of ``executed`` ticks.
+
+    The coverage polyline joins consecutive kept ticks that are both in contact; with every
+    ``step``-th tick alone, a run that starts or ends between two kept ticks loses up to
+    ``step`` - 1 ticks of travel at each end (on the freeform part, 2 mm at each pass end)."""
+    flags = np.asarray(executed, dtype=bool)
+    starts = np.flatnonzero(flags & ~np.r_[False, flags[:-1]])
+    ends = np.flatnonzero(flags & ~np.r_[flags[1:], False])
+    return np.union1d(np.arange(0, len(flags), max(1, int(step))), np.r_[starts, ends])
+
+
 def _coverage(
     cell: WorkCell,
     log: ExecutionLog,
@@ -360,10 +377,9 @@ def _coverage(
     """Coverage of ``target`` by the executed in-contact pad positions, one every ~2 mm."""
     samples = cell.dense_samples(sample_spacing_m)
     tmask = np.asarray(samples.mask(target), dtype=bool)
-    step = max(1, round(0.002 / max(feed * ref.dt_c, 1e-9)))
-    idx = np.arange(0, ref.n_tick, step)
     if not executed.any():
         return 0.0, 0.0
+    idx = contact_ticks(executed, max(1, round(0.002 / max(feed * ref.dt_c, 1e-9))))
     return executed_coverage(
         samples, tmask, log.pad_position[idx], executed[idx], pad_radius_m=cell.tool.pad_radius_m
     )
@@ -379,6 +395,7 @@ def validate(
     control_hz: float = 62.5,
     contact_threshold_n: float = 1.0,
     dwell_s: float = 0.3,
+    end_hold_s: float = END_HOLD_S,
     sample_spacing_m: float = 0.005,
     scan_every: int = 2,
     impedance: ImpedanceGains | None = None,
@@ -395,6 +412,8 @@ def validate(
     Contacts are recorded every ``scan_every`` control periods (2: every 36 ms, 1.8 mm of
     travel at 50 mm/s) and classified after the run. Unreachable poses, collisions and joint
     speeds over the datasheet's are reported (``report.failed_checks``), never raised.
+    The reference dwells ``dwell_s`` on each touch-down pose (the force ramps up) and holds
+    each lift-off pose ``end_hold_s``, pressing, so the trailing pad reaches the pass end.
 
     The reference is slowed, segment by segment, where a joint would turn faster than
     ``joint_speed_fraction`` of its datasheet speed or change its speed faster than that speed
@@ -421,6 +440,8 @@ def validate(
         joint_speed_fraction,
         joint_accel_time_s,
     )
+    if not (math.isfinite(end_hold_s) and end_hold_s >= 0.0):
+        raise RobotError(f"end_hold_s must be >= 0 s; got {end_hold_s}")
     P, IC = path.positions, path.in_contact
     # unit to the last bit (a ToolPath's are unit to 1e-6): the simulated run is that sensitive,
     # the chair path's lowest contact force moves from 5.1 N to 4.7 N without this
@@ -445,6 +466,7 @@ def validate(
             joint_speed_max=vmax,
             joint_accel_max=amax,
             min_durations=min_dur,
+            end_hold_s=end_hold_s,
         )
         log = execute(
             cell,
