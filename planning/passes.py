@@ -13,9 +13,9 @@ from shapely.geometry.base import BaseGeometry
 from planning.errors import RegionTooSmallError
 from planning.fill import Chain, contour_passes, fill_rows, trace_footprints
 from planning.region import Region2D, allowed_region
-from planning.room import Room, Segment, to_rect
+from planning.room import Room, Segment, row_segments, to_rect
 
-__all__ = ["RowPlan", "even_rows", "order_segments", "plan_rows"]
+__all__ = ["RowPlan", "end_reach", "even_rows", "extend_row_ends", "order_segments", "plan_rows"]
 
 
 #: The closing radius of the outline smoothing, in edge overruns v.
@@ -74,6 +74,52 @@ def even_rows(y_lo: float, y_hi: float, edge: float, spacing: float) -> list[flo
         return [0.5 * (y_lo + y_hi)]
     n = int(np.ceil(span / spacing - 1e-9)) + 1
     return [float(y) for y in np.linspace(y_lo + edge, y_hi - edge, n)]
+
+
+def end_reach(tool_radius: float, gap: float) -> float:
+    """How far from a straight outline across the passes a pass may end so that the footprints
+    of two neighbouring pass ends `gap` apart still meet at the outline: sqrt(r² - (gap/2)²)
+    (0 when the gap is 2 r or wider: the discs meet nowhere).
+
+    Where the boustrophedon turns, the move along the outline between two pass ends sands the
+    strip between them; at the other end of the pair nothing does, and with the ends e = r - v
+    from the outline the footprints leave a scallop at the outline between them whenever
+    e² + (gap/2)² > r² (the box top: r 62.5 mm, e 50 mm, gap 86 mm, 5 mm deep)."""
+    half = 0.5 * float(gap)
+    return float(np.sqrt(tool_radius**2 - half**2)) if half < tool_radius else 0.0
+
+
+def extend_row_ends(
+    rows: dict[float, list[Segment]],
+    regular: tuple[float, ...],
+    room: Room,
+    tool_radius: float,
+    inset: float,
+    x_lo: float,
+    x_hi: float,
+) -> None:
+    """Lengthen the regular lines' segments, in place, toward the outline by up to
+    inset - `end_reach` (the gap: the wider one to a neighbouring line), never beyond the soft
+    room (`Room.soft`, which keeps max(0, r - 1.5 v) from the outline and the full clearance
+    from holes, keep-out points and walls: an end cut by one of those does not move). So the
+    scallop between two neighbouring pass ends that no turn joins is sanded too."""
+    ys = sorted(y for y in regular if y in rows)
+    if len(ys) < 2:
+        return
+    gaps = np.diff(ys)
+    for i, y in enumerate(ys):
+        gap = max(gaps[i - 1] if i > 0 else 0.0, gaps[i] if i < len(gaps) else 0.0)
+        ext = inset - end_reach(tool_radius, gap)
+        if ext <= 0.0:
+            continue
+        soft = row_segments(room.soft, y, x_lo, x_hi)
+        out = []
+        for a, b in rows[y]:
+            piece = [(s0, s1) for s0, s1 in soft if s0 <= a + 1e-12 and s1 >= b - 1e-12]
+            if piece:
+                a, b = max(piece[0][0], a - ext), min(piece[0][1], b + ext)
+            out.append((a, b))
+        rows[y] = out
 
 
 def plan_rows(
@@ -143,6 +189,8 @@ def plan_rows(
         if segs:
             rows[float(y)] = segs
     regular = tuple(rows)
+    # Pass ends out to where neighbouring footprints meet at the outline (within the soft room).
+    extend_row_ends(rows, regular, room, tool_radius, inset, x_lo - 1.0, x_hi + 1.0)
     # Edge passes along the room's boundary where the lines leave a strip at the rim, then
     # row fills over what is still uncovered.
     contours = contour_passes(rows, target, room, tool_radius)

@@ -25,7 +25,11 @@ Policies (all in the 2-D frame of the region's best-fit plane, see `planning.fra
   (default ``tool_radius * overlap``; 0 keeps the footprint inside the outline). The tool
   centre stays at least ``e = tool_radius - v`` inside the outline (with the default,
   ``e = tool_radius * (1 - overlap) = s / 2``): along the passes, a pass ends ``e`` before the
-  outline, so its footprint reaches ``v`` beyond it. Across the raster direction the first and
+  outline, so its footprint reaches ``v`` beyond it; or nearer, where the footprints of two
+  neighbouring pass ends would leave a scallop at the outline between them (no turn joins
+  every pair of ends): out to ``sqrt(tool_radius² - (gap / 2)²)`` from the outline, where
+  the two discs meet on it, but no nearer than the soft room's ``tool_radius - 1.5 v``
+  (`planning.passes.extend_row_ends`). Across the raster direction the first and
   last lines lie ``e_edge = tool_radius - v / 2`` inside the edges, so edge passes overrun the
   near and far edges by ``v / 2`` (or further in, to where the room for the tool centre is
   whole along them, `planning.room.Room.span`: a bulge of the outline sets its bounds). The outline that bounds the tool centre is smoothed first

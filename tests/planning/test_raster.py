@@ -58,11 +58,15 @@ def test_spacing_matches_the_formula_and_edge_passes_sit_e_edge_inside(overlap, 
     assert m.gap_min_m == pytest.approx((width - 2 * edge) / (n - 1))
     assert m.gap_max_m == pytest.approx(m.gap_min_m)
     assert m.target_area_m2 == pytest.approx(length * width)
-    # Along the passes, the tool centre stops e = R(1 - overlap) before the ends.
+    # Along the passes, the tool centre stops e = R(1 - overlap) before the ends, or nearer,
+    # where neighbouring end footprints meet at the outline (sqrt(R² - (gap/2)²)), but no
+    # nearer than the soft room's R - 1.5 R overlap (planning.passes.extend_row_ends).
     contact = path.positions[path.move == MOVE_KINDS.index("pass")]
     e = R_TOOL * (1 - overlap)
-    assert contact[:, 0].min() == pytest.approx(-length / 2 + e, abs=1e-9)
-    assert contact[:, 0].max() == pytest.approx(length / 2 - e, abs=1e-9)
+    meet = np.sqrt(R_TOOL**2 - (0.5 * m.gap_max_m) ** 2)
+    d = min(e, max(meet, R_TOOL * (1 - 1.5 * overlap)))
+    assert contact[:, 0].min() == pytest.approx(-length / 2 + d, abs=1e-9)
+    assert contact[:, 0].max() == pytest.approx(length / 2 - d, abs=1e-9)
 
 
 def test_passes_run_parallel_to_the_long_side_in_boustrophedon_order(geom):
