@@ -8,18 +8,43 @@ from itertools import pairwise
 import numpy as np
 import shapely
 from numpy.typing import NDArray
+from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
+from shapely.ops import substring
 
 from planning.errors import RegionTooSmallError
-from planning.fill import Chain, contour_passes, fill_rows, trace_footprints
+from planning.fill import (
+    CONTOUR_SIMPLIFY_RADII,
+    Chain,
+    contour_passes,
+    fill_rows,
+    footprints,
+    trace_footprints,
+)
 from planning.region import Region2D, allowed_region
 from planning.room import Room, Segment, row_segments, to_rect
 
-__all__ = ["RowPlan", "end_reach", "even_rows", "extend_row_ends", "order_segments", "plan_rows"]
+__all__ = [
+    "END_LINK_DETOUR",
+    "END_LINK_MIN_FOOTPRINT_FRACTION",
+    "RowPlan",
+    "along_boundary",
+    "end_links",
+    "end_reach",
+    "even_rows",
+    "extend_row_ends",
+    "order_segments",
+    "plan_rows",
+]
 
 
 #: The closing radius of the outline smoothing, in edge overruns v.
 SMOOTH_OVERRUNS = 2.0
+#: A move in contact between two neighbouring pass ends (`end_links`) is planned where it
+#: sands at least this fraction of a footprint that the passes leave uncovered.
+END_LINK_MIN_FOOTPRINT_FRACTION = 0.005
+#: ... and where, along the room's boundary, it is at most this many times the straight line.
+END_LINK_DETOUR = 1.15
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,6 +65,8 @@ class RowPlan:
     """Passes of the even raster over `width_m` (no holes, no keep-out, no fill)."""
     contours: tuple[Chain, ...] = ()
     """Contour passes (`planning.fill.contour_passes`): vertices (x, y) of each, rectangle frame."""
+    end_links: tuple[Chain, ...] = ()
+    """Moves in contact between neighbouring pass ends (`end_links`), rectangle frame."""
 
 
 def _too_small(target: BaseGeometry, inset: float, tool_radius: float, cut: bool) -> None:
@@ -120,6 +147,99 @@ def extend_row_ends(
                 a, b = max(piece[0][0], a - ext), min(piece[0][1], b + ext)
             out.append((a, b))
         rows[y] = out
+
+
+def end_links(
+    rows: dict[float, list[Segment]],
+    regular: tuple[float, ...],
+    uncovered: BaseGeometry,
+    link_room: BaseGeometry,
+    strict: BaseGeometry,
+    tool_radius: float,
+) -> list[Chain]:
+    """Moves between the ends of neighbouring regular lines, at both ends: straight, or along
+    the boundary of the `strict` room (`along_boundary`) where the straight move would leave
+    `link_room`; kept where the move stays in `link_room` and its footprint sands at least END_LINK_MIN_FOOTPRINT_FRACTION
+    of a footprint of `uncovered`.
+
+    The boustrophedon turns along every other pair of ends only: between the other pairs the
+    two end discs leave a scallop, which no pass end can reach where the room stops the ends
+    (a wall beside the region: on the test object's freeform part 1-2 % of the target). The
+    moves are visited where they add no travel (`order_segments`): one between the ends a turn
+    joins becomes the turn (along the room's boundary, so in contact where the straight turn
+    lifted); one at either end of the tour starts or ends it; the others are left out."""
+    ys = sorted(y for y in regular if y in rows)
+    min_gain = END_LINK_MIN_FOOTPRINT_FRACTION * np.pi * tool_radius**2
+    out: list[Chain] = []
+    for y0, y1 in pairwise(ys):
+        for a, b in (
+            ((rows[y0][0][0], y0), (rows[y1][0][0], y1)),
+            ((rows[y0][-1][1], y0), (rows[y1][-1][1], y1)),
+        ):
+            chain: Chain = (a, b)
+            if not link_room.covers(LineString([a, b])):
+                way = along_boundary(strict, a, b, tool_radius)
+                if way is None or not link_room.covers(LineString(way)):
+                    continue
+                chain = way
+            line = LineString(chain)
+            if line.buffer(tool_radius, quad_segs=16).intersection(uncovered).area >= min_gain:
+                out.append(chain)
+    return out
+
+
+def along_boundary(
+    room: BaseGeometry, a: tuple[float, float], b: tuple[float, float], tool_radius: float
+) -> Chain | None:
+    """From `a` to `b` along the boundary of `room` (the strict room: the pass ends lie on it,
+    or just outside where `extend_row_ends` moved them), the shorter way round, simplified by
+    CONTOUR_SIMPLIFY_RADII radii where that stays in the room; None when no ring of the room passes within half a radius
+    of both or the way is more than END_LINK_DETOUR times as long as the straight line.
+
+    A turn between two pass ends beside a wall whose robust edge waves (the freeform part's
+    ramp) cannot go straight: the straight line leaves the room between the ends."""
+    pa, pb = Point(a), Point(b)
+    near = 0.5 * tool_radius
+    best: LineString | None = None
+    for poly in getattr(room, "geoms", [room]):
+        if not isinstance(poly, Polygon):
+            continue
+        for ring in (poly.exterior, *poly.interiors):
+            if ring.distance(pa) > near or ring.distance(pb) > near:
+                continue
+            line = LineString(ring.coords)
+            da, db = line.project(pa), line.project(pb)
+            lo, hi = min(da, db), max(da, db)
+            inner = substring(line, lo, hi)
+            outer_way = shapely.line_merge(
+                shapely.union(substring(line, hi, line.length), substring(line, 0.0, lo))
+            )
+            for way in (inner, outer_way):
+                if not isinstance(way, LineString) or way.is_empty:
+                    continue
+                coords = list(way.coords)
+                if Point(coords[0]).distance(pa) > Point(coords[-1]).distance(pa):
+                    coords = coords[::-1]
+                cand = LineString([a, *coords, b])
+                if best is None or cand.length < best.length:
+                    best = cand
+    if best is None:
+        return None
+    chord = float(np.hypot(b[0] - a[0], b[1] - a[1]))
+    if best.length > END_LINK_DETOUR * max(chord, 1e-12):
+        return None
+    simple = best.simplify(CONTOUR_SIMPLIFY_RADII * tool_radius)
+    if not room.buffer(1e-7).covers(simple):  # the simplified way cut a bend of the boundary
+        simple = best
+    pts = [(float(x), float(y)) for x, y in np.asarray(simple.coords)[:, :2]]
+    # exactly the pass ends (the moves join them without a step), no vertex twice
+    keep = [a]
+    for p in pts[1:-1]:
+        if np.hypot(p[0] - keep[-1][0], p[1] - keep[-1][1]) > 1e-6:
+            keep.append(p)
+    if len(keep) > 1 and np.hypot(b[0] - keep[-1][0], b[1] - keep[-1][1]) <= 1e-6:
+        keep.pop()
+    return (*keep, b)
 
 
 def plan_rows(
@@ -205,15 +325,23 @@ def plan_rows(
         inset_m=max(0.0, tool_radius - 2.0 * overrun),
         hole_clearance_m=tool_radius,
         keep_out=keep_out_r,
+    ).buffer(1e-7)
+    # Moves along the ends of neighbouring lines where their end discs leave a scallop.
+    left = fill_target.difference(footprints(rows, tool_radius))
+    links = (
+        end_links(rows, regular, left, link_room, room.strict, tool_radius)
+        if len(regular) > 1
+        else []
     )
     return RowPlan(
         rows=rows,
         regular=regular,
-        link_room=link_room.buffer(1e-7),
+        link_room=link_room,
         target=target,
         width_m=float(width),
         ideal_passes=len(ys),
         contours=tuple(contours),
+        end_links=tuple(links),
     )
 
 
@@ -223,6 +351,8 @@ def order_segments(
     w: NDArray,
     regular: tuple[float, ...] | None = None,
     contours: tuple[Chain, ...] = (),
+    end_links: tuple[Chain, ...] = (),
+    max_link: float = float("inf"),
 ) -> tuple[
     list[tuple[NDArray, NDArray]], list[int], list[tuple[tuple[float, float], tuple[float, float]]]
 ]:
@@ -236,8 +366,13 @@ def order_segments(
     fill segment is then inserted where it adds the least travel (cheapest insertion, either
     way round), so a short fill pass next to a keep-out is done on the way past it instead of
     costing a move across the region. Each contour pass (`contours`, vertices in the
-    rectangle frame) is then inserted whole the same way, as consecutive segments. The pass
-    rank numbers the lines (and contour passes) in visiting order.
+    rectangle frame) is then inserted whole the same way, as consecutive segments. Each end
+    link (`end_links`, a move in contact between two neighbouring pass ends) last, where it
+    adds no travel (it becomes the move between those two ends, or starts or ends the tour at
+    them), when its ends and both moves to and from it are at most `max_link` apart (the
+    longest move that stays on the surface) and without splitting a contour pass; one with no such place is left out
+    (it would cost a step along the neighbouring ends and back). The pass rank numbers the lines (and contour passes) in visiting
+    order; end links get rank -1 (they are moves, not passes).
     """
     reg = sorted(rows) if regular is None else sorted(y for y in regular if y in rows)
     order: list[tuple[float, float, float]] = []  # (x_start, x_end, y)
@@ -288,13 +423,37 @@ def order_segments(
         assert best_c is not None
         _, pos, way = best_c
         steps[pos:pos] = [(p, q, ("contour", i)) for p, q in pairwise(way)]
+    for i, link in enumerate(end_links):
+        if dist(link[0], link[-1]) > max_link:
+            continue  # ends this far apart are no neighbours' to join in contact
+        best_l: tuple[float, int, list[Pt]] | None = None
+        for pos in range(len(steps) + 1):
+            prev = steps[pos - 1][1] if pos > 0 else None
+            nxt = steps[pos][0] if pos < len(steps) else None
+            if prev is not None and nxt is not None and prev == nxt:
+                continue  # inside a contour pass
+            for way in (list(link), list(link)[::-1]):
+                d_in = dist(prev, way[0]) if prev else 0.0
+                d_out = dist(way[-1], nxt) if nxt else 0.0
+                if d_in > max_link or d_out > max_link:
+                    continue
+                cost = d_in + d_out - (dist(prev, nxt) if prev and nxt else 0.0)
+                if cost > 1e-9:
+                    continue  # it would add travel: a step along the neighbouring ends and back
+                if best_l is None or cost < best_l[0] - 1e-12:
+                    best_l = (cost, pos, way)
+        if best_l is not None:
+            _, pos, way = best_l
+            steps[pos:pos] = [(p, q, ("end", i)) for p, q in pairwise(way)]
     segments_uv: list[tuple[NDArray, NDArray]] = []
     seg_pass: list[int] = []
     seg_rect: list[tuple[tuple[float, float], tuple[float, float]]] = []
     rank: dict[object, int] = {}
     for (xs, ys), (xe, ye), key in steps:
-        rank.setdefault(key, len(rank))
+        is_link = isinstance(key, tuple) and key[0] == "end"
+        if not is_link:
+            rank.setdefault(key, len(rank))
         seg_rect.append(((xs, ys), (xe, ye)))
         segments_uv.append((xs * a + ys * w, xe * a + ye * w))
-        seg_pass.append(rank[key])
+        seg_pass.append(-1 if is_link else rank[key])
     return segments_uv, seg_pass, seg_rect

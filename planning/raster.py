@@ -61,7 +61,12 @@ Policies (all in the 2-D frame of the region's best-fit plane, see `planning.fra
   neighbouring line) and the straight connection keeps the footprint out of holes and
   keep-out points and overruns the outline by at most ``2 v``; else the tool lifts to
   `approach_height_m` above the surface and comes down at the next pass. So no move in contact
-  runs diagonally across the region.
+  runs diagonally across the region. Where the straight move between two neighbouring pass
+  ends would leave the room (a wall or keep-out beside the ends) it follows the room's
+  boundary instead, when that is at most 1.15 times as long; and the pair of ends at either
+  end of the tour that no turn joins gets such a move too, starting or ending the tour, where
+  it sands a scallop (`planning.passes.end_links`; the other unjoined pairs would cost a step
+  there and back).
 - **Resampling.** Every pass is resampled uniformly along its arc length on the surface
   (spacing <= `point_spacing_m`) and every point is put on the surface (see
   `planning.surface`). The tool axis of each pose is the normal of the plane fitted to the
@@ -518,7 +523,15 @@ def _plan_piece(
     a /= np.linalg.norm(a)
     w = np.array([-a[1], a[0]])  # in-plane, so (a, w, normal) is right-handed
     rows = plan_rows(piece, a, w, tool_radius, spacing, keep_out, overrun)
-    segments_uv, seg_pass, seg_rect = order_segments(rows.rows, a, w, rows.regular, rows.contours)
+    segments_uv, seg_pass, seg_rect = order_segments(
+        rows.rows,
+        a,
+        w,
+        rows.regular,
+        rows.contours,
+        rows.end_links,
+        max_link=LINK_MAX_SPACINGS * spacing,
+    )
     return _PiecePlan(rows, a, w, direction, segments_uv, seg_pass, seg_rect)
 
 
@@ -558,7 +571,10 @@ def _assemble(
     sampled = resample_segments(projector, segments_uv, spacing_pose)
     piece_of = [k for k, p in enumerate(plans) for _ in p.segments_uv]
     offsets = np.cumsum([0] + [max(p.seg_pass) + 1 for p in plans])
-    seg_pass = [int(offsets[k]) + r for k, p in enumerate(plans) for r in p.seg_pass]
+    # rank -1: a move in contact between two pass ends (passes.end_links), no pass
+    seg_pass = [
+        int(offsets[k]) + r if r >= 0 else -1 for k, p in enumerate(plans) for r in p.seg_pass
+    ]
     seg_rect = [s for p in plans for s in p.seg_rect]
 
     pos: list[NDArray] = []
@@ -608,7 +624,7 @@ def _assemble(
         skip = int(
             i > 0 and seg_rect[i - 1][1] == seg_rect[i][0] and piece_of[i] == piece_of[i - 1]
         )
-        add(xyz[skip:], normals[skip:], seg_pass[i], True, PASS)
+        add(xyz[skip:], normals[skip:], seg_pass[i], True, PASS if seg_pass[i] >= 0 else TRANSITION)
     last_p, last_n = sampled[-1][1][-1:], sampled[-1][2][-1:]
     add(last_p + approach_height_m * last_n, last_n, -1, False, RETRACT)
 
