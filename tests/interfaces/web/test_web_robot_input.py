@@ -62,7 +62,8 @@ def test_dragging_the_handle_onto_the_seat_gives_the_task_contacts_above_3_n_on_
     assert isinstance(act, ContactInput) and act.source == "robot" and not act.strokes
     pts = act.points
     assert pts is not None and len(pts) >= 5
-    assert act.meta["force_min_n"] > 3.0 and act.meta["force_mean_n"] > 3.0
+    # recorded above 3 N; the meta is rounded to 1 mN, so 3.0003 N reads 3.0 (a CI run)
+    assert act.meta["force_min_n"] >= 3.0 and act.meta["force_mean_n"] > 3.0
     assert act.meta["recorded"] == len(pts)
     # on the seat surface (the pad centre, within a few mm) near where the handle went
     heights = pts[:, 2] - seat_height(pts[:, 0], pts[:, 1])
@@ -76,11 +77,12 @@ def test_dragging_the_handle_onto_the_seat_gives_the_task_contacts_above_3_n_on_
     live.move_handle(above - centre)
     _wait(lambda: live.driver.state().tcp_position[2] > above[2] - 0.01, 20, "lift off")
     n = len(live.driver.contacts())
+    assert all(c.force_n > 3.0 for c in live.driver.contacts())  # the threshold, unrounded
     time.sleep(1.0)
     assert len(live.driver.contacts()) == n  # in the air again: no contact
     view2 = View("contacts", get_condition("R-T"), pts, object_points=cloud)
     rest = pool.submit(bp.contacts, view2).result(10)  # the stroke's last contacts
-    assert isinstance(rest, ContactInput) and rest.meta["force_min_n"] > 3.0
+    assert isinstance(rest, ContactInput) and rest.meta["force_min_n"] >= 3.0  # 1 mN steps
     assert len(pts) + len(rest.points) == n
     fut = pool.submit(bp.contacts, view2)
     _wait(lambda: "done" in bp.page.get("buttons", []), 10, "the Done button")
