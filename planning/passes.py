@@ -12,8 +12,8 @@ from shapely.geometry.base import BaseGeometry
 
 from planning.errors import RegionTooSmallError
 from planning.fill import Chain, contour_passes, fill_rows, trace_footprints
-from planning.region import Region2D, allowed_region
-from planning.room import Room, Segment, to_rect
+from planning.region import Region2D, allowed_region, forbidden_region
+from planning.room import Room, Segment, SurfaceInset, to_rect
 
 __all__ = ["RowPlan", "even_rows", "order_segments", "plan_rows"]
 
@@ -84,12 +84,15 @@ def plan_rows(
     spacing: float,
     keep_out: BaseGeometry | None,
     overrun: float,
+    surface_room: SurfaceInset | None = None,
 ) -> RowPlan:
     """Passes (y -> segments along x, rectangle frame) over `region` and the room for moves.
 
     The rectangle frame has x along the raster axis `rect_a` and y along `rect_w`; spacing,
     edge and fill policies are in `planning.raster`. Raises RegionTooSmallError when the tool
-    centre has no room.
+    centre has no room. With ``surface_room`` (`planning.room.surface_inset`, a region whose
+    surface tilts at its rim) the insets from the outline are measured on the surface, and
+    the outer raster lines go as far out as the room is whole along them (no in-plane edge).
     """
     inset = tool_radius - overrun
     outer = to_rect(region.outer, rect_a, rect_w)
@@ -107,15 +110,20 @@ def plan_rows(
         outer = smooth if smooth.area > 0.5 * outer.area else outer
     region_r = Region2D(outer=outer, holes=holes)
     keep_out_r = None if keep_out is None else to_rect(keep_out, rect_a, rect_w)
-    allowed = allowed_region(
-        region_r, inset_m=inset, hole_clearance_m=tool_radius, keep_out=keep_out_r
-    )
-    soft = allowed_region(
-        region_r,
-        inset_m=max(0.0, tool_radius - 1.5 * overrun),
-        hole_clearance_m=tool_radius,
-        keep_out=keep_out_r,
-    )
+
+    def room_at(inset_m: float) -> BaseGeometry:
+        if surface_room is None:
+            return allowed_region(
+                region_r, inset_m=inset_m, hole_clearance_m=tool_radius, keep_out=keep_out_r
+            )
+        inner = to_rect(surface_room(inset_m), rect_a, rect_w)
+        forbidden = forbidden_region(
+            region_r, hole_clearance_m=tool_radius, keep_out=keep_out_r
+        )
+        return inner if forbidden is None else inner.difference(forbidden)
+
+    allowed = room_at(inset)
+    soft = room_at(max(0.0, tool_radius - 1.5 * overrun))
     room = Room(strict=allowed, soft=soft, end_slack=0.5 * overrun)
     # Raster lines span the smoothed outline (a spike of the rim does not shift them).
     x_lo, y_lo, x_hi, y_hi = region_r.area_shape.bounds
@@ -126,7 +134,7 @@ def plan_rows(
     # Edge passes lie e_edge = tool_radius - v / 2 inside the near and far edges: their
     # footprint overruns the edge by v / 2, and a pass that far in still meets the room left
     # for the tool centre along its whole length when the outline wiggles by less than that.
-    edge = tool_radius - 0.5 * overrun
+    edge = tool_radius - 0.5 * overrun if surface_room is None else 0.0
     # ... and no further in from the rim than the strict room is whole along them (Room.span).
     first, last = y_lo + edge, y_hi - edge
     if last > first:
@@ -152,12 +160,7 @@ def plan_rows(
         _too_small(target, inset, tool_radius, cut)
     # Where a move between passes may stay in contact: footprint out of holes and keep-out
     # points, overrun of the outline at most 2 v (a short move; lifting is the alternative).
-    link_room = allowed_region(
-        region_r,
-        inset_m=max(0.0, tool_radius - 2.0 * overrun),
-        hole_clearance_m=tool_radius,
-        keep_out=keep_out_r,
-    )
+    link_room = room_at(max(0.0, tool_radius - 2.0 * overrun))
     return RowPlan(
         rows=rows,
         regular=regular,

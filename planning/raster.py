@@ -104,6 +104,7 @@ from planning.region import (
     split_pieces,
 )
 from planning.resample import resample_segments
+from planning.room import SurfaceInset, surface_inset
 from planning.surface import SurfaceProjector, check_model, project_with_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
@@ -312,6 +313,7 @@ def raster_path(
     plans: list[_PiecePlan] = []
     dropped: list[DroppedRegion] = []
     too_small: list[RegionTooSmallError] = []
+    surface_lift = SurfaceProjector(frame, pts, model).lift  # the rim inset on the surface
     for piece in pieces:
         shape = piece.area_shape
         c = shape.centroid
@@ -328,7 +330,10 @@ def raster_path(
             )
             continue
         try:
-            plans.append(_plan_piece(piece, frame, tool_radius, spacing, keep_out_geom, overrun))
+            room = surface_inset(piece.outer, surface_lift, frame.normal, tool_radius)
+            plans.append(
+                _plan_piece(piece, frame, tool_radius, spacing, keep_out_geom, overrun, room)
+            )
         except RegionTooSmallError as err:
             too_small.append(err)
             dropped.append(
@@ -501,8 +506,10 @@ def _plan_piece(
     spacing: float,
     keep_out: BaseGeometry | None,
     overrun: float,
+    surface_room: SurfaceInset | None = None,
 ) -> _PiecePlan:
-    """Raster of one piece along the long side of its minimum-area rectangle."""
+    """Raster of one piece along the long side of its minimum-area rectangle (the rim inset
+    on the surface with ``surface_room``, `planning.room.surface_inset`)."""
     outline = piece.area_shape
     hull_pts = np.concatenate(
         [np.asarray(g.exterior.coords) for g in getattr(outline, "geoms", [outline])]
@@ -513,7 +520,7 @@ def _plan_piece(
     a = np.array([direction @ frame.u, direction @ frame.v])
     a /= np.linalg.norm(a)
     w = np.array([-a[1], a[0]])  # in-plane, so (a, w, normal) is right-handed
-    rows = plan_rows(piece, a, w, tool_radius, spacing, keep_out, overrun)
+    rows = plan_rows(piece, a, w, tool_radius, spacing, keep_out, overrun, surface_room)
     segments_uv, seg_pass, seg_rect = order_segments(rows.rows, a, w, rows.regular, rows.contours)
     return _PiecePlan(rows, a, w, direction, segments_uv, seg_pass, seg_rect)
 

@@ -2,16 +2,44 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import shapely
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 from shapely import affinity
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
-__all__ = ["ROW_MIN_SHARE", "Room", "Segment", "row_segments", "to_rect"]
+from planning.checks import check_grid
+
+__all__ = [
+    "RIM_TILT_MIN_RAD",
+    "ROW_MIN_SHARE",
+    "Room",
+    "Segment",
+    "SurfaceInset",
+    "row_segments",
+    "surface_inset",
+    "to_rect",
+]
+
+#: Where the surface at the region's rim tilts more than this from the region's plane, the
+#: tool centre's inset from the rim is measured on the surface (3D distance from the rim),
+#: not in the plane: on the test object's dome (rim at 70 deg) the in-plane 2 cm kept the pad
+#: centres within 38 deg of the top and 0.78 of the cap within the pad's reach (measured
+#: planned coverage 0.68, none beyond 65 deg). A flat region (box top, seat) keeps the plane's.
+RIM_TILT_MIN_RAD = math.radians(20.0)
+#: Grid pitch of the surface inset, in pad radii.
+SURFACE_INSET_CELLS_PER_RADIUS = 8.0
+
+#: plane points (Q, 2) -> (surface points (Q, 3), outward unit normals (Q, 3))
+Lift = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
+#: inset (metres, measured on the surface) -> where the tool centre may be, plane frame
+SurfaceInset = Callable[[float], BaseGeometry]
 
 #: The outermost raster lines lie where the strict room covers at least this share of the
 #: soft room's cross-section (see `Room.span`).
@@ -87,3 +115,58 @@ class Room:
             return y_lo, y_hi
         lo, hi = min(ok[0] + 1, ok[-1]), max(ok[-1] - 1, ok[0])
         return float(ys[lo]), float(ys[hi])
+
+
+def surface_inset(
+    outer: BaseGeometry,
+    lift: Lift,
+    plane_normal: NDArray[np.float64],
+    tool_radius: float,
+) -> SurfaceInset | None:
+    """The room within a given inset of the rim of ``outer`` (a plane-frame outline),
+    measured on the surface: the plane points whose surface point (``lift``) lies at least
+    that far (3D) from every point of the lifted rim; None when the surface at the rim tilts
+    less than RIM_TILT_MIN_RAD from the plane (``plane_normal``, world), where the plane's
+    inset is the surface's.
+
+    The rim is the outline's exterior, 0.5 mm apart; the field is sampled every tool_radius /
+    SURFACE_INSET_CELLS_PER_RADIUS and a room is the union of the cells far enough in.
+    """
+    polys = [g for g in getattr(outer, "geoms", [outer]) if not g.is_empty]
+    if not polys:
+        return None
+    rim_uv = []
+    for g in polys:
+        ring = LineString(g.exterior.coords)
+        n = max(8, int(math.ceil(ring.length / 5e-4)))
+        pts = shapely.line_interpolate_point(ring, np.linspace(0.0, ring.length, n))
+        rim_uv.append(shapely.get_coordinates(pts))
+    rim_p, rim_n = lift(np.concatenate(rim_uv))
+    nz = np.asarray(plane_normal, dtype=float)
+    cos = np.abs(rim_n @ (nz / np.linalg.norm(nz)))
+    if float(cos.min()) >= math.cos(RIM_TILT_MIN_RAD):
+        return None
+    cell = tool_radius / SURFACE_INSET_CELLS_PER_RADIUS
+    x0, y0, x1, y1 = outer.bounds
+    nx = int(math.ceil((x1 - x0) / cell)) + 1
+    ny = int(math.ceil((y1 - y0) / cell)) + 1
+    check_grid((nx, ny), cell, "the surface inset of the rim")
+    gi, gj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    xy = np.column_stack([x0 + gi.ravel() * cell, y0 + gj.ravel() * cell])
+    inside = shapely.contains_xy(outer, xy[:, 0], xy[:, 1])
+    dist = np.full(len(xy), -1.0)
+    if inside.any():
+        p, _ = lift(xy[inside])
+        dist[inside] = cKDTree(rim_p).query(p)[0]
+    field = dist.reshape(nx, ny)
+    origin = np.array([x0, y0])
+
+    def room(inset_m: float) -> BaseGeometry:
+        from planning.region import _mask_polygon  # region imports room's neighbours
+
+        mask = field >= inset_m
+        if not mask.any():
+            return shapely.Polygon()
+        return _mask_polygon(mask, origin, cell)
+
+    return room
