@@ -117,9 +117,7 @@ def plan_rows(
                 region_r, inset_m=inset_m, hole_clearance_m=tool_radius, keep_out=keep_out_r
             )
         inner = to_rect(surface_room(inset_m), rect_a, rect_w)
-        forbidden = forbidden_region(
-            region_r, hole_clearance_m=tool_radius, keep_out=keep_out_r
-        )
+        forbidden = forbidden_region(region_r, hole_clearance_m=tool_radius, keep_out=keep_out_r)
         return inner if forbidden is None else inner.difference(forbidden)
 
     allowed = room_at(inset)

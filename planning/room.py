@@ -138,7 +138,7 @@ def surface_inset(
     rim_uv = []
     for g in polys:
         ring = LineString(g.exterior.coords)
-        n = max(8, int(math.ceil(ring.length / 5e-4)))
+        n = max(8, math.ceil(ring.length / 5e-4))
         pts = shapely.line_interpolate_point(ring, np.linspace(0.0, ring.length, n))
         rim_uv.append(shapely.get_coordinates(pts))
     rim_p, rim_n = lift(np.concatenate(rim_uv))
@@ -148,8 +148,8 @@ def surface_inset(
         return None
     cell = tool_radius / SURFACE_INSET_CELLS_PER_RADIUS
     x0, y0, x1, y1 = outer.bounds
-    nx = int(math.ceil((x1 - x0) / cell)) + 1
-    ny = int(math.ceil((y1 - y0) / cell)) + 1
+    nx = math.ceil((x1 - x0) / cell) + 1
+    ny = math.ceil((y1 - y0) / cell) + 1
     check_grid((nx, ny), cell, "the surface inset of the rim")
     gi, gj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
     xy = np.column_stack([x0 + gi.ravel() * cell, y0 + gj.ravel() * cell])
