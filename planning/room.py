@@ -17,6 +17,7 @@ from shapely.geometry.base import BaseGeometry
 from planning.checks import check_grid
 
 __all__ = [
+    "RIM_TILTED_SHARE",
     "RIM_TILT_MIN_RAD",
     "ROW_MIN_SHARE",
     "Room",
@@ -33,6 +34,9 @@ __all__ = [
 #: centres within 38 deg of the top and 0.78 of the cap within the pad's reach (measured
 #: planned coverage 0.68, none beyond 65 deg). A flat region (box top, seat) keeps the plane's.
 RIM_TILT_MIN_RAD = math.radians(20.0)
+#: ... along at least this share of the rim (the flat top's reconstructed edge tilts at a
+#: few points; with any one point its raster changed: coverage 0.988 -> 0.978 over 3 seeds).
+RIM_TILTED_SHARE = 0.25
 #: Grid pitch of the surface inset, in pad radii.
 SURFACE_INSET_CELLS_PER_RADIUS = 8.0
 
@@ -125,8 +129,8 @@ def surface_inset(
 ) -> SurfaceInset | None:
     """The room within a given inset of the rim of ``outer`` (a plane-frame outline),
     measured on the surface: the plane points whose surface point (``lift``) lies at least
-    that far (3D) from every point of the lifted rim; None when the surface at the rim tilts
-    less than RIM_TILT_MIN_RAD from the plane (``plane_normal``, world), where the plane's
+    that far (3D) from every point of the lifted rim; None when the surface along all but
+    RIM_TILTED_SHARE of the rim tilts less than RIM_TILT_MIN_RAD from the plane (``plane_normal``, world), where the plane's
     inset is the surface's.
 
     The rim is the outline's exterior, 0.5 mm apart; the field is sampled every tool_radius /
@@ -144,7 +148,7 @@ def surface_inset(
     rim_p, rim_n = lift(np.concatenate(rim_uv))
     nz = np.asarray(plane_normal, dtype=float)
     cos = np.abs(rim_n @ (nz / np.linalg.norm(nz)))
-    if float(cos.min()) >= math.cos(RIM_TILT_MIN_RAD):
+    if float(np.quantile(cos, RIM_TILTED_SHARE)) >= math.cos(RIM_TILT_MIN_RAD):
         return None
     cell = tool_radius / SURFACE_INSET_CELLS_PER_RADIUS
     x0, y0, x1, y1 = outer.bounds
