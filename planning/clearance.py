@@ -8,20 +8,42 @@ freeform part) the tilted stack leans over the neighbour while the pad is still 
 the sander touched the block in every validated run. This module finds the pad positions
 where any cylinder of the stack, on the axis along that position's normal, comes within a
 margin of a keep-out point, so the planner can keep the tool centre out of them too.
+
+The executed tool axis is not exactly the planned normal: where the surface turns the tool,
+the compliant arm lags it. On the dome (R 6 cm, at its curvature feed) the executed axis
+deviated from the planned one by median 1.6 deg, 99th percentile 4.0-4.1 deg (demonstrated
+seeds 0 and 1, 696 in-contact frames), which moves the sander 6 cm up the axis by up to 4 mm:
+with the walls' 2 mm the sander touched the block. On the flat slope it deviated 1.2 deg at
+most, on the freeform part (curvature up to ~14 /m) 2.5 deg at the 99th percentile, 2.9 at
+most (sampled seed 0). So the lag grows with how fast the surface turns: the stack is kept
+clear of every axis within a tilt of the surface's turn over `STACK_AXIS_LAG_M` (the normal a
+few millimetres back along the path: 4.2 mm is the dome's 99th percentile, 4 deg x 6 cm), at
+most `STACK_MAX_TILT_RAD`. A flat region keeps the plain check.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-__all__ = ["BODY_CELLS_PER_RADIUS", "body_blocked"]
+from planning.errors import PlanningError
+
+__all__ = ["BODY_CELLS_PER_RADIUS", "STACK_AXIS_LAG_M", "STACK_MAX_TILT_RAD", "body_blocked"]
 
 #: Grid pitch of the check: the pad radius divided by this.
 BODY_CELLS_PER_RADIUS = 8.0
+#: The executed tool axis stays within the surface's turn over this arc of the planned one
+#: (the dome's 99th percentile, 4 deg at R 6 cm; see the module docstring).
+STACK_AXIS_LAG_M = 0.0042
+#: ... and within this (the 99th percentile on the dome, which turns the tool at the arm's
+#: turn limit: planning.curvature_feed slows the feed where a surface turns faster).
+STACK_MAX_TILT_RAD = math.radians(4.0)
+#: Plane step of the curvature estimate.
+CURVATURE_STEP_M = 0.002
 
 
 def body_blocked(
@@ -30,6 +52,8 @@ def body_blocked(
     keep_out: NDArray[np.float64],
     cylinders: Sequence[tuple[float, float, float]],
     margin_m: float,
+    axis_lag_m: float = 0.0,
+    max_tilt_rad: float = STACK_MAX_TILT_RAD,
 ) -> NDArray[np.bool_]:
     """(Q,) True where a pad centred at plane point ``uv`` (Q, 2) would bring the tool stack
     within ``margin_m`` of a ``keep_out`` point (P, 3).
@@ -38,23 +62,56 @@ def body_blocked(
     (Q, 3)). ``cylinders`` are (radius, start, end) along the outward normal from the pad
     face, metres: the stack above the pad (the pad itself is kept out in the plane by the
     planner). A keep-out point at axial height h in [start, end] and radial distance rho from
-    the axis blocks when rho <= radius + margin.
+    the axis blocks when rho <= radius + margin. With ``axis_lag_m`` the stack clears every
+    axis tilted up to t = min(max_tilt_rad, kappa * axis_lag_m) about the pad centre, kappa the
+    surface's turn per metre there (how much the lifted normal turns over `CURVATURE_STEP_M`
+    in the plane, the larger of the two plane axes): the point blocks when
+    rho <= radius + margin + h sin t, h within [start, end] widened by (radius + margin) sin t
+    (first order in t, on the safe side).
     """
     uv = np.atleast_2d(np.asarray(uv, dtype=float))
     blocked = np.zeros(len(uv), dtype=bool)
     ko = np.asarray(keep_out, dtype=float)
     if len(uv) == 0 or len(ko) == 0 or not cylinders:
         return blocked
+    if not (math.isfinite(axis_lag_m) and axis_lag_m >= 0.0):
+        raise PlanningError(f"axis_lag_m must be a finite length >= 0 m; got {axis_lag_m}")
+    if not (math.isfinite(max_tilt_rad) and 0.0 <= max_tilt_rad < math.pi / 4):
+        raise PlanningError(f"max_tilt_rad must be in [0, pi/4) rad; got {max_tilt_rad}")
     p, n = lift(uv)
+    sin_t = np.zeros(len(uv))
+    if axis_lag_m > 0.0 and max_tilt_rad > 0.0:
+        sin_t = np.sin(np.minimum(max_tilt_rad, axis_lag_m * _turn_per_metre(uv, p, n, lift)))
+    s_max = float(sin_t.max())
     tree = cKDTree(ko)
     for radius, start, end in cylinders:
+        widen = (radius + margin_m) * s_max
         mid = p + 0.5 * (start + end) * n
-        reach = float(np.hypot(0.5 * (end - start), radius + margin_m))
+        reach = float(np.hypot(0.5 * (end - start) + widen, radius + margin_m + end * s_max))
         for k, idx in enumerate(tree.query_ball_point(mid, r=reach)):
             if blocked[k] or not idx:
                 continue
             d = ko[idx] - p[k]
             h = d @ n[k]
             rho = np.linalg.norm(d - h[:, None] * n[k], axis=1)
-            blocked[k] = bool(((h >= start) & (h <= end) & (rho <= radius + margin_m)).any())
+            w = (radius + margin_m) * sin_t[k]
+            room = radius + margin_m + np.maximum(h, 0.0) * sin_t[k]
+            blocked[k] = bool(((h >= start - w) & (h <= end + w) & (rho <= room)).any())
     return blocked
+
+
+def _turn_per_metre(
+    uv: NDArray[np.float64],
+    p: NDArray[np.float64],
+    n: NDArray[np.float64],
+    lift: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]],
+) -> NDArray[np.float64]:
+    """(Q,) how fast the lifted normal turns at each plane point, rad per metre on the surface:
+    the larger over a step `CURVATURE_STEP_M` along either plane axis."""
+    out = np.zeros(len(uv))
+    for step in ((CURVATURE_STEP_M, 0.0), (0.0, CURVATURE_STEP_M)):
+        q, m = lift(uv + np.array(step))
+        cos = np.clip(np.einsum("ij,ij->i", n, m), -1.0, 1.0)
+        dist = np.maximum(np.linalg.norm(q - p, axis=1), 1e-9)
+        out = np.maximum(out, np.arccos(cos) / dist)
+    return out
