@@ -32,7 +32,15 @@ from scipy.spatial import cKDTree
 
 from planning.errors import PlanningError
 
-__all__ = ["BODY_CELLS_PER_RADIUS", "STACK_AXIS_LAG_M", "STACK_MAX_TILT_RAD", "body_blocked"]
+__all__ = [
+    "BODY_CELLS_PER_RADIUS",
+    "STACK_AXIS_LAG_M",
+    "STACK_MAX_TILT_RAD",
+    "body_blocked",
+    "lag_tilt",
+]
+
+Lift = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
 
 #: Grid pitch of the check: the pad radius divided by this.
 BODY_CELLS_PER_RADIUS = 8.0
@@ -42,8 +50,8 @@ STACK_AXIS_LAG_M = 0.0042
 #: ... and within this (the 99th percentile on the dome, which turns the tool at the arm's
 #: turn limit: planning.curvature_feed slows the feed where a surface turns faster).
 STACK_MAX_TILT_RAD = math.radians(4.0)
-#: Plane step of the curvature estimate.
-CURVATURE_STEP_M = 0.002
+#: Grid pitch of the surface's turn (`lag_tilt`), metres.
+TILT_GRID_M = 0.004
 
 
 def body_blocked(
@@ -52,8 +60,7 @@ def body_blocked(
     keep_out: NDArray[np.float64],
     cylinders: Sequence[tuple[float, float, float]],
     margin_m: float,
-    axis_lag_m: float = 0.0,
-    max_tilt_rad: float = STACK_MAX_TILT_RAD,
+    tilt_rad: float | NDArray[np.float64] = 0.0,
 ) -> NDArray[np.bool_]:
     """(Q,) True where a pad centred at plane point ``uv`` (Q, 2) would bring the tool stack
     within ``margin_m`` of a ``keep_out`` point (P, 3).
@@ -62,26 +69,23 @@ def body_blocked(
     (Q, 3)). ``cylinders`` are (radius, start, end) along the outward normal from the pad
     face, metres: the stack above the pad (the pad itself is kept out in the plane by the
     planner). A keep-out point at axial height h in [start, end] and radial distance rho from
-    the axis blocks when rho <= radius + margin. With ``axis_lag_m`` the stack clears every
-    axis tilted up to t = min(max_tilt_rad, kappa * axis_lag_m) about the pad centre, kappa the
-    surface's turn per metre there (how much the lifted normal turns over `CURVATURE_STEP_M`
-    in the plane, the larger of the two plane axes): the point blocks when
-    rho <= radius + margin + h sin t, h within [start, end] widened by (radius + margin) sin t
-    (first order in t, on the safe side).
+    the axis blocks when rho <= radius + margin. With ``tilt_rad`` t (one, or (Q,) per pad
+    centre, e.g. from `lag_tilt`) the stack clears every axis tilted up to t about the pad
+    centre: the point blocks when rho <= radius + margin + h sin t, h within [start, end]
+    widened by (radius + margin) sin t (first order in t, on the safe side).
     """
     uv = np.atleast_2d(np.asarray(uv, dtype=float))
     blocked = np.zeros(len(uv), dtype=bool)
     ko = np.asarray(keep_out, dtype=float)
     if len(uv) == 0 or len(ko) == 0 or not cylinders:
         return blocked
-    if not (math.isfinite(axis_lag_m) and axis_lag_m >= 0.0):
-        raise PlanningError(f"axis_lag_m must be a finite length >= 0 m; got {axis_lag_m}")
-    if not (math.isfinite(max_tilt_rad) and 0.0 <= max_tilt_rad < math.pi / 4):
-        raise PlanningError(f"max_tilt_rad must be in [0, pi/4) rad; got {max_tilt_rad}")
+    tilt = np.broadcast_to(np.asarray(tilt_rad, dtype=float), (len(uv),))
+    bad = ~(np.isfinite(tilt) & (tilt >= 0.0) & (tilt < math.pi / 4))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise PlanningError(f"tilt_rad must be in [0, pi/4) rad; got {tilt[k]} at row {k}")
     p, n = lift(uv)
-    sin_t = np.zeros(len(uv))
-    if axis_lag_m > 0.0 and max_tilt_rad > 0.0:
-        sin_t = np.sin(np.minimum(max_tilt_rad, axis_lag_m * _turn_per_metre(uv, p, n, lift)))
+    sin_t = np.sin(tilt)
     s_max = float(sin_t.max())
     tree = cKDTree(ko)
     for radius, start, end in cylinders:
@@ -100,18 +104,49 @@ def body_blocked(
     return blocked
 
 
-def _turn_per_metre(
-    uv: NDArray[np.float64],
-    p: NDArray[np.float64],
-    n: NDArray[np.float64],
-    lift: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]],
-) -> NDArray[np.float64]:
-    """(Q,) how fast the lifted normal turns at each plane point, rad per metre on the surface:
-    the larger over a step `CURVATURE_STEP_M` along either plane axis."""
-    out = np.zeros(len(uv))
-    for step in ((CURVATURE_STEP_M, 0.0), (0.0, CURVATURE_STEP_M)):
-        q, m = lift(uv + np.array(step))
-        cos = np.clip(np.einsum("ij,ij->i", n, m), -1.0, 1.0)
-        dist = np.maximum(np.linalg.norm(q - p, axis=1), 1e-9)
-        out = np.maximum(out, np.arccos(cos) / dist)
-    return out
+def lag_tilt(
+    lift: Lift,
+    bounds: tuple[float, float, float, float],
+    axis_lag_m: float = STACK_AXIS_LAG_M,
+    max_tilt_rad: float = STACK_MAX_TILT_RAD,
+) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+    """The tilt by which the executed axis may lag the planned one, per plane point:
+    min(max_tilt_rad, kappa * axis_lag_m), kappa how fast the lifted normal turns there (rad
+    per metre on the surface, the largest to a neighbour of the nearest node of a grid of
+    pitch `TILT_GRID_M` over ``bounds`` (x0, y0, x1, y1), lifted once). A plane gives 0."""
+    if not (math.isfinite(axis_lag_m) and axis_lag_m >= 0.0):
+        raise PlanningError(f"axis_lag_m must be a finite length >= 0 m; got {axis_lag_m}")
+    if not (math.isfinite(max_tilt_rad) and 0.0 <= max_tilt_rad < math.pi / 4):
+        raise PlanningError(f"max_tilt_rad must be in [0, pi/4) rad; got {max_tilt_rad}")
+    x0, y0, x1, y1 = bounds
+    nx = max(2, math.ceil((x1 - x0) / TILT_GRID_M) + 1)
+    ny = max(2, math.ceil((y1 - y0) / TILT_GRID_M) + 1)
+    gi, gj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+    uv = np.column_stack([x0 + gi.ravel() * TILT_GRID_M, y0 + gj.ravel() * TILT_GRID_M])
+    p, n = lift(uv)
+    p, n = p.reshape(nx, ny, 3), n.reshape(nx, ny, 3)
+    turn = np.zeros((nx, ny))
+    for axis in (0, 1):
+        cos = np.clip(np.sum(_pairs(n, axis), axis=-1), -1.0, 1.0)
+        gap = np.maximum(np.linalg.norm(np.diff(p, axis=axis), axis=-1), 1e-9)
+        k = np.arccos(cos) / gap  # between node i and i + 1 along the axis
+        lo = [slice(None)] * 2
+        hi = [slice(None)] * 2
+        lo[axis], hi[axis] = slice(0, -1), slice(1, None)
+        turn[tuple(lo)] = np.maximum(turn[tuple(lo)], k)
+        turn[tuple(hi)] = np.maximum(turn[tuple(hi)], k)
+    tilt = np.minimum(max_tilt_rad, axis_lag_m * turn)
+    origin = np.array([x0, y0])
+
+    def at(q: NDArray[np.float64]) -> NDArray[np.float64]:
+        ij = np.rint((np.atleast_2d(q) - origin) / TILT_GRID_M).astype(int)
+        return tilt[np.clip(ij[:, 0], 0, nx - 1), np.clip(ij[:, 1], 0, ny - 1)]
+
+    return at
+
+
+def _pairs(n: NDArray[np.float64], axis: int) -> NDArray[np.float64]:
+    """Products of neighbouring normals along ``axis`` (their cosines after the sum)."""
+    a = n[:-1] if axis == 0 else n[:, :-1]
+    b = n[1:] if axis == 0 else n[:, 1:]
+    return a * b

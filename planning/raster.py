@@ -86,12 +86,7 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from planning.checks import check_grid
-from planning.clearance import (
-    BODY_CELLS_PER_RADIUS,
-    STACK_AXIS_LAG_M,
-    STACK_MAX_TILT_RAD,
-    body_blocked,
-)
+from planning.clearance import BODY_CELLS_PER_RADIUS, STACK_MAX_TILT_RAD, body_blocked, lag_tilt
 from planning.direction import prefer_direction
 from planning.errors import PlanningError, RegionTooSmallError
 from planning.frame import PlaneFrame, fit_plane_frame
@@ -408,6 +403,8 @@ def _body_keep_out(
     reach = max(b + r for r, _, b in cyl) * (1.0 + np.sin(STACK_MAX_TILT_RAD)) + margin
     ko_tree = cKDTree(frame.to_plane(keep_out_pts)[:, :2])
     lift = _pad_axis_lift(frame, pts, model, tool_radius, iterations=1)
+    # the executed axis lags where the surface turns: the stack clears a cone of axes there
+    tilt_at = lag_tilt(lift, (x0, y0, x1, y1))
 
     def grid(cell: float) -> tuple[int, int, NDArray]:
         nx = int(np.ceil((x1 - x0) / cell)) + 1
@@ -423,9 +420,8 @@ def _body_keep_out(
         out = np.zeros(len(centres), dtype=bool)
         if len(check):
             sub = centres[check]
-            tol = STACK_AXIS_LAG_M  # the executed axis lags where the surface turns
             hit = body_blocked(
-                sub, lift, keep_out_pts, cyl, margin + extra + cell / np.sqrt(2.0), tol
+                sub, lift, keep_out_pts, cyl, margin + extra + cell / np.sqrt(2.0), tilt_at(sub)
             )
             # On a curved surface the stack also tilts across the cell (on the 6 cm dome at
             # 30 deg its top, 12 cm up, swings ~5 mm over a half diagonal): check the corners.
@@ -434,7 +430,12 @@ def _body_keep_out(
                 if rest.any():
                     corner = sub[rest] + cell * np.array([dx, dy])
                     hit[rest] = body_blocked(
-                        corner, lift, keep_out_pts, cyl, margin + extra + cell / 2.0, tol
+                        corner,
+                        lift,
+                        keep_out_pts,
+                        cyl,
+                        margin + extra + cell / 2.0,
+                        tilt_at(corner),
                     )
             out[check] = hit
         return out

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from planning import PlanningError
-from planning.clearance import STACK_AXIS_LAG_M, STACK_MAX_TILT_RAD, body_blocked
+from planning.clearance import STACK_AXIS_LAG_M, STACK_MAX_TILT_RAD, body_blocked, lag_tilt
 from planning.raster import raster_path
 from planning.walls import WALL_CLEARANCE_M
 
@@ -33,47 +33,53 @@ def _flat(uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 @pytest.mark.parametrize("radius", [0.1, 0.2])
-def test_on_a_sphere_the_cylinder_widens_by_h_sin_of_lag_over_radius(radius: float) -> None:
-    lag = 0.0042
-    t = lag / radius  # below the 4 deg cap for R >= 6.1 cm
+def test_on_a_sphere_the_lag_tilts_the_axis_by_lag_over_radius(radius: float) -> None:
+    tilt = lag_tilt(_ball(radius), (-0.02, -0.02, 0.02, 0.02), axis_lag_m=0.0042)
+    t = 0.0042 / radius  # the normal turns 1 / R per metre; below the 4 deg cap for R >= 6.1 cm
     assert t < STACK_MAX_TILT_RAD
-    lift = _ball(radius)
-    uv = np.zeros((1, 2))
-    h = 0.06
-    edge = 0.025 + 0.002 + h * np.sin(t)
-    inside = np.array([[edge - 2e-4, 0.0, radius + h]])
-    outside = np.array([[edge + 2e-4, 0.0, radius + h]])
-    assert not body_blocked(uv, lift, inside, STACK, 0.002)[0]  # on the normal it clears
-    assert body_blocked(uv, lift, inside, STACK, 0.002, lag)[0]
-    assert not body_blocked(uv, lift, outside, STACK, 0.002, lag)[0]
-    # the tilted axis reaches (radius + margin) sin t below the body's start
-    low = np.array([[0.02, 0.0, radius + 0.008 - 0.5 * 0.027 * np.sin(t)]])
-    assert not body_blocked(uv, lift, low, STACK, 0.002)[0]
-    assert body_blocked(uv, lift, low, STACK, 0.002, lag)[0]
+    got = tilt(np.array([[0.0, 0.0], [0.013, -0.007], [-0.019, 0.019]]))
+    np.testing.assert_allclose(got, t, rtol=0.02)
 
 
-def test_the_tilt_is_capped_and_a_flat_surface_keeps_the_plain_check() -> None:
-    uv = np.zeros((1, 2))
-    h = 0.06
-    cap = 0.025 + 0.002 + h * np.sin(STACK_MAX_TILT_RAD)
+def test_the_lag_tilt_is_capped_and_zero_on_a_plane() -> None:
+    box = (-0.02, -0.02, 0.02, 0.02)
+    uv = np.array([[0.0, 0.0], [0.01, 0.01]])
     # R 3 cm: lag / R = 8 deg, capped at 4
-    assert body_blocked(
-        uv, _ball(0.03), np.array([[cap - 2e-4, 0, 0.03 + h]]), STACK, 0.002, 0.0042
-    )[0]
-    assert not body_blocked(
-        uv, _ball(0.03), np.array([[cap + 2e-4, 0, 0.03 + h]]), STACK, 0.002, 0.0042
-    )[0]
-    # a plane does not turn: the lag adds nothing
-    assert not body_blocked(uv, _flat, np.array([[0.0272, 0, h]]), STACK, 0.002, 0.0042)[0]
-    assert body_blocked(uv, _flat, np.array([[0.0268, 0, h]]), STACK, 0.002, 0.0042)[0]
+    np.testing.assert_allclose(lag_tilt(_ball(0.03), box)(uv), STACK_MAX_TILT_RAD)
+    np.testing.assert_array_equal(lag_tilt(_flat, box)(uv), 0.0)
 
 
-def test_bad_lag_or_cap_is_refused() -> None:
+def test_the_tilt_widens_the_cylinder_by_h_sin_t() -> None:
+    uv = np.zeros((1, 2))
+    t, h = np.radians(3.0), 0.06
+    edge = 0.025 + 0.002 + h * np.sin(t)
+    inside = np.array([[edge - 2e-4, 0.0, h]])
+    outside = np.array([[edge + 2e-4, 0.0, h]])
+    assert not body_blocked(uv, _flat, inside, STACK, 0.002)[0]  # on the normal it clears
+    assert body_blocked(uv, _flat, inside, STACK, 0.002, t)[0]
+    assert not body_blocked(uv, _flat, outside, STACK, 0.002, t)[0]
+    # per pad centre
+    two = np.zeros((2, 2))
+    np.testing.assert_array_equal(
+        body_blocked(two, _flat, inside, STACK, 0.002, np.array([0.0, t])), [False, True]
+    )
+    # the tilted axis reaches (radius + margin) sin t below the body's start
+    low = np.array([[0.02, 0.0, 0.008 - 0.5 * 0.027 * np.sin(t)]])
+    assert not body_blocked(uv, _flat, low, STACK, 0.002)[0]
+    assert body_blocked(uv, _flat, low, STACK, 0.002, t)[0]
+
+
+def test_bad_tilt_or_lag_is_refused() -> None:
     uv, ko = np.zeros((1, 2)), np.ones((1, 3))
-    with pytest.raises(PlanningError, match=r"axis_lag_m must be a finite length >= 0 m"):
+    with pytest.raises(
+        PlanningError, match=r"tilt_rad must be in \[0, pi/4\) rad; got -0.1 at row 0"
+    ):
         body_blocked(uv, _flat, ko, STACK, 0.002, -0.1)
+    box = (0.0, 0.0, 0.01, 0.01)
+    with pytest.raises(PlanningError, match=r"axis_lag_m must be a finite length >= 0 m"):
+        lag_tilt(_flat, box, axis_lag_m=float("nan"))
     with pytest.raises(PlanningError, match=r"max_tilt_rad must be in \[0, pi/4\)"):
-        body_blocked(uv, _flat, ko, STACK, 0.002, 0.004, max_tilt_rad=1.0)
+        lag_tilt(_flat, box, max_tilt_rad=1.0)
 
 
 class _Sphere:
