@@ -112,8 +112,9 @@ def lag_tilt(
 ) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
     """The tilt by which the executed axis may lag the planned one, per plane point:
     min(max_tilt_rad, kappa * axis_lag_m), kappa how fast the lifted normal turns there (rad
-    per metre on the surface, the largest to a neighbour of the nearest node of a grid of
-    pitch `TILT_GRID_M` over ``bounds`` (x0, y0, x1, y1), lifted once). A plane gives 0."""
+    per metre on the surface, the largest to one of the four neighbours of the nearest node
+    of a grid of pitch `TILT_GRID_M` over ``bounds`` (x0, y0, x1, y1); nodes are lifted
+    when first asked for, once). A plane gives 0."""
     if not (math.isfinite(axis_lag_m) and axis_lag_m >= 0.0):
         raise PlanningError(f"axis_lag_m must be a finite length >= 0 m; got {axis_lag_m}")
     if not (math.isfinite(max_tilt_rad) and 0.0 <= max_tilt_rad < math.pi / 4):
@@ -121,32 +122,27 @@ def lag_tilt(
     x0, y0, x1, y1 = bounds
     nx = max(2, math.ceil((x1 - x0) / TILT_GRID_M) + 1)
     ny = max(2, math.ceil((y1 - y0) / TILT_GRID_M) + 1)
-    gi, gj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-    uv = np.column_stack([x0 + gi.ravel() * TILT_GRID_M, y0 + gj.ravel() * TILT_GRID_M])
-    p, n = lift(uv)
-    p, n = p.reshape(nx, ny, 3), n.reshape(nx, ny, 3)
-    turn = np.zeros((nx, ny))
-    for axis in (0, 1):
-        cos = np.clip(np.sum(_pairs(n, axis), axis=-1), -1.0, 1.0)
-        gap = np.maximum(np.linalg.norm(np.diff(p, axis=axis), axis=-1), 1e-9)
-        k = np.arccos(cos) / gap  # between node i and i + 1 along the axis
-        lo = [slice(None)] * 2
-        hi = [slice(None)] * 2
-        lo[axis], hi[axis] = slice(0, -1), slice(1, None)
-        turn[tuple(lo)] = np.maximum(turn[tuple(lo)], k)
-        turn[tuple(hi)] = np.maximum(turn[tuple(hi)], k)
-    tilt = np.minimum(max_tilt_rad, axis_lag_m * turn)
     origin = np.array([x0, y0])
+    p = np.zeros((nx, ny, 3))
+    n = np.zeros((nx, ny, 3))
+    lifted = np.zeros((nx, ny), dtype=bool)
+    steps = np.array([[1, 0], [-1, 0], [0, 1], [0, -1]])
 
     def at(q: NDArray[np.float64]) -> NDArray[np.float64]:
         ij = np.rint((np.atleast_2d(q) - origin) / TILT_GRID_M).astype(int)
-        return tilt[np.clip(ij[:, 0], 0, nx - 1), np.clip(ij[:, 1], 0, ny - 1)]
+        ij = np.clip(ij, 0, [nx - 1, ny - 1])
+        nb = np.clip(ij[:, None, :] + steps, 0, [nx - 1, ny - 1])  # (Q, 4, 2)
+        need = np.unique(np.vstack([ij, nb.reshape(-1, 2)]), axis=0)
+        need = need[~lifted[need[:, 0], need[:, 1]]]
+        if len(need):
+            pp, nn = lift(origin + need * TILT_GRID_M)
+            p[need[:, 0], need[:, 1]], n[need[:, 0], need[:, 1]] = pp, nn
+            lifted[need[:, 0], need[:, 1]] = True
+        p0, n0 = p[ij[:, 0], ij[:, 1]][:, None], n[ij[:, 0], ij[:, 1]][:, None]
+        p1, n1 = p[nb[..., 0], nb[..., 1]], n[nb[..., 0], nb[..., 1]]
+        cos = np.clip(np.sum(n0 * n1, axis=-1), -1.0, 1.0)
+        gap = np.linalg.norm(p1 - p0, axis=-1)
+        turn = np.where(gap > 1e-9, np.arccos(cos) / np.maximum(gap, 1e-9), 0.0).max(axis=1)
+        return np.minimum(max_tilt_rad, axis_lag_m * turn)
 
     return at
-
-
-def _pairs(n: NDArray[np.float64], axis: int) -> NDArray[np.float64]:
-    """Products of neighbouring normals along ``axis`` (their cosines after the sum)."""
-    a = n[:-1] if axis == 0 else n[:, :-1]
-    b = n[1:] if axis == 0 else n[:, 1:]
-    return a * b
