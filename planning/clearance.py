@@ -51,7 +51,7 @@ STACK_AXIS_LAG_M = 0.0042
 #: turn limit: planning.curvature_feed slows the feed where a surface turns faster).
 STACK_MAX_TILT_RAD = math.radians(4.0)
 #: Grid pitch of the surface's turn (`lag_tilt`), metres.
-TILT_GRID_M = 0.004
+TILT_GRID_M = 0.01
 
 
 def body_blocked(

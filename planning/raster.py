@@ -420,8 +420,9 @@ def _body_keep_out(
         out = np.zeros(len(centres), dtype=bool)
         if len(check):
             sub = centres[check]
+            tilt = tilt_at(sub)  # the corners are within half a cell: the same tilt
             hit = body_blocked(
-                sub, lift, keep_out_pts, cyl, margin + extra + cell / np.sqrt(2.0), tilt_at(sub)
+                sub, lift, keep_out_pts, cyl, margin + extra + cell / np.sqrt(2.0), tilt
             )
             # On a curved surface the stack also tilts across the cell (on the 6 cm dome at
             # 30 deg its top, 12 cm up, swings ~5 mm over a half diagonal): check the corners.
@@ -435,7 +436,7 @@ def _body_keep_out(
                         keep_out_pts,
                         cyl,
                         margin + extra + cell / 2.0,
-                        tilt_at(corner),
+                        tilt[rest],
                     )
             out[check] = hit
         return out

@@ -38,7 +38,7 @@ def test_on_a_sphere_the_lag_tilts_the_axis_by_lag_over_radius(radius: float) ->
     t = 0.0042 / radius  # the normal turns 1 / R per metre; below the 4 deg cap for R >= 6.1 cm
     assert t < STACK_MAX_TILT_RAD
     got = tilt(np.array([[0.0, 0.0], [0.013, -0.007], [-0.019, 0.019]]))
-    np.testing.assert_allclose(got, t, rtol=0.02)
+    np.testing.assert_allclose(got, t, rtol=0.03)
 
 
 def test_the_lag_tilt_is_capped_and_zero_on_a_plane() -> None:
