@@ -95,7 +95,7 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from planning.checks import check_grid
-from planning.clearance import BODY_CELLS_PER_RADIUS, body_blocked
+from planning.clearance import BODY_CELLS_PER_RADIUS, STACK_MAX_TILT_RAD, body_blocked, lag_tilt
 from planning.direction import prefer_direction
 from planning.errors import PlanningError, RegionTooSmallError
 from planning.frame import PlaneFrame, fit_plane_frame
@@ -113,6 +113,7 @@ from planning.region import (
     split_pieces,
 )
 from planning.resample import resample_segments
+from planning.room import SurfaceInset, surface_inset
 from planning.surface import SurfaceProjector, check_model, project_with_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
@@ -321,6 +322,7 @@ def raster_path(
     plans: list[_PiecePlan] = []
     dropped: list[DroppedRegion] = []
     too_small: list[RegionTooSmallError] = []
+    surface_lift = SurfaceProjector(frame, pts, model).lift  # the rim inset on the surface
     for piece in pieces:
         shape = piece.area_shape
         c = shape.centroid
@@ -337,7 +339,10 @@ def raster_path(
             )
             continue
         try:
-            plans.append(_plan_piece(piece, frame, tool_radius, spacing, keep_out_geom, overrun))
+            room = surface_inset(piece.outer, surface_lift, frame.normal, tool_radius)
+            plans.append(
+                _plan_piece(piece, frame, tool_radius, spacing, keep_out_geom, overrun, room)
+            )
         except RegionTooSmallError as err:
             too_small.append(err)
             dropped.append(
@@ -404,9 +409,11 @@ def _body_keep_out(
     if shape.is_empty:
         return None
     x0, y0, x1, y1 = shape.bounds
-    reach = max(b + r for r, _, b in cyl) + margin
+    reach = max(b + r for r, _, b in cyl) * (1.0 + np.sin(STACK_MAX_TILT_RAD)) + margin
     ko_tree = cKDTree(frame.to_plane(keep_out_pts)[:, :2])
     lift = _pad_axis_lift(frame, pts, model, tool_radius, iterations=1)
+    # the executed axis lags where the surface turns: the stack clears a cone of axes there
+    tilt_at = lag_tilt(lift, (x0, y0, x1, y1))
 
     def grid(cell: float) -> tuple[int, int, NDArray]:
         nx = int(np.ceil((x1 - x0) / cell)) + 1
@@ -422,7 +429,10 @@ def _body_keep_out(
         out = np.zeros(len(centres), dtype=bool)
         if len(check):
             sub = centres[check]
-            hit = body_blocked(sub, lift, keep_out_pts, cyl, margin + extra + cell / np.sqrt(2.0))
+            tilt = tilt_at(sub)  # the corners are within half a cell: the same tilt
+            hit = body_blocked(
+                sub, lift, keep_out_pts, cyl, margin + extra + cell / np.sqrt(2.0), tilt
+            )
             # On a curved surface the stack also tilts across the cell (on the 6 cm dome at
             # 30 deg its top, 12 cm up, swings ~5 mm over a half diagonal): check the corners.
             for dx, dy in ((-0.5, -0.5), (-0.5, 0.5), (0.5, -0.5), (0.5, 0.5)):
@@ -430,7 +440,12 @@ def _body_keep_out(
                 if rest.any():
                     corner = sub[rest] + cell * np.array([dx, dy])
                     hit[rest] = body_blocked(
-                        corner, lift, keep_out_pts, cyl, margin + extra + cell / 2.0
+                        corner,
+                        lift,
+                        keep_out_pts,
+                        cyl,
+                        margin + extra + cell / 2.0,
+                        tilt[rest],
                     )
             out[check] = hit
         return out
@@ -510,8 +525,10 @@ def _plan_piece(
     spacing: float,
     keep_out: BaseGeometry | None,
     overrun: float,
+    surface_room: SurfaceInset | None = None,
 ) -> _PiecePlan:
-    """Raster of one piece along the long side of its minimum-area rectangle."""
+    """Raster of one piece along the long side of its minimum-area rectangle (the rim inset
+    on the surface with ``surface_room``, `planning.room.surface_inset`)."""
     outline = piece.area_shape
     hull_pts = np.concatenate(
         [np.asarray(g.exterior.coords) for g in getattr(outline, "geoms", [outline])]
@@ -522,7 +539,7 @@ def _plan_piece(
     a = np.array([direction @ frame.u, direction @ frame.v])
     a /= np.linalg.norm(a)
     w = np.array([-a[1], a[0]])  # in-plane, so (a, w, normal) is right-handed
-    rows = plan_rows(piece, a, w, tool_radius, spacing, keep_out, overrun)
+    rows = plan_rows(piece, a, w, tool_radius, spacing, keep_out, overrun, surface_room)
     segments_uv, seg_pass, seg_rect = order_segments(
         rows.rows,
         a,
