@@ -86,7 +86,7 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from planning.checks import check_grid
-from planning.clearance import BODY_CELLS_PER_RADIUS, body_blocked
+from planning.clearance import BODY_CELLS_PER_RADIUS, body_blocked, body_keep_out
 from planning.direction import prefer_direction
 from planning.errors import PlanningError, RegionTooSmallError
 from planning.frame import PlaneFrame, fit_plane_frame
@@ -107,7 +107,7 @@ from planning.resample import resample_segments
 from planning.surface import SurfaceProjector, check_model, project_with_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
-from planning.walls import WALL_CLEARANCE_M, robust_edge
+from planning.walls import WALL_CLEARANCE_M, robust_edge, wall_keep_out
 from workpieces import as_points
 
 __all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
@@ -286,7 +286,8 @@ def raster_path(
     if wall_pts is not None and len(wall_pts):
         w_uvw = frame.to_plane(wall_pts)
         w_uvw[:, :2] = robust_edge(w_uvw[:, :2])
-        wall_geom = keep_out_shape(w_uvw[:, :2], tool_radius + wall_clearance_m)
+        within = shapely.union_all([p.area_shape for p in pieces]).bounds
+        wall_geom = wall_keep_out(w_uvw[:, :2], tool_radius + wall_clearance_m, within)
         keep_out_geom = wall_geom if keep_out_geom is None else keep_out_geom.union(wall_geom)
         wall_edge = frame.to_world(w_uvw)
     extra = None
@@ -296,17 +297,27 @@ def raster_path(
     if body_clear_of is not None:
         clear_of = as_points(body_clear_of, "body_clear_of", error=PlanningError)
     if tool_body:
-        for points, margin, cells in (
-            (clear_of, keep_out_margin_m, BODY_CELLS_PER_RADIUS),
-            (wall_edge, wall_clearance_m, WALL_BODY_CELLS_PER_RADIUS),
-            (extra, wall_clearance_m, BODY_CELLS_PER_RADIUS),
-        ):
-            if points is None or not len(points):
-                continue
+        cyl = _cylinders(tool_body)
+        if clear_of is not None and len(clear_of):
             body = _body_keep_out(
-                pieces, frame, pts, model, points, tool_body, tool_radius, margin, cells
+                pieces, frame, pts, model, clear_of, cyl, tool_radius, keep_out_margin_m
             )
             if body is not None:
+                keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
+        # beside the walls the stack's clearance is small: its distance field contoured
+        # between the grid nodes (`planning.clearance.body_keep_out`), not whole cells
+        near_walls = [q for q in (wall_edge, extra) if q is not None and len(q)]
+        if near_walls:
+            body = body_keep_out(
+                shapely.union_all([p.area_shape for p in pieces]).bounds,
+                frame.to_plane,
+                _pad_axis_lift(frame, pts, model, tool_radius, iterations=1),
+                np.vstack(near_walls),
+                cyl,
+                wall_clearance_m,
+                tool_radius / WALL_BODY_CELLS_PER_RADIUS,
+            )
+            if not body.is_empty:
                 keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
 
     plans: list[_PiecePlan] = []
@@ -367,6 +378,18 @@ def raster_path(
     )
 
 
+def _cylinders(tool_body: Sequence[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
+    """The tool stack's (radius, start, end) cylinders as floats, checked."""
+    cyl = [(float(r), float(a), float(b)) for r, a, b in tool_body]
+    for r, a, b in cyl:
+        if not (np.isfinite([r, a, b]).all() and r > 0 and 0 <= a < b):
+            raise PlanningError(
+                f"tool_body cylinders must be (radius > 0, start >= 0, end > start) metres; "
+                f"got {(r, a, b)}"
+            )
+    return cyl
+
+
 def _body_keep_out(
     pieces: list[Region2D],
     frame: PlaneFrame,
@@ -384,13 +407,7 @@ def _body_keep_out(
     `BODY_CELLS_PER_RADIUS` checks only its cells within a coarse cell of where the coarse
     grid, with the fine grid's slack added to the margin, is blocked (elsewhere the stack is
     that much further from every point, so the fine cells there are free)."""
-    cyl = [(float(r), float(a), float(b)) for r, a, b in tool_body]
-    for r, a, b in cyl:
-        if not (np.isfinite([r, a, b]).all() and r > 0 and 0 <= a < b):
-            raise PlanningError(
-                f"tool_body cylinders must be (radius > 0, start >= 0, end > start) metres; "
-                f"got {(r, a, b)}"
-            )
+    cyl = _cylinders(tool_body)
     shape = shapely.union_all([p.area_shape for p in pieces])
     if shape.is_empty:
         return None

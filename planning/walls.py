@@ -16,17 +16,40 @@ the point points out of the wall. A point further out along that direction than 
 `EDGE_QUANTILE` of its neighbours' offsets is moved back to it. On a straight edge of evenly
 spread points the quantile lies 0.04 radii (0.4 mm) behind the true edge; the clearance
 covers that and the tracking of the compliant pad.
+
+The keep-out beside a wall (`wall_keep_out`) is the set of tool centres within
+``tool_radius + WALL_CLEARANCE_M`` of an edge point, to a few micrometres: the distance to the
+nearest point, exact on a grid of pitch `WALL_GRID_PITCH_M`, contoured at that radius with
+linear interpolation (`level_set`). The excluded regions' grid dilation
+(`planning.region.keep_out_shape`) grows its set by 1.5 cells (about 1.3 mm for the 50 mm
+pad) so as never to under-cover, which with a 2 mm clearance left a strip along every wall
+(session 6: the pad's centre kept 3.4 mm from the slope's block without the tool stack).
 """
 
 from __future__ import annotations
 
+import itertools
+
+import contourpy
 import numpy as np
+import shapely
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
+from planning.checks import check_grid
 from planning.errors import PlanningError
 
-__all__ = ["EDGE_QUANTILE", "EDGE_RADIUS_M", "WALL_CLEARANCE_M", "robust_edge"]
+__all__ = [
+    "EDGE_QUANTILE",
+    "EDGE_RADIUS_M",
+    "WALL_CLEARANCE_M",
+    "WALL_GRID_PITCH_M",
+    "level_set",
+    "robust_edge",
+    "wall_keep_out",
+]
 
 #: The pad keeps this far from the robust edge of a wall (metres): no excluded region, so
 #: only the pad's tracking and the edge estimate's error need room.
@@ -74,3 +97,73 @@ def robust_edge(
     move = (count >= _EDGE_MIN_NEIGHBOURS) & (length > 1e-12) & (length > edge)
     out[move] = mean[move] + edge[move, None] * out_dir[move]
     return out
+
+
+#: Grid pitch of the wall keep-out's distance field (metres): the contour's error is about
+#: pitch² / (8 radius), 1 µm for the 50 mm pad.
+WALL_GRID_PITCH_M = 0.0005
+
+
+def level_set(
+    values: NDArray[np.float64], origin: ArrayLike, pitch: float, level: float
+) -> BaseGeometry:
+    """The region where the field ``values`` (nx, ny), sampled at ``origin + (i, j) * pitch``,
+    is below ``level``, as polygons (linear interpolation between the nodes, contourpy's
+    marching squares); nodes of value NaN or inf count as above it. Between two nodes the
+    boundary lies where the straight line between their values crosses the level: for a
+    distance field (convex between its kinks) that is at most pitch² / (8 distance) inside
+    the true boundary, so callers raise the level by that much."""
+    z = np.asarray(values, dtype=float)
+    top = float(level) + 1.0
+    z = np.where(np.isfinite(z), np.minimum(z, top), top)
+    nx, ny = z.shape
+    x0, y0 = (float(c) for c in np.asarray(origin, dtype=float))
+    xs = x0 + pitch * np.arange(nx)
+    ys = y0 + pitch * np.arange(ny)
+    gen = contourpy.contour_generator(xs, ys, z.T, fill_type="OuterOffset")
+    lo = float(np.min(z)) - 1.0
+    if lo >= level:
+        return Polygon()
+    points, offsets = gen.filled(lo, float(level))
+    polys = []
+    for pts, off in zip(points, offsets, strict=True):
+        rings = [pts[a:b] for a, b in itertools.pairwise(off)]
+        rings = [r for r in rings if len(r) >= 4]
+        if rings:
+            polys.append(Polygon(rings[0], rings[1:]))
+    if not polys:
+        return Polygon()
+    return shapely.union_all(shapely.make_valid(np.asarray(polys, dtype=object)))
+
+
+def wall_keep_out(
+    uv: ArrayLike, radius_m: float, within: tuple[float, float, float, float] | None = None
+) -> BaseGeometry:
+    """Everything within ``radius_m`` of the (P, 2) wall points ``uv`` (plane frame), as
+    polygons that cover the exact union of discs to within 1e-6 m (see the module
+    docstring); ``within`` (x0, y0, x1, y1) limits it to where it matters (the region's
+    bounds), else the points' bounds grown by the radius."""
+    pts = np.asarray(uv, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or not np.isfinite(pts).all():
+        raise PlanningError(f"wall points must be finite (P, 2) plane points; got {pts.shape}")
+    if not (np.isfinite(radius_m) and radius_m > 0):
+        raise PlanningError(f"radius_m must be > 0 m; got {radius_m!r}")
+    if len(pts) == 0:
+        return Polygon()
+    h = WALL_GRID_PITCH_M
+    lo = pts.min(axis=0) - radius_m - 2.0 * h
+    hi = pts.max(axis=0) + radius_m + 2.0 * h
+    if within is not None:
+        lo = np.maximum(lo, np.asarray(within[:2], dtype=float) - 2.0 * h)
+        hi = np.minimum(hi, np.asarray(within[2:], dtype=float) + 2.0 * h)
+        if np.any(hi <= lo):
+            return Polygon()
+    n = np.ceil((hi - lo) / h).astype(int) + 1
+    check_grid((int(n[0]), int(n[1])), h, "the wall keep-out")
+    gi, gj = np.meshgrid(np.arange(n[0]), np.arange(n[1]), indexing="ij")
+    nodes = lo + h * np.column_stack([gi.ravel(), gj.ravel()])
+    # Nodes farther than this are never next to a node inside (the field is 1-Lipschitz).
+    d, _ = cKDTree(pts).query(nodes, distance_upper_bound=radius_m + 3.0 * h)
+    # A straight contour segment between two nodes cuts inside the arc by <= pitch² / (4 r).
+    tol = h * h / radius_m
+    return level_set(d.reshape(int(n[0]), int(n[1])), lo, h, radius_m + tol)
