@@ -11,7 +11,7 @@ margin of a keep-out point, so the planner can keep the tool centre out of them 
 
 Two ways: `body_blocked` answers yes or no per pad position, and the planner keeps out of
 every grid cell that a blocked answer could reach (with half a cell's diagonal of slack:
-up to 1.1 + 1.6 mm at the walls' pitch, more than their 2 mm clearance). `stack_distance`
+up to 1.1 + 1.6 mm at the walls' pitch, about the walls' clearance itself). `stack_distance`
 gives the smallest distance from the points to the stack (a continuous field), and
 `body_keep_out` contours it at the margin between the grid nodes (`planning.walls.level_set`),
 so the blocked area beside a wall ends within a tenth of a millimetre of where the stack

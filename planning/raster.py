@@ -194,7 +194,7 @@ def raster_path(
             tool_radius + wall_clearance_m from their robust edge in the region's plane
             (`planning.walls.robust_edge`), not keep_out_margin_m from each noisy point.
         wall_clearance_m: the footprint's clearance from the walls' robust edge (default
-            2 mm), in [0, tool_radius]; the tool stack clears the walls (at their robust
+            3 mm), in [0, tool_radius]; the tool stack clears the walls (at their robust
             edge) and `body_clear_of_walls` by as much.
         body_clear_of_walls: optional (C, 3) further points the tool stack must clear by
             wall_clearance_m rather than keep_out_margin_m (the scanned workpiece beyond the

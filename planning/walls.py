@@ -23,7 +23,8 @@ nearest point, exact on a grid of pitch `WALL_GRID_PITCH_M`, contoured at that r
 linear interpolation (`level_set`). The excluded regions' grid dilation
 (`planning.region.keep_out_shape`) grows its set by 1.5 cells (about 1.3 mm for the 50 mm
 pad) so as never to under-cover, which with a 2 mm clearance left a strip along every wall
-(session 6: the pad's centre kept 3.4 mm from the slope's block without the tool stack).
+(session 6: for a 2 mm clearance the pad kept 3.4 mm from the slope's block without the
+tool stack, 3-6 mm with it).
 """
 
 from __future__ import annotations
@@ -52,8 +53,11 @@ __all__ = [
 ]
 
 #: The pad keeps this far from the robust edge of a wall (metres): no excluded region, so
-#: only the pad's tracking and the edge estimate's error need room.
-WALL_CLEARANCE_M = 0.002
+#: only the pad's tracking and the edge estimate's error need room. 3 mm since the keep-out
+#: is exact (session 6): with 2 mm the pad came 1.5 mm from the block's true face on slope
+#: seed 6 (the robust edge 0.5 mm behind it) and the sander body touched it in MuJoCo;
+#: before, the grids' slack added 1.3-4 mm to the 2 mm.
+WALL_CLEARANCE_M = 0.003
 #: Neighbourhood of a wall point for its edge estimate (metres, in the plane) ...
 EDGE_RADIUS_M = 0.01
 #: ... and the quantile of the neighbours' offsets taken as the edge.
