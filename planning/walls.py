@@ -30,6 +30,7 @@ tool stack, 3-6 mm with it).
 from __future__ import annotations
 
 import itertools
+from typing import cast
 
 import contourpy
 import numpy as np
@@ -125,13 +126,15 @@ def level_set(
     xs = x0 + pitch * np.arange(nx)
     ys = y0 + pitch * np.arange(ny)
     gen = contourpy.contour_generator(xs, ys, z.T, fill_type="OuterOffset")
-    lo = float(np.min(z)) - 1.0
-    if lo >= level:
+    if float(np.min(z)) >= level:
         return Polygon()
-    points, offsets = gen.filled(lo, float(level))
+    filled = gen.filled(float(np.min(z)) - 1.0, float(level))
+    # FillType.OuterOffset: per polygon its points and the offsets of its rings
+    points = cast("list[NDArray[np.float64]]", filled[0])
+    offsets = cast("list[NDArray[np.intp]]", filled[1])
     polys = []
     for pts, off in zip(points, offsets, strict=True):
-        rings = [pts[a:b] for a, b in itertools.pairwise(off)]
+        rings = [pts[a:b] for a, b in itertools.pairwise(off.tolist())]
         rings = [r for r in rings if len(r) >= 4]
         if rings:
             polys.append(Polygon(rings[0], rings[1:]))
