@@ -27,12 +27,12 @@ def _flat_lift(uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.c_[uv, np.zeros(len(uv))], np.tile([0.0, 0.0, 1.0], (len(uv), 1))
 
 
-def _wall(height: float = 0.05) -> np.ndarray:
-    """A wall rising beside the plane z = 0 with its face at y = 0: face points 2 mm apart
-    from 1 cm up to `height`, and its top back to y = -3 cm."""
-    x = np.arange(-L / 2 - 0.03, L / 2 + 0.03, 0.002)
-    face = np.array([(a, 0.0, z) for a in x for z in np.arange(0.01, height + 1e-9, 0.002)])
-    top = np.array([(a, b, height) for a in x for b in np.arange(-0.03, 0.0, 0.002)])
+def _wall(height: float = 0.03) -> np.ndarray:
+    """A wall rising beside the plane z = 0 with its face at y = 0: face points 3 mm apart
+    from 1 cm up to `height`, and its top back to y = -2 cm."""
+    x = np.arange(-L / 2 - 0.03, L / 2 + 0.03, 0.003)
+    face = np.array([(a, 0.0, z) for a in x for z in np.arange(0.01, height + 1e-9, 0.003)])
+    top = np.array([(a, b, height) for a in x for b in np.arange(-0.02, 0.0, 0.003)])
     return np.vstack([face, top])
 
 
@@ -96,7 +96,7 @@ def test_stack_distance_closed_form() -> None:
 
 
 def test_body_keep_out_ends_at_the_stack_radius_plus_the_margin() -> None:
-    # a stack wider than the pad (3 cm from 8 mm up) beside a 5 cm wall at y = 0 on a flat
+    # a stack wider than the pad (3 cm from 8 mm up) beside a 3 cm wall at y = 0 on a flat
     # plane: the stack blocks pad centres closer than 3 cm + the margin to the face
     wall = _wall()
     stack = [(0.03, 0.008, 0.088)]
@@ -113,8 +113,8 @@ def test_beside_a_wall_the_pad_keeps_the_clearance_not_more() -> None:
     # lies R + C from the face (the robust edge of a clean edge lies 0.4 mm behind it, its
     # 95th percentile), plus Room.span's sampling (1 mm apart, then one sample in): up to
     # 1 mm where the front falls on a sample (the pad alone here), 2 mm where it falls just
-    # past one (the stack's contour lies 0.1 mm out). Before session 6: 2.6 mm (pad) and
-    # 3.7 mm (with the stack, whose body is as wide as the pad) beyond R + C.
+    # past one (the stack's contour lies 0.1 mm out). Before session 6: 3.0 mm beyond R + C
+    # with the pad alone and with the stack (whose body is as wide as the pad).
     pts, loop = _region()
     wall = _wall()
     for body, slack in ((None, 0.0011), (STACK, 0.0021)):
