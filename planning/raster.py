@@ -115,9 +115,8 @@ __all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
 #: A move between passes stays on the surface only when at most this many spacings long
 #: (a step to the neighbouring line); a longer one would sand a diagonal across the region.
 LINK_MAX_SPACINGS = 1.5
-#: The tool-stack check against walls runs on a finer grid (a pad centre may come within half
-#: a cell's diagonal of a blocked cell's centre, so the coarse grid's slack would be twice
-#: the wall clearance).
+#: The tool stack's distance field beside walls is sampled this many nodes per pad radius
+#: and contoured between them (`planning.clearance.body_keep_out`; 1.6 mm for the 50 mm pad).
 WALL_BODY_CELLS_PER_RADIUS = 16.0
 #: Pieces of region smaller than this fraction of the pad's footprint are dropped (reported).
 MIN_PIECE_FOOTPRINT_FRACTION = 0.05
