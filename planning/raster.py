@@ -303,14 +303,17 @@ def raster_path(
             )
             if body is not None:
                 keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
-        # beside the walls the stack's clearance is small: its distance field contoured
-        # between the grid nodes (`planning.clearance.body_keep_out`), not whole cells
+        # Beside the walls of a flat region the stack's distance field is contoured between
+        # the grid nodes (`planning.clearance.body_keep_out`), not kept out by whole cells;
+        # on a curved one (the dome, the freeform part) the cells with their corners stay:
+        # there the contour let the sander touch the block (sphere_cap seed 6, session 6).
         near_walls = [q for q in (wall_edge, extra) if q is not None and len(q)]
-        if near_walls:
+        lift1 = _pad_axis_lift(frame, pts, model, tool_radius, iterations=1)
+        if near_walls and _is_flat(pieces, lift1, frame, tool_radius):
             body = body_keep_out(
                 shapely.union_all([p.area_shape for p in pieces]).bounds,
                 frame.to_plane,
-                _pad_axis_lift(frame, pts, model, tool_radius, iterations=1),
+                lift1,
                 np.vstack(near_walls),
                 cyl,
                 wall_clearance_m,
@@ -318,6 +321,20 @@ def raster_path(
             )
             if not body.is_empty:
                 keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
+        elif near_walls:
+            for points, cells in (
+                (wall_edge, WALL_BODY_CELLS_PER_RADIUS),
+                (extra, BODY_CELLS_PER_RADIUS),
+            ):
+                if points is None or not len(points):
+                    continue
+                cell_body = _body_keep_out(
+                    pieces, frame, pts, model, points, cyl, tool_radius, wall_clearance_m, cells
+                )
+                if cell_body is not None:
+                    keep_out_geom = (
+                        cell_body if keep_out_geom is None else keep_out_geom.union(cell_body)
+                    )
 
     plans: list[_PiecePlan] = []
     dropped: list[DroppedRegion] = []
@@ -375,6 +392,31 @@ def raster_path(
         dropped=tuple(dropped),
         notes=notes,
     )
+
+
+#: A region is flat for the tool-stack check when the pad's axis, at points 5 mm apart over
+#: it, tilts at most this far (degrees) from the region's normal at 95 % of them (the slope's
+#: Poisson surface: 1.1-2.1; the freeform part and the dome: over 20).
+FLAT_TILT_DEG = 5.0
+
+
+def _is_flat(
+    pieces: list[Region2D],
+    lift: Callable[[NDArray], tuple[NDArray, NDArray]],
+    frame: PlaneFrame,
+    tool_radius: float,
+) -> bool:
+    """Whether the pad's axis over the region stays within FLAT_TILT_DEG of its normal."""
+    shape = shapely.union_all([p.area_shape for p in pieces])
+    x0, y0, x1, y1 = shape.bounds
+    step = max(0.005, tool_radius / 5.0)
+    g = np.mgrid[x0:x1:step, y0:y1:step].reshape(2, -1).T
+    g = g[shapely.contains(shape, shapely.points(g))]
+    if len(g) == 0:
+        return False
+    _, n = lift(g)
+    tilt = np.degrees(np.arccos(np.clip(np.abs(n @ frame.normal), -1.0, 1.0)))
+    return bool(np.quantile(tilt, 0.95) <= FLAT_TILT_DEG)
 
 
 def _cylinders(tool_body: Sequence[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
