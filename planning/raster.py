@@ -95,7 +95,13 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from planning.checks import check_grid
-from planning.clearance import BODY_CELLS_PER_RADIUS, STACK_MAX_TILT_RAD, body_blocked, lag_tilt
+from planning.clearance import (
+    BODY_CELLS_PER_RADIUS,
+    STACK_MAX_TILT_RAD,
+    body_blocked,
+    body_keep_out,
+    lag_tilt,
+)
 from planning.direction import prefer_direction
 from planning.errors import PlanningError, RegionTooSmallError
 from planning.frame import PlaneFrame, fit_plane_frame
@@ -117,7 +123,7 @@ from planning.room import SurfaceInset, surface_inset
 from planning.surface import SurfaceProjector, check_model, project_with_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
-from planning.walls import WALL_CLEARANCE_M, robust_edge
+from planning.walls import WALL_CLEARANCE_M, robust_edge, wall_keep_out
 from workpieces import as_points
 
 __all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
@@ -125,9 +131,8 @@ __all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
 #: A move between passes stays on the surface only when at most this many spacings long
 #: (a step to the neighbouring line); a longer one would sand a diagonal across the region.
 LINK_MAX_SPACINGS = 1.5
-#: The tool-stack check against walls runs on a finer grid (a pad centre may come within half
-#: a cell's diagonal of a blocked cell's centre, so the coarse grid's slack would be twice
-#: the wall clearance).
+#: The tool stack's distance field beside walls is sampled this many nodes per pad radius
+#: and contoured between them (`planning.clearance.body_keep_out`; 1.6 mm for the 50 mm pad).
 WALL_BODY_CELLS_PER_RADIUS = 16.0
 #: Pieces of region smaller than this fraction of the pad's footprint are dropped (reported).
 MIN_PIECE_FOOTPRINT_FRACTION = 0.05
@@ -204,7 +209,7 @@ def raster_path(
             tool_radius + wall_clearance_m from their robust edge in the region's plane
             (`planning.walls.robust_edge`), not keep_out_margin_m from each noisy point.
         wall_clearance_m: the footprint's clearance from the walls' robust edge (default
-            2 mm), in [0, tool_radius]; the tool stack clears the walls (at their robust
+            3 mm), in [0, tool_radius]; the tool stack clears the walls (at their robust
             edge) and `body_clear_of_walls` by as much.
         body_clear_of_walls: optional (C, 3) further points the tool stack must clear by
             wall_clearance_m rather than keep_out_margin_m (the scanned workpiece beyond the
@@ -296,7 +301,8 @@ def raster_path(
     if wall_pts is not None and len(wall_pts):
         w_uvw = frame.to_plane(wall_pts)
         w_uvw[:, :2] = robust_edge(w_uvw[:, :2])
-        wall_geom = keep_out_shape(w_uvw[:, :2], tool_radius + wall_clearance_m)
+        within = shapely.union_all([p.area_shape for p in pieces]).bounds
+        wall_geom = wall_keep_out(w_uvw[:, :2], tool_radius + wall_clearance_m, within)
         keep_out_geom = wall_geom if keep_out_geom is None else keep_out_geom.union(wall_geom)
         wall_edge = frame.to_world(w_uvw)
     extra = None
@@ -306,18 +312,45 @@ def raster_path(
     if body_clear_of is not None:
         clear_of = as_points(body_clear_of, "body_clear_of", error=PlanningError)
     if tool_body:
-        for points, margin, cells in (
-            (clear_of, keep_out_margin_m, BODY_CELLS_PER_RADIUS),
-            (wall_edge, wall_clearance_m, WALL_BODY_CELLS_PER_RADIUS),
-            (extra, wall_clearance_m, BODY_CELLS_PER_RADIUS),
-        ):
-            if points is None or not len(points):
-                continue
+        cyl = _cylinders(tool_body)
+        if clear_of is not None and len(clear_of):
             body = _body_keep_out(
-                pieces, frame, pts, model, points, tool_body, tool_radius, margin, cells
+                pieces, frame, pts, model, clear_of, cyl, tool_radius, keep_out_margin_m
             )
             if body is not None:
                 keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
+        # Beside the walls of a flat region the stack's distance field is contoured between
+        # the grid nodes (`planning.clearance.body_keep_out`), not kept out by whole cells;
+        # on a curved one (the dome, the freeform part) the cells with their corners stay:
+        # there the contour let the sander touch the block (sphere_cap seed 6, session 6).
+        near_walls = [q for q in (wall_edge, extra) if q is not None and len(q)]
+        lift1 = _pad_axis_lift(frame, pts, model, tool_radius, iterations=1)
+        if near_walls and _is_flat(pieces, lift1, frame, tool_radius):
+            body = body_keep_out(
+                shapely.union_all([p.area_shape for p in pieces]).bounds,
+                frame.to_plane,
+                lift1,
+                np.vstack(near_walls),
+                cyl,
+                wall_clearance_m,
+                tool_radius / WALL_BODY_CELLS_PER_RADIUS,
+            )
+            if not body.is_empty:
+                keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
+        elif near_walls:
+            for points, cells in (
+                (wall_edge, WALL_BODY_CELLS_PER_RADIUS),
+                (extra, BODY_CELLS_PER_RADIUS),
+            ):
+                if points is None or not len(points):
+                    continue
+                cell_body = _body_keep_out(
+                    pieces, frame, pts, model, points, cyl, tool_radius, wall_clearance_m, cells
+                )
+                if cell_body is not None:
+                    keep_out_geom = (
+                        cell_body if keep_out_geom is None else keep_out_geom.union(cell_body)
+                    )
 
     plans: list[_PiecePlan] = []
     dropped: list[DroppedRegion] = []
@@ -381,6 +414,43 @@ def raster_path(
     )
 
 
+#: A region is flat for the tool-stack check when the pad's axis, at points 5 mm apart over
+#: it, tilts at most this far (degrees) from the region's normal at 95 % of them (the slope's
+#: Poisson surface: 1.1-2.1; the freeform part and the dome: over 20).
+FLAT_TILT_DEG = 5.0
+
+
+def _is_flat(
+    pieces: list[Region2D],
+    lift: Callable[[NDArray], tuple[NDArray, NDArray]],
+    frame: PlaneFrame,
+    tool_radius: float,
+) -> bool:
+    """Whether the pad's axis over the region stays within FLAT_TILT_DEG of its normal."""
+    shape = shapely.union_all([p.area_shape for p in pieces])
+    x0, y0, x1, y1 = shape.bounds
+    step = max(0.005, tool_radius / 5.0)
+    g = np.mgrid[x0:x1:step, y0:y1:step].reshape(2, -1).T
+    g = g[shapely.contains(shape, shapely.points(g))]
+    if len(g) == 0:
+        return False
+    _, n = lift(g)
+    tilt = np.degrees(np.arccos(np.clip(np.abs(n @ frame.normal), -1.0, 1.0)))
+    return bool(np.quantile(tilt, 0.95) <= FLAT_TILT_DEG)
+
+
+def _cylinders(tool_body: Sequence[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
+    """The tool stack's (radius, start, end) cylinders as floats, checked."""
+    cyl = [(float(r), float(a), float(b)) for r, a, b in tool_body]
+    for r, a, b in cyl:
+        if not (np.isfinite([r, a, b]).all() and r > 0 and 0 <= a < b):
+            raise PlanningError(
+                f"tool_body cylinders must be (radius > 0, start >= 0, end > start) metres; "
+                f"got {(r, a, b)}"
+            )
+    return cyl
+
+
 def _body_keep_out(
     pieces: list[Region2D],
     frame: PlaneFrame,
@@ -398,13 +468,7 @@ def _body_keep_out(
     `BODY_CELLS_PER_RADIUS` checks only its cells within a coarse cell of where the coarse
     grid, with the fine grid's slack added to the margin, is blocked (elsewhere the stack is
     that much further from every point, so the fine cells there are free)."""
-    cyl = [(float(r), float(a), float(b)) for r, a, b in tool_body]
-    for r, a, b in cyl:
-        if not (np.isfinite([r, a, b]).all() and r > 0 and 0 <= a < b):
-            raise PlanningError(
-                f"tool_body cylinders must be (radius > 0, start >= 0, end > start) metres; "
-                f"got {(r, a, b)}"
-            )
+    cyl = _cylinders(tool_body)
     shape = shapely.union_all([p.area_shape for p in pieces])
     if shape.is_empty:
         return None
