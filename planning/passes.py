@@ -25,6 +25,7 @@ from planning.region import Region2D, allowed_region, forbidden_region
 from planning.room import Room, Segment, SurfaceInset, row_segments, to_rect
 
 __all__ = [
+    "BOUNDARY_SIMPLIFY_M",
     "END_LINK_DETOUR",
     "END_LINK_MIN_FOOTPRINT_FRACTION",
     "RowPlan",
@@ -188,6 +189,11 @@ def end_links(
     return out
 
 
+#: How far a move along the room's boundary may cut a concave bend of it (`along_boundary`),
+#: metres: 0.1 mm of the walls' 3 mm and the keep-out's 6 mm.
+BOUNDARY_SIMPLIFY_M = 1e-4
+
+
 def along_boundary(
     room: BaseGeometry, a: tuple[float, float], b: tuple[float, float], tool_radius: float
 ) -> Chain | None:
@@ -198,8 +204,37 @@ def along_boundary(
 
     A turn between two pass ends beside a wall whose robust edge waves (the freeform part's
     ramp) cannot go straight: the straight line leaves the room between the ends."""
+    best = _boundary_way(room, a, b, 0.5 * tool_radius)
+    if best is None:
+        return None
+    chord = float(np.hypot(b[0] - a[0], b[1] - a[1]))
+    if best.length > END_LINK_DETOUR * max(chord, 1e-12):
+        return None
+    simple = best.simplify(CONTOUR_SIMPLIFY_RADII * tool_radius)
+    if not room.buffer(1e-7).covers(simple):  # the simplified way cut a bend of the boundary
+        # The raw boundary of a finely contoured room (the walls' 0.5 mm level set,
+        # planning.walls.wall_keep_out) has a vertex every 0.5 mm, and each became a pose
+        # (freeform seed 0: 213 poses 0.02-0.5 mm apart; the feed in contact fell to 0.036
+        # m/s): simplified by BOUNDARY_SIMPLIFY_M, the way cuts a concave bend of the room
+        # by at most that (Douglas-Peucker keeps within it of the raw way).
+        simple = best.simplify(BOUNDARY_SIMPLIFY_M)
+    pts = [(float(x), float(y)) for x, y in np.asarray(simple.coords)[:, :2]]
+    # exactly the pass ends (the moves join them without a step), no vertex twice
+    keep = [a]
+    for p in pts[1:-1]:
+        if np.hypot(p[0] - keep[-1][0], p[1] - keep[-1][1]) > 1e-6:
+            keep.append(p)
+    if len(keep) > 1 and np.hypot(b[0] - keep[-1][0], b[1] - keep[-1][1]) <= 1e-6:
+        keep.pop()
+    return (*keep, b)
+
+
+def _boundary_way(
+    room: BaseGeometry, a: tuple[float, float], b: tuple[float, float], near: float
+) -> LineString | None:
+    """The shorter way from `a` to `b` along a ring of `room` that passes within `near` of
+    both (the ends joined to it by straight pieces), or None."""
     pa, pb = Point(a), Point(b)
-    near = 0.5 * tool_radius
     best: LineString | None = None
     for poly in getattr(room, "geoms", [room]):
         if not isinstance(poly, Polygon):
@@ -223,23 +258,7 @@ def along_boundary(
                 cand = LineString([a, *coords, b])
                 if best is None or cand.length < best.length:
                     best = cand
-    if best is None:
-        return None
-    chord = float(np.hypot(b[0] - a[0], b[1] - a[1]))
-    if best.length > END_LINK_DETOUR * max(chord, 1e-12):
-        return None
-    simple = best.simplify(CONTOUR_SIMPLIFY_RADII * tool_radius)
-    if not room.buffer(1e-7).covers(simple):  # the simplified way cut a bend of the boundary
-        simple = best
-    pts = [(float(x), float(y)) for x, y in np.asarray(simple.coords)[:, :2]]
-    # exactly the pass ends (the moves join them without a step), no vertex twice
-    keep = [a]
-    for p in pts[1:-1]:
-        if np.hypot(p[0] - keep[-1][0], p[1] - keep[-1][1]) > 1e-6:
-            keep.append(p)
-    if len(keep) > 1 and np.hypot(b[0] - keep[-1][0], b[1] - keep[-1][1]) <= 1e-6:
-        keep.pop()
-    return (*keep, b)
+    return best
 
 
 def plan_rows(
