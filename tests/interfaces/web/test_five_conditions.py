@@ -23,7 +23,7 @@ import pandas as pd
 import pytest
 from chromium import ARGS, CHROMIUM, drag_until, page_xy, sync_playwright_api, viser_camera
 
-from study import Store, assign_orders
+from study import CounterbalanceWarning, Store, assign_orders
 from study.cli import main as surfstudy
 from study.cli_session import serve
 from workpieces.chair import seat_height
@@ -53,9 +53,10 @@ def test_one_participant_runs_all_five_chair_conditions_in_the_browser(tmp_path)
     study = tmp_path / "study"
     store = Store.create(study, PROTOCOL)
     proto = store.protocol
-    order = assign_orders(
-        proto.condition_names, 1, proto.counterbalancing.design, proto.counterbalancing.seed
-    )
+    with pytest.warns(CounterbalanceWarning, match="1 participants do not complete"):
+        order = assign_orders(
+            proto.condition_names, 1, proto.counterbalancing.design, proto.counterbalancing.seed
+        )
     store.write_plan(order)
     store.close()
     (pid, plan) = next(iter(order.items()))
