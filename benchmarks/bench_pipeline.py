@@ -275,7 +275,7 @@ def main() -> None:
         report(name, rows)
         total += len(rows)
         ok += sum(r["ok"] for r in rows)
-    print(f"\nall cases: {ok}/{total} runs succeeded ({ok / max(total, 1):.0%})")
+    print(f"\nall cases: {ok}/{total} runs succeeded ({ok / max(total, 1):.1%})")
 
 
 if __name__ == "__main__":
