@@ -70,7 +70,7 @@ TILT_GRID_M = 0.01
 
 def body_blocked(
     uv: NDArray[np.float64],
-    lift: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]],
+    lift: Lift,
     keep_out: NDArray[np.float64],
     cylinders: Sequence[tuple[float, float, float]],
     margin_m: float,
@@ -164,7 +164,7 @@ def lag_tilt(
 
 def stack_distance(
     uv: NDArray[np.float64],
-    lift: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]],
+    lift: Lift,
     points: NDArray[np.float64],
     cylinders: Sequence[tuple[float, float, float]],
     cap_m: float,
@@ -206,7 +206,7 @@ _STACK_CAP_PITCHES = 6.0
 def body_keep_out(
     bounds: tuple[float, float, float, float],
     to_plane: Callable[[NDArray[np.float64]], NDArray[np.float64]],
-    lift: Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]],
+    lift: Lift,
     points: NDArray[np.float64],
     cylinders: Sequence[tuple[float, float, float]],
     margin_m: float,

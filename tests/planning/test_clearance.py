@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sphere_model import SphereModel
 
 from planning import PlanningError
 from planning.clearance import body_blocked
@@ -34,16 +35,6 @@ def test_a_point_blocks_exactly_when_inside_a_cylinder_plus_margin() -> None:
     assert not body_blocked(uv, lift, (0.004 * n)[None], STACK, 0.006)[0]
 
 
-class _Sphere:
-    def __init__(self, centre: np.ndarray, radius: float) -> None:
-        self.c, self.r = centre, radius
-
-    def project(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        d = np.asarray(p, dtype=float) - self.c
-        n = d / np.linalg.norm(d, axis=1, keepdims=True)
-        return self.c + self.r * n, n
-
-
 def _dome_next_to_a_block():
     """The test object's dome (R 6 cm, 4 cm high) with a block 1.3 cm from its rim, 2 cm
     taller than the dome: the block's edge lies beyond the pad's in-plane keep-out."""
@@ -54,7 +45,7 @@ def _dome_next_to_a_block():
     cap = c + R * d[d[:, 2] > 1 / 3]
     block = np.mgrid[-0.03:0.0:0.003, -0.06:0.06:0.004, 0.0:0.06:0.004].reshape(3, -1).T
     block = block[(block[:, 0] > -0.003) | (block[:, 2] > 0.056)]  # its wall and top
-    return cap, _Sphere(c, R), block
+    return cap, SphereModel(c, R), block
 
 
 def test_raster_keeps_the_tilted_stack_off_a_neighbouring_block() -> None:

@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 import shapely
+from sphere_model import SphereModel
 
 import planning
 from planning import MOVE_KINDS, PlanningError, ToolPath, coverage, raster_path
@@ -279,16 +280,6 @@ class _PlaneModel:
         return points - d[:, None] * self.normal, np.tile(-self.normal, (len(points), 1))
 
 
-class _SphereModel:
-    def __init__(self, center, radius):
-        self.center, self.radius = np.asarray(center, float), float(radius)
-
-    def project(self, points):
-        v = points - self.center
-        n = v / np.linalg.norm(v, axis=1, keepdims=True)
-        return self.center + self.radius * n, n
-
-
 class _HeightFieldModel:
     """A polynomial surface z = f(x, y), projected vertically (enough for the planner)."""
 
@@ -317,7 +308,7 @@ def test_projection_onto_a_sphere_model_puts_poses_on_the_cap(rng):
     dirs = rng.normal(size=(20_000, 3))
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     cap = center + radius * dirs[dirs[:, 2] > np.cos(np.deg2rad(35))]
-    path = raster_path(cap, model=_SphereModel(center, radius))
+    path = raster_path(cap, model=SphereModel(center, radius))
     c = path.in_contact
     r = np.linalg.norm(path.positions[c] - center, axis=1)
     assert r == pytest.approx(np.full(c.sum(), radius), abs=1e-12)

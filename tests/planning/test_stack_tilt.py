@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sphere_model import SphereModel
 
 from planning import PlanningError
 from planning.clearance import STACK_AXIS_LAG_M, STACK_MAX_TILT_RAD, body_blocked, lag_tilt
@@ -82,16 +83,6 @@ def test_bad_tilt_or_lag_is_refused() -> None:
         lag_tilt(_flat, box, max_tilt_rad=1.0)
 
 
-class _Sphere:
-    def __init__(self, centre: np.ndarray, radius: float) -> None:
-        self.c, self.r = centre, radius
-
-    def project(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        d = np.asarray(p, dtype=float) - self.c
-        n = d / np.linalg.norm(d, axis=1, keepdims=True)
-        return self.c + self.r * n, n
-
-
 def _tilted(n: np.ndarray, t: float, k: int = 12) -> np.ndarray:
     """(k + 1, 3) the axis n and k axes tilted by t from it, evenly around it."""
     a = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
@@ -114,7 +105,7 @@ def test_the_dome_stack_clears_the_block_wall_for_every_tilt_within_the_toleranc
     cap = c + R * d[d[:, 2] > 1 / 3]
     wall = np.mgrid[-0.03:0.0:0.002, -0.06:0.06:0.002, 0.0:0.06:0.002].reshape(3, -1).T
     wall = wall[(wall[:, 0] > -0.002) | (wall[:, 2] > 0.058)]  # its face and top
-    path = raster_path(cap, tool_radius=0.025, model=_Sphere(c, R), walls=wall, tool_body=STACK)
+    path = raster_path(cap, tool_radius=0.025, model=SphereModel(c, R), walls=wall, tool_body=STACK)
     p = path.positions[path.in_contact]
     assert len(p) > 20
     worst = np.inf
