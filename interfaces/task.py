@@ -22,6 +22,7 @@ import planning
 import robot
 import segmentation
 import workpieces
+from planning.obstacles import own_surface
 
 if TYPE_CHECKING:  # pragma: no cover - imported for annotations only
     from planning import ToolPath
@@ -522,7 +523,9 @@ class TaskModel:
 
     def _body_clear_of(self, mesh: Any) -> NDArray[np.float64]:
         """The scanned points the tool stack above the pad must clear: all but the region's
-        own surface (farther than 3 tau, at least 1 cm, from the edited mesh)."""
+        own surface (within 3 tau, at least 1 cm, of the edited mesh and over it, at most tau
+        beside its normal: `planning.obstacles.own_surface`; a neighbour's ridge by the rim is
+        near the mesh too, but beside it)."""
         pts = self._off_surface(mesh)
         if self._excluded is None:
             return pts
@@ -530,7 +533,8 @@ class TaskModel:
 
     def _off_surface(self, mesh: Any) -> NDArray[np.float64]:
         pts = self.object_points
-        return pts[mesh.distance(pts) > max(3.0 * self.config.tau, 0.01)]
+        tau = self.config.tau
+        return pts[~own_surface(pts, mesh, within_m=max(3.0 * tau, 0.01), beside_m=tau)]
 
     def _near_excluded(self, pts: NDArray[np.float64]) -> NDArray[np.bool_]:
         assert self._excluded is not None

@@ -28,6 +28,7 @@ __all__ = [
     "OBSTACLE_RADIUS_M",
     "find_obstacle_parts",
     "find_obstacles",
+    "own_surface",
 ]
 
 #: Points higher than this above the surface are out of the pad's way (metres).
@@ -285,6 +286,40 @@ def find_obstacle_parts(
         )
         rim_found = vertices[on_rim][facing]
     return found, rim_found
+
+
+def own_surface(
+    points: ArrayLike, surface: Any, *, within_m: float, beside_m: float
+) -> NDArray[np.bool_]:
+    """(N,) which of ``points`` (N, 3) are the surface's own scan: within ``within_m`` of
+    their closest point on ``surface`` and at most ``beside_m`` across its normal there, i.e.
+    over the surface, not beyond its rim. The tool stack above the pad clears every other
+    point (`raster_path(body_clear_of=...)`).
+
+    Over the surface a point's offset from its closest surface point runs along the normal;
+    beyond the rim the closest point is on the rim and the offset leans out by how far the
+    point lies beyond it. A distance alone cannot tell the two apart: the test object's ramp
+    ends in a ridge 12 mm above the freeform region's rim, 9-13 mm from the mesh, within the
+    3 tau (15 mm) an rgbd scan's own surface was allowed, so the stack was not checked
+    against it and the sander touched it (freeform sampled seed 16, session 7). Its points
+    lie 6-13 mm beyond the rim, the freeform region's own points at most 4.2 mm (99 % within
+    1.5 mm): ``beside_m`` about the noise's 3 sigma (the sensor's tau) tells them apart.
+    ``surface`` has ``project(points) -> (points, normals)`` (a `segmentation.SurfaceMesh`).
+    """
+    pts = as_points(points, "points", error=PlanningError)
+    for name, value in (("within_m", within_m), ("beside_m", beside_m)):
+        if not (np.isfinite(value) and value >= 0.0):
+            raise PlanningError(f"{name} must be a finite length >= 0 m; got {value!r}")
+    if not callable(getattr(surface, "project", None)):
+        raise PlanningError("surface must have project(points) -> (points, normals)")
+    if len(pts) == 0:
+        return np.zeros(0, dtype=bool)
+    closest, normals = surface.project(pts)
+    rel = pts - np.asarray(closest, dtype=float)
+    n = np.asarray(normals, dtype=float)
+    along = np.einsum("ij,ij->i", rel, n)
+    across = np.linalg.norm(rel - along[:, None] * n, axis=1)
+    return (np.linalg.norm(rel, axis=1) <= within_m) & (across <= beside_m)
 
 
 def _rim_normals(uv: NDArray[np.float64], triangles: NDArray[np.int64]) -> NDArray[np.float64]:
