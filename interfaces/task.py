@@ -523,9 +523,9 @@ class TaskModel:
 
     def _body_clear_of(self, mesh: Any) -> NDArray[np.float64]:
         """The scanned points the tool stack above the pad must clear: all but the region's
-        own surface (within 3 tau, at least 1 cm, of the edited mesh and over it, at most tau
-        beside its normal: `planning.obstacles.own_surface`; a neighbour's ridge by the rim is
-        near the mesh too, but beside it)."""
+        own surface (within 3 tau, at least 1 cm, of the edited mesh, but not more than tau
+        beyond its rim and tau above it: a neighbour's ridge by the rim,
+        `planning.obstacles.own_surface`)."""
         pts = self._off_surface(mesh)
         if self._excluded is None:
             return pts
@@ -534,7 +534,9 @@ class TaskModel:
     def _off_surface(self, mesh: Any) -> NDArray[np.float64]:
         pts = self.object_points
         tau = self.config.tau
-        return pts[~own_surface(pts, mesh, within_m=max(3.0 * tau, 0.01), beside_m=tau)]
+        up = np.mean(mesh.vertex_normals, axis=0)
+        own = own_surface(pts, mesh, up=up, within_m=max(3.0 * tau, 0.01), beside_m=tau, rise_m=tau)
+        return pts[~own]
 
     def _near_excluded(self, pts: NDArray[np.float64]) -> NDArray[np.bool_]:
         assert self._excluded is not None

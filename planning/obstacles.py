@@ -289,27 +289,40 @@ def find_obstacle_parts(
 
 
 def own_surface(
-    points: ArrayLike, surface: Any, *, within_m: float, beside_m: float
+    points: ArrayLike,
+    surface: Any,
+    *,
+    up: ArrayLike,
+    within_m: float,
+    beside_m: float,
+    rise_m: float,
 ) -> NDArray[np.bool_]:
-    """(N,) which of ``points`` (N, 3) are the surface's own scan: within ``within_m`` of
-    their closest point on ``surface`` and at most ``beside_m`` across its normal there, i.e.
-    over the surface, not beyond its rim. The tool stack above the pad clears every other
-    point (`raster_path(body_clear_of=...)`).
+    """(N,) which of ``points`` (N, 3) count as the surface's own scan: within ``within_m``
+    of their closest point on ``surface``, unless they lie beyond its rim (more than
+    ``beside_m`` across the normal there) and rise above that rim point (more than ``rise_m``
+    along ``up`` (3,), the region's outward normal). The tool stack above the pad clears every
+    other point (`raster_path(body_clear_of=...)`).
 
     Over the surface a point's offset from its closest surface point runs along the normal;
     beyond the rim the closest point is on the rim and the offset leans out by how far the
-    point lies beyond it. A distance alone cannot tell the two apart: the test object's ramp
-    ends in a ridge 12 mm above the freeform region's rim, 9-13 mm from the mesh, within the
-    3 tau (15 mm) an rgbd scan's own surface was allowed, so the stack was not checked
-    against it and the sander touched it (freeform sampled seed 16, session 7). Its points
-    lie 6-13 mm beyond the rim, the freeform region's own points at most 4.2 mm (99 % within
-    1.5 mm): ``beside_m`` about the noise's 3 sigma (the sensor's tau) tells them apart.
+    point lies beyond it. A distance alone cannot tell a neighbour's ridge from the surface's
+    own noise: the test object's ramp ends in a ridge 12 mm above the freeform region's rim,
+    9-13 mm from the mesh, within the 3 tau (15 mm) an rgbd scan's own surface was allowed,
+    so the stack was not checked against it and the sander touched it (freeform sampled seed
+    16, session 7). The ridge lies 6-13 mm beyond the rim and 5-14 mm above it; the freeform
+    region's own points at most 4.2 mm beyond (99 % within 1.5 mm). What lies beyond the rim
+    but not above it stays the surface's own, as before: the surface running on past a crop,
+    or the floor a dome runs down into (on the dome's Poisson rim, tilted 60 deg, the floor
+    lies up to 13 mm beside the rim and at most 1.8 mm above it).
     ``surface`` has ``project(points) -> (points, normals)`` (a `segmentation.SurfaceMesh`).
     """
     pts = as_points(points, "points", error=PlanningError)
-    for name, value in (("within_m", within_m), ("beside_m", beside_m)):
+    for name, value in (("within_m", within_m), ("beside_m", beside_m), ("rise_m", rise_m)):
         if not (np.isfinite(value) and value >= 0.0):
             raise PlanningError(f"{name} must be a finite length >= 0 m; got {value!r}")
+    u = np.asarray(up, dtype=float)
+    if u.shape != (3,) or not np.all(np.isfinite(u)) or np.linalg.norm(u) < 1e-12:
+        raise PlanningError(f"up must be a non-zero finite (3,) vector; got {u.tolist()!r}")
     if not callable(getattr(surface, "project", None)):
         raise PlanningError("surface must have project(points) -> (points, normals)")
     if len(pts) == 0:
@@ -319,7 +332,8 @@ def own_surface(
     n = np.asarray(normals, dtype=float)
     along = np.einsum("ij,ij->i", rel, n)
     across = np.linalg.norm(rel - along[:, None] * n, axis=1)
-    return (np.linalg.norm(rel, axis=1) <= within_m) & (across <= beside_m)
+    rising = (across > beside_m) & (rel @ (u / np.linalg.norm(u)) > rise_m)
+    return (np.linalg.norm(rel, axis=1) <= within_m) & ~rising
 
 
 def _rim_normals(uv: NDArray[np.float64], triangles: NDArray[np.int64]) -> NDArray[np.float64]:
