@@ -155,6 +155,15 @@ def coverage(
                 np.maximum(np.einsum("nkj,nkj->nk", offset, offset) - along_n**2, 0)
             )
             covered = np.any(ok & (tangential <= tool_radius) & (np.abs(along_n) <= depth), axis=1)
+            # A sample whose k candidates all fail but reach as far as the k-th may be touched
+            # by a farther path point (a nearer pass too deep along its normal, on a dome):
+            # test every path point within reach for those.
+            for i in np.flatnonzero(~covered & ok[:, -1]):
+                near = np.asarray(tree.query_ball_point(pts[i], reach), dtype=int)
+                off = dense[near] - pts[i]
+                along = off @ nrm[i]
+                tang = np.sqrt(np.maximum(np.einsum("kj,kj->k", off, off) - along**2, 0))
+                covered[i] = bool(np.any((tang <= tool_radius) & (np.abs(along) <= depth)))
     target_fraction = float(np.count_nonzero(covered & mask) / np.count_nonzero(mask))
     off_area = float(np.count_nonzero(covered & ~mask) * area)
     covered.setflags(write=False)
