@@ -134,6 +134,11 @@ LINK_MAX_SPACINGS = 1.5
 #: The tool stack's distance field beside walls is sampled this many nodes per pad radius
 #: and contoured between them (`planning.clearance.body_keep_out`; 1.6 mm for the 50 mm pad).
 WALL_BODY_CELLS_PER_RADIUS = 16.0
+#: A grid finer than BODY_CELLS_PER_RADIUS checks its cells only within this many coarse
+#: cells of a coarse cell that is free with the fine grid's slack; deeper in, the coarse
+#: check's slack (a coarse and a fine half diagonal, 3.3 mm for the Ø50 mm pad) cannot free
+#: a cell.
+FINE_BAND_COARSE_CELLS = 2.0
 #: Pieces of region smaller than this fraction of the pad's footprint are dropped (reported).
 MIN_PIECE_FOOTPRINT_FRACTION = 0.05
 
@@ -340,7 +345,7 @@ def raster_path(
         elif near_walls:
             for points, cells in (
                 (wall_edge, WALL_BODY_CELLS_PER_RADIUS),
-                (extra, BODY_CELLS_PER_RADIUS),
+                (extra, WALL_BODY_CELLS_PER_RADIUS),
             ):
                 if points is None or not len(points):
                     continue
@@ -523,8 +528,18 @@ def _body_keep_out(
         if not c_blocked.any():
             return None
         d, _ = cKDTree(c_centres[c_blocked]).query(centres, distance_upper_bound=coarse * 1.5)
-        blocked = np.zeros(len(centres), dtype=bool)
-        screen = np.flatnonzero(np.isfinite(d))
+        near_blocked = np.isfinite(d)
+        # Fine cells farther than FINE_BAND_COARSE_CELLS coarse cells from every free coarse
+        # cell lie deep in the blocked area: kept out unchecked (the safe side), so only the
+        # band along the free room's edge is checked finely (the dome: a third of the cells).
+        near_free = np.ones(len(centres), dtype=bool)
+        if not c_blocked.all():
+            d_free, _ = cKDTree(c_centres[~c_blocked]).query(
+                centres, distance_upper_bound=coarse * FINE_BAND_COARSE_CELLS
+            )
+            near_free = np.isfinite(d_free)
+        blocked = near_blocked & ~near_free
+        screen = np.flatnonzero(near_blocked & near_free)
         blocked[screen] = blocked_at(centres[screen], cell, 0.0)
     else:
         blocked = blocked_at(centres, cell, 0.0)
