@@ -30,17 +30,33 @@ __all__ = ["curvature_feed", "segment_curvatures"]
 DEFAULT_WINDOW_M = 0.02
 
 
-def _runs(in_contact: NDArray[np.bool_]) -> list[tuple[int, int]]:
-    """(first, last) segment index of each run of consecutive segments in contact."""
+#: A turn of the travel direction by more than this between two segments splits a run for
+#: the window: across a reversal (a pass doubling back along the room's boundary) the axes a
+#: window apart lie side by side and read as flat while the tool turns along each leg.
+REVERSAL_RAD = math.pi / 2
+
+
+def _runs(
+    in_contact: NDArray[np.bool_], positions: NDArray[np.float64] | None = None
+) -> list[tuple[int, int]]:
+    """(first, last) segment index of each run of consecutive segments in contact, split
+    where the travel direction turns by more than REVERSAL_RAD (with ``positions``)."""
     on = in_contact[:-1] & in_contact[1:]
+    cut = np.zeros(len(on), dtype=bool)  # cut[i]: segment i starts a new run
+    if positions is not None and len(on) > 1:
+        d = np.diff(positions, axis=0)
+        length = np.linalg.norm(d, axis=1)
+        both = (length[:-1] > 0) & (length[1:] > 0)
+        cos = np.einsum("ij,ij->i", d[:-1], d[1:]) / np.maximum(length[:-1] * length[1:], 1e-300)
+        cut[1:] = both & (cos < math.cos(REVERSAL_RAD))
     out: list[tuple[int, int]] = []
     start = -1
     for i, flag in enumerate(on.tolist()):
-        if flag and start < 0:
-            start = i
-        if not flag and start >= 0:
+        if start >= 0 and (not flag or cut[i]):
             out.append((start, i - 1))
             start = -1
+        if flag and start < 0:
+            start = i
     if start >= 0:
         out.append((start, len(on) - 1))
     return out
@@ -54,14 +70,15 @@ def segment_curvatures(
 ) -> NDArray[np.float64]:
     """(K-1,) turn of the tool axis per metre of travel (rad/m) on each in-contact segment
     (0 elsewhere): the angle between the axes at arc length s -/+ window_m / 2 around the
-    segment's midpoint s (clamped to its run of contact segments), over their distance."""
+    segment's midpoint s (clamped to its run of contact segments, which a reversal of the
+    travel direction ends), over their distance."""
     if not (math.isfinite(window_m) and window_m > 0):
         raise PlanningError(f"window_m must be > 0 m; got {window_m}")
     p = np.asarray(positions, dtype=float)
     n = np.asarray(normals, dtype=float)
     ic = np.asarray(in_contact, dtype=bool)
     kappa = np.zeros(max(len(p) - 1, 0))
-    for a, b in _runs(ic):
+    for a, b in _runs(ic, p):
         pts, nrm = p[a : b + 2], n[a : b + 2]
         s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
         if s[-1] <= 0:
