@@ -21,6 +21,13 @@ angle toward the block and ~60 deg toward the freeform part is out of reach: pad
 most 25 deg from the top toward the block, 36 deg toward the freeform part); the sander
 body alone decides (the same 0.863 with the body alone); without the lag allowance 0.885;
 with a lean of up to 5 deg 0.888, 10 deg 0.909, 15 deg 0.927.
+
+``--sink`` measures the footprint of the pressed pad: in the simulated cell the 10 N press
+puts the pad face 3.1 mm (median; 2.0-4.0 mm p5-p95) below the dome's surface (2.2 mm on the
+flat top), and the footprint rule (normal offset <= r / 4) then reaches 19.2 deg of arc from
+the pad centre instead of 24.6 deg (tests/planning/test_coverage_dome_s7.py). At cf1de77
+(2026-12-15, session 7): axis on the normal 0.874; pad face 2.2 mm deep 0.835, 3.1 mm deep
+0.775 (the executed runs' bound).
 """
 
 from __future__ import annotations
@@ -106,6 +113,12 @@ def touched(centres: np.ndarray, pts: np.ndarray, nrm: np.ndarray, r: float) -> 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--lean", default="", help="comma-separated lean bounds, degrees")
+    parser.add_argument(
+        "--sink",
+        default="",
+        help="comma-separated pad sinks, mm: the footprint from the pad face that far below "
+        "the surface along the normal (the simulated 10 N press: ~3 mm on the dome)",
+    )
     args = parser.parse_args()
     wp = workpieces.get("test_object")
     tool = robot.ToolSpec.of(wp.default_tool)
@@ -127,8 +140,8 @@ def main() -> None:
     theta = np.degrees(np.arccos(np.clip(d[:, 2] / DOME_RADIUS_M, -1, 1)))
     phi = np.mod(np.degrees(np.arctan2(d[:, 1], d[:, 0])) + 45.0, 360.0) - 45.0
 
-    def report(name: str, usable: np.ndarray) -> None:
-        cov = touched(p[usable], pts, nrm, r)
+    def report(name: str, usable: np.ndarray, sink_m: float = 0.0) -> None:
+        cov = touched(p[usable] - sink_m * (p[usable] - CENTRE) / DOME_RADIUS_M, pts, nrm, r)
         parts = []
         for k, (lo, hi) in SECTORS.items():
             m = (phi >= lo) & (phi < hi)
@@ -156,6 +169,8 @@ def main() -> None:
                 ab, leaned(np.radians(lean), psi), nb, cyl, WALL_CLEARANCE_M, STACK_AXIS_LAG_M
             )
         report(f"lean up to {lean:g} deg", ok & above_slab)
+    for sink in [float(x) for x in args.sink.split(",") if x]:
+        report(f"axis on the normal, pad face {sink:g} mm deep", free & above_slab, sink * 1e-3)
 
 
 if __name__ == "__main__":
