@@ -115,6 +115,7 @@ class Geometry:
         self.proud = others[proud]
         self.walls = others[proud & (d <= WALL_NEAR_M)]
         self.rim = self.centres[cKDTree(others).query(self.centres)[0] <= RIM_NEAR_M]
+        self._others = others
         tool = robot.ToolSpec.of(wp.default_tool)
         self.r = tool.pad_radius_m
         self.pad = ((self.r, 0.0, 2.0 * tool.pad_half_height_m),)
@@ -134,8 +135,15 @@ class Geometry:
             idx, lift, self.proud, self.pad, WALL_CLEARANCE_M
         ) & ~body_blocked(idx, lift, self.neighbours, self.cylinders, WALL_CLEARANCE_M)
 
-    def bound(self, pts: np.ndarray, nrm: np.ndarray, lag: bool = True) -> np.ndarray:
-        usable = self.usable if lag else self.usable_no_lag
+        # the planner's edge policy: the pad overruns the rim by at most v = overlap x r, so
+        # its centre keeps e = r - v from the rim (measured on the surface)
+        # (the nearest sample of another face: the region's own sides and walls start at its rim)
+        self.rim_distance = cKDTree(self._others).query(self.centres)[0]
+
+    def bound(
+        self, pts: np.ndarray, nrm: np.ndarray, lag: bool = True, inset_m: float = 0.0
+    ) -> np.ndarray:
+        usable = (self.usable if lag else self.usable_no_lag) & (self.rim_distance >= inset_m)
         return touched(self.centres[usable], pts, nrm, self.r)
 
     def classify(self, pts: np.ndarray, nrm: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -202,7 +210,9 @@ def _sideways(path: planning.ToolPath, pos: np.ndarray, flags: np.ndarray) -> np
 
 
 def _shares(miss: np.ndarray, cat: np.ndarray, n: int) -> str:
-    return ", ".join(f"{c} {np.count_nonzero(miss & (cat == i)) / n:.3f}" for i, c in enumerate(CATEGORIES))
+    return ", ".join(
+        f"{c} {np.count_nonzero(miss & (cat == i)) / n:.3f}" for i, c in enumerate(CATEGORIES)
+    )
 
 
 def main() -> None:
@@ -223,16 +233,21 @@ def main() -> None:
     m0 = np.asarray(s0.mask(args.region), dtype=bool)
     p0, n0 = np.asarray(s0.points)[m0], np.asarray(s0.normals)[m0]
     b0 = geo.bound(p0, n0)
+    from interfaces.task import TaskConfig
+
+    inset = geo.r * (1.0 - TaskConfig().overlap)
+    policy = geo.bound(p0, n0, inset_m=inset)
     print(
         f"{args.workpiece}/{args.region}: reach bound {b0.mean():.3f} "
-        f"(no lag allowance {geo.bound(p0, n0, lag=False).mean():.3f}); usable pad centres "
-        f"{geo.usable.mean():.3f} of {len(geo.centres)}; wall points {len(geo.walls)}"
+        f"(no lag allowance {geo.bound(p0, n0, lag=False).mean():.3f}; with the planner's "
+        f"edge policy, centres >= {inset * 1000:.0f} mm from the rim: {policy.mean():.3f}); "
+        f"usable pad centres {geo.usable.mean():.3f} of {len(geo.centres)}; "
+        f"wall points {len(geo.walls)}"
     )
     if args.bound_only:
         return
     _install_capture()
     import interfaces
-    from interfaces.task import TaskConfig
 
     seeds = list(range(args.seeds))
     if args.seed_list:
@@ -272,24 +287,28 @@ def main() -> None:
         ).covered_mask[mask]
         tp, tn = pts[mask], nrm[mask]
         bound = geo.bound(tp, tn)
+        policy = geo.bound(tp, tn, inset_m=inset)
         cat = geo.classify(tp, tn, path.direction)
         n = len(tp)
         side = _sideways(path, pos, flags)
         rep = res.summary
         cov = rep.coverage if hasattr(rep, "coverage") else rep["coverage"]
-        rows.append((bound.mean(), planned.mean(), executed.mean(), cov))
+        rows.append((bound.mean(), planned.mean(), executed.mean(), cov, policy.mean()))
         print(
-            f"seed {seed}: bound {bound.mean():.3f}, planned {planned.mean():.3f}, executed "
+            f"seed {seed}: bound {bound.mean():.3f} (edge policy {policy.mean():.3f}), planned "
+            f"{planned.mean():.3f}, executed "
             f"{executed.mean():.3f} (validator {cov:.3f}); sideways offset median "
             f"{np.median(side) * 1000:.2f} mm, p95 {np.percentile(side, 95) * 1000:.2f} mm"
         )
         print(f"   out of reach: {_shares(~bound, cat, n)}")
-        print(f"   reachable, not planned: {_shares(bound & ~planned, cat, n)}")
+        print(f"   reachable, beyond the edge policy: {_shares(bound & ~policy, cat, n)}")
+        print(f"   within the edge policy, not planned: {_shares(policy & ~planned, cat, n)}")
         print(f"   planned, not executed: {_shares(planned & ~executed, cat, n)}")
         print(f"   executed beyond the plan: {np.count_nonzero(executed & ~planned) / n:.3f}")
     a = np.array(rows)
     print(
-        f"median over {len(rows)} seeds: bound {np.median(a[:, 0]):.3f}, planned "
+        f"median over {len(rows)} seeds: bound {np.median(a[:, 0]):.3f} (edge policy "
+        f"{np.median(a[:, 4]):.3f}), planned "
         f"{np.median(a[:, 1]):.3f}, executed {np.median(a[:, 2]):.3f}, validator "
         f"{np.median(a[:, 3]):.3f}"
     )
