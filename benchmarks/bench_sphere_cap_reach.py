@@ -20,7 +20,10 @@ Measured (2026-12-15, this script): axis on the normal 0.863 (the band beyond ~5
 angle toward the block and ~60 deg toward the freeform part is out of reach: pad centres at
 most 25 deg from the top toward the block, 36 deg toward the freeform part); the sander
 body alone decides (the same 0.863 with the body alone); without the lag allowance 0.885;
-with a lean of up to 5 deg 0.888, 10 deg 0.909, 15 deg 0.927.
+with a lean of up to 5 deg 0.888, 10 deg 0.909, 15 deg 0.927. Session 7, with the lag as
+the planner's tilt (4 deg on the dome; before, the 4.2 mm lag went in as 0.24 deg): axis on
+the normal 0.859 (the body alone the same), without the lag allowance 0.879, lean up to
+5 deg 0.884, 15 deg 0.916.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ from scipy.spatial import cKDTree
 import robot
 import workpieces
 from planning import WALL_CLEARANCE_M
-from planning.clearance import STACK_AXIS_LAG_M, body_blocked
+from planning.clearance import STACK_AXIS_LAG_M, STACK_MAX_TILT_RAD, body_blocked
 from workpieces.test_object import BASE_M, DOME_RADIUS_M, HEIGHT_M, QX, QY, freeform_height
 
 CENTRE = np.array([0.07, -0.065, 0.02])  # the dome's sphere (workpieces.test_object)
@@ -139,7 +142,10 @@ def main() -> None:
             f"{name}: bound {cov.mean():.3f}; target share missed per sector: " + "; ".join(parts)
         )
 
-    free = ~body_blocked(ab, lift, nb, cyl, WALL_CLEARANCE_M, STACK_AXIS_LAG_M)
+    # the planner's lag tilt (planning.clearance.lag_tilt): the normal turns at 1 / R per metre
+    # (the tilt is an angle: this script passed the 4.2 mm lag as 0.24 deg before session 7)
+    lag = min(STACK_MAX_TILT_RAD, STACK_AXIS_LAG_M / DOME_RADIUS_M)
+    free = ~body_blocked(ab, lift, nb, cyl, WALL_CLEARANCE_M, lag)
     report("axis on the normal", free & above_slab)
     report(
         "axis on the normal, no lag allowance",
@@ -147,14 +153,12 @@ def main() -> None:
     )
     report(
         "sander body alone",
-        ~body_blocked(ab, lift, nb, cyl[:1], WALL_CLEARANCE_M, STACK_AXIS_LAG_M) & above_slab,
+        ~body_blocked(ab, lift, nb, cyl[:1], WALL_CLEARANCE_M, lag) & above_slab,
     )
     for lean in [float(x) for x in args.lean.split(",") if x]:
         ok = free.copy()
         for psi in np.radians(np.arange(0.0, 360.0, 30.0)):
-            ok |= ~body_blocked(
-                ab, leaned(np.radians(lean), psi), nb, cyl, WALL_CLEARANCE_M, STACK_AXIS_LAG_M
-            )
+            ok |= ~body_blocked(ab, leaned(np.radians(lean), psi), nb, cyl, WALL_CLEARANCE_M, lag)
         report(f"lean up to {lean:g} deg", ok & above_slab)
 
 
