@@ -18,7 +18,6 @@ from shapely.ops import nearest_points
 from planning.room import Room, Segment
 
 __all__ = [
-    "CONTOUR_JOIN_RADII",
     "CONTOUR_MIN_GAIN_RADII",
     "CONTOUR_REACH_RADII",
     "FILL_MIN_FOOTPRINT_FRACTION",
@@ -43,21 +42,13 @@ FILL_MIN_GAIN_FRACTION = 0.1
 FILL_MIN_LENGTH_RADII = 0.25
 #: Rounds of fill passes.
 FILL_ROUNDS = 3
-#: A contour pass runs where its centre is within this many tool radii of an uncovered piece:
-#: the pad's reach. Beside a wall the room's boundary is r + the walls' clearance from the
-#: wall, so the strip the pass ends leave there lies in the footprint's outer tenth (0.9
-#: left the freeform part's ramp strip, 1-2 % of its target, to no pass).
-CONTOUR_REACH_RADII = 1.0
+#: A contour pass runs where its centre is within this many tool radii of an uncovered piece
+#: (its footprint overlaps the piece by at least a lens 0.1 radius deep there).
+CONTOUR_REACH_RADII = 0.9
 #: A contour pass must sand, per metre of its length, at least this many tool radii of new
-#: width on average (a strip 1/25 of the footprint wide along it), else it mostly repeats the
-#: edge pass beside it. The scallops between pass ends that a wall holds (29 mm apart, the
-#: 50 mm pad) give 0.04-0.05 r: at 0.1 r no pass sanded them (freeform: +0.4 % median
-#: coverage with the pass, session 7; its path ~0.1 m longer).
-CONTOUR_MIN_GAIN_RADII = 0.04
-#: Stretches of the room's boundary near uncovered pieces closer than twice this many tool
-#: radii along it are one contour pass (a wall's strip that narrows between pass ends is one
-#: pass along the wall, not pieces each too short to pass the gain rule).
-CONTOUR_JOIN_RADII = 1.0
+#: width on average (a strip 1/10 of the footprint wide along it), else it mostly repeats the
+#: edge pass beside it.
+CONTOUR_MIN_GAIN_RADII = 0.1
 #: The room's boundary is taken this many tool radii inside the room, then simplified by
 #: as much: the simplified chain stays in the room.
 CONTOUR_SIMPLIFY_RADII = 0.02
@@ -117,8 +108,6 @@ def contour_passes(
     if inner.is_empty:
         return []
     near = shapely.union_all([p.buffer(CONTOUR_REACH_RADII * radius, quad_segs=16) for p in pieces])
-    join = CONTOUR_JOIN_RADII * radius
-    near = near.buffer(join, quad_segs=16).buffer(-join, quad_segs=16)
     chains: list[Chain] = []
     for line in _lines(inner.boundary.intersection(near)):
         if line.length < FILL_MIN_LENGTH_RADII * radius:
