@@ -26,7 +26,18 @@ Run on demand (not part of the test suite):
    along it), or between passes (farther than r from the rim). Also the executed pad's
    sideways offset from the planned pass line (median, 95th percentile).
 
-Measured: see docs/perf/pipeline.md (session 7, region reach).
+Measured (session 7, at 8b8b372, freeform, sampled contacts, seeds 0-4): reach bound median
+0.977 (0.968-0.982; the lag allowance costs 0.001); with the planner's edge policy (centres
+>= r - v = 20 mm from the rim) 0.966 (0.957-0.970). Planned 0.940 (0.937-0.949), executed
+0.940 (the validator's figure; 0.000-0.006 lost in execution, sideways offset median
+0.36-0.49 mm, p95 1.8-3.0 mm). Out of reach: only the strip by the ramp's wall, 0.018-0.032
+(the pad and the sander body, both r = 25 mm, keep r + 3 mm from its face). Within the
+edge policy but not planned: by the wall 0.017-0.025 (pass ends held 0-4 mm short of the
+r + 3 mm line by the wall's estimated edge, which the scan's wall points put 2-5 mm in
+front of the true face, and the scallops between pass ends there, which no pass sands: a
+contour pass along the wall took +0.4 % median but runs where the wall points are missing,
+y 0.04-0.09 on seeds 0 and 19, and the sander touched the ramp on seed 19), corners and
+pass ends 0-0.006.
 """
 
 from __future__ import annotations
