@@ -28,12 +28,14 @@ __all__ = [
     "BOUNDARY_SIMPLIFY_M",
     "END_LINK_DETOUR",
     "END_LINK_MIN_FOOTPRINT_FRACTION",
+    "GAP_LINK_MAX_DETOUR_M",
     "RowPlan",
     "along_boundary",
     "end_links",
     "end_reach",
     "even_rows",
     "extend_row_ends",
+    "gap_links",
     "order_segments",
     "plan_rows",
 ]
@@ -46,6 +48,13 @@ SMOOTH_OVERRUNS = 2.0
 END_LINK_MIN_FOOTPRINT_FRACTION = 0.005
 #: ... and where, along the room's boundary, it is at most this many times the straight line.
 END_LINK_DETOUR = 1.15
+#: Where a keep-out area or hole cuts a regular line, the move between its two pieces follows
+#: the room's boundary in contact when that way is at most this much longer than the straight
+#: gap (metres), instead of lifting off (up and down the approach height, 2 x 5 cm by
+#: default, and a landing): on the chair's seat the last line met a corner of the tool
+#: stack's keep-out beside the seat's rising rim on 2 of 20 seeds, and the lift made the
+#: path 0.10 m (12 %) longer than on the others (`gap_links`).
+GAP_LINK_MAX_DETOUR_M = 0.05
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,6 +77,8 @@ class RowPlan:
     """Contour passes (`planning.fill.contour_passes`): vertices (x, y) of each, rectangle frame."""
     end_links: tuple[Chain, ...] = ()
     """Moves in contact between neighbouring pass ends (`end_links`), rectangle frame."""
+    gap_links: tuple[Chain, ...] = ()
+    """Moves in contact round a cut between two pieces of a regular line (`gap_links`)."""
 
 
 def _too_small(target: BaseGeometry, inset: float, tool_radius: float, cut: bool) -> None:
@@ -189,18 +200,48 @@ def end_links(
     return out
 
 
+def gap_links(
+    rows: dict[float, list[Segment]],
+    regular: tuple[float, ...],
+    link_room: BaseGeometry,
+    strict: BaseGeometry,
+    tool_radius: float,
+) -> list[Chain]:
+    """Moves in contact between neighbouring pieces of each regular line, where the straight
+    move would leave `link_room` (a keep-out area or hole cuts the line): along the boundary
+    of the `strict` room round the cut (`along_boundary`), kept where the way stays in
+    `link_room` and is at most GAP_LINK_MAX_DETOUR_M longer than the straight gap. The pieces
+    of a line are visited one after the other (`order_segments`), so each such move replaces
+    a lift."""
+    out: list[Chain] = []
+    for y in sorted(y for y in regular if y in rows):
+        for (_, x_end), (x_start, _) in pairwise(rows[y]):
+            a, b = (x_end, y), (x_start, y)
+            if link_room.covers(LineString([a, b])):
+                continue  # the straight move stays on the surface
+            way = along_boundary(strict, a, b, tool_radius, x_start - x_end + GAP_LINK_MAX_DETOUR_M)
+            if way is not None and link_room.covers(LineString(way)):
+                out.append(way)
+    return out
+
+
 #: How far a move along the room's boundary may cut a concave bend of it (`along_boundary`),
 #: metres: 0.1 mm of the walls' 3 mm and the keep-out's 6 mm.
 BOUNDARY_SIMPLIFY_M = 1e-4
 
 
 def along_boundary(
-    room: BaseGeometry, a: tuple[float, float], b: tuple[float, float], tool_radius: float
+    room: BaseGeometry,
+    a: tuple[float, float],
+    b: tuple[float, float],
+    tool_radius: float,
+    max_length: float | None = None,
 ) -> Chain | None:
     """From `a` to `b` along the boundary of `room` (the strict room: the pass ends lie on it,
     or just outside where `extend_row_ends` moved them), the shorter way round, simplified by
-    CONTOUR_SIMPLIFY_RADII radii where that stays in the room; None when no ring of the room passes within half a radius
-    of both or the way is more than END_LINK_DETOUR times as long as the straight line.
+    CONTOUR_SIMPLIFY_RADII radii where that stays in the room; None when no ring of the room
+    passes within half a radius of both or the way is longer than `max_length` (default
+    END_LINK_DETOUR times the straight line).
 
     A turn between two pass ends beside a wall whose robust edge waves (the freeform part's
     ramp) cannot go straight: the straight line leaves the room between the ends."""
@@ -208,7 +249,8 @@ def along_boundary(
     if best is None:
         return None
     chord = float(np.hypot(b[0] - a[0], b[1] - a[1]))
-    if best.length > END_LINK_DETOUR * max(chord, 1e-12):
+    limit = END_LINK_DETOUR * max(chord, 1e-12) if max_length is None else max_length
+    if best.length > limit:
         return None
     simple = best.simplify(CONTOUR_SIMPLIFY_RADII * tool_radius)
     if not room.buffer(1e-7).covers(simple):  # the simplified way cut a bend of the boundary
@@ -353,6 +395,8 @@ def plan_rows(
         if len(regular) > 1
         else []
     )
+    # Moves in contact round what cuts a regular line, instead of lifts.
+    gaps = gap_links(rows, regular, link_room, room.strict, tool_radius)
     return RowPlan(
         rows=rows,
         regular=regular,
@@ -362,6 +406,7 @@ def plan_rows(
         ideal_passes=len(ys),
         contours=tuple(contours),
         end_links=tuple(links),
+        gap_links=tuple(gaps),
     )
 
 
@@ -373,6 +418,7 @@ def order_segments(
     contours: tuple[Chain, ...] = (),
     end_links: tuple[Chain, ...] = (),
     max_link: float = float("inf"),
+    gap_links: tuple[Chain, ...] = (),
 ) -> tuple[
     list[tuple[NDArray, NDArray]], list[int], list[tuple[tuple[float, float], tuple[float, float]]]
 ]:
@@ -391,8 +437,12 @@ def order_segments(
     adds no travel (it becomes the move between those two ends, or starts or ends the tour at
     them), when its ends and both moves to and from it are at most `max_link` apart (the
     longest move that stays on the surface) and without splitting a contour pass; one with no such place is left out
-    (it would cost a step along the neighbouring ends and back). The pass rank numbers the lines (and contour passes) in visiting
-    order; end links get rank -1 (they are moves, not passes).
+    (it would cost a step along the neighbouring ends and back). Before the end links, each
+    gap link (`gap_links`, a move in contact round a cut between two pieces of a line) goes
+    between those two pieces where they follow each other, either way round, when they are at
+    most `max_link` apart (else, or where something else was inserted between them, the tool
+    lifts there as before). The pass rank numbers the lines (and contour passes) in visiting
+    order; end and gap links get rank -1 (they are moves, not passes).
     """
     reg = sorted(rows) if regular is None else sorted(y for y in regular if y in rows)
     order: list[tuple[float, float, float]] = []  # (x_start, x_end, y)
@@ -443,6 +493,15 @@ def order_segments(
         assert best_c is not None
         _, pos, way = best_c
         steps[pos:pos] = [(p, q, ("contour", i)) for p, q in pairwise(way)]
+    for i, link in enumerate(gap_links):
+        if dist(link[0], link[-1]) > max_link:
+            continue
+        for pos in range(1, len(steps)):
+            ends = (steps[pos - 1][1], steps[pos][0])
+            if ends in ((link[0], link[-1]), (link[-1], link[0])):
+                way = list(link) if ends[0] == link[0] else list(link)[::-1]
+                steps[pos:pos] = [(p, q, ("gap", i)) for p, q in pairwise(way)]
+                break
     for i, link in enumerate(end_links):
         if dist(link[0], link[-1]) > max_link:
             continue  # ends this far apart are no neighbours' to join in contact
@@ -470,7 +529,7 @@ def order_segments(
     seg_rect: list[tuple[tuple[float, float], tuple[float, float]]] = []
     rank: dict[object, int] = {}
     for (xs, ys), (xe, ye), key in steps:
-        is_link = isinstance(key, tuple) and key[0] == "end"
+        is_link = isinstance(key, tuple) and key[0] in ("end", "gap")
         if not is_link:
             rank.setdefault(key, len(rank))
         seg_rect.append(((xs, ys), (xe, ye)))
