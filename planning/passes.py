@@ -349,6 +349,13 @@ def plan_rows(
 
     allowed = room_at(inset)
     soft = room_at(max(0.0, tool_radius - 1.5 * overrun))
+    if surface_room is not None:
+        # The rooms of the rim inset on the surface are grid cells simplified by a cell: the
+        # strict room can reach beyond the soft one, and `Room.segments`, which keeps a soft
+        # piece with the strict pieces inside it, then dropped the whole line (freeform
+        # sampled seed 16: 2 of 4 lines, 82.9 mm apart). The strict room is in the soft one.
+        parts = [g for g in shapely.get_parts(allowed.intersection(soft)) if g.area > 0.0]
+        allowed = parts[0] if len(parts) == 1 else shapely.MultiPolygon(parts)
     room = Room(strict=allowed, soft=soft, end_slack=0.5 * overrun)
     # Raster lines span the smoothed outline (a spike of the rim does not shift them).
     x_lo, y_lo, x_hi, y_hi = region_r.area_shape.bounds
