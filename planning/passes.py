@@ -38,6 +38,7 @@ __all__ = [
     "gap_links",
     "order_segments",
     "plan_rows",
+    "turn_links",
 ]
 
 
@@ -77,8 +78,10 @@ class RowPlan:
     """Contour passes (`planning.fill.contour_passes`): vertices (x, y) of each, rectangle frame."""
     end_links: tuple[Chain, ...] = ()
     """Moves in contact between neighbouring pass ends (`end_links`), rectangle frame."""
-    gap_links: tuple[Chain, ...] = ()
-    """Moves in contact round a cut between two pieces of a regular line (`gap_links`)."""
+    detours: tuple[Chain, ...] = ()
+    """Moves in contact along the room's boundary that replace a lift between two ends the
+    tour visits one after the other: round a cut of a regular line (`gap_links`), or a turn
+    whose straight move would leave the room (`turn_links`); rectangle frame."""
 
 
 def _too_small(target: BaseGeometry, inset: float, tool_radius: float, cut: bool) -> None:
@@ -180,23 +183,60 @@ def end_links(
     moves are visited where they add no travel (`order_segments`): one between the ends a turn
     joins becomes the turn (along the room's boundary, so in contact where the straight turn
     lifted); one at either end of the tour starts or ends it; the others are left out."""
-    ys = sorted(y for y in regular if y in rows)
     min_gain = END_LINK_MIN_FOOTPRINT_FRACTION * np.pi * tool_radius**2
+    way_room = _way_room(link_room)
     out: list[Chain] = []
-    for y0, y1 in pairwise(ys):
-        for a, b in (
+    for a, b in _end_pairs(rows, regular):
+        chain: Chain = (a, b)
+        if not link_room.covers(LineString([a, b])):
+            way = along_boundary(strict, a, b, tool_radius)
+            if way is None or not way_room.covers(LineString(way)):
+                continue
+            chain = way
+        line = LineString(chain)
+        if line.buffer(tool_radius, quad_segs=16).intersection(uncovered).area >= min_gain:
+            out.append(chain)
+    return out
+
+
+def _end_pairs(
+    rows: dict[float, list[Segment]], regular: tuple[float, ...]
+) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """The pairs of ends of neighbouring regular lines, (start, start) and (end, end)."""
+    ys = sorted(y for y in regular if y in rows)
+    return [
+        pair
+        for y0, y1 in pairwise(ys)
+        for pair in (
             ((rows[y0][0][0], y0), (rows[y1][0][0], y1)),
             ((rows[y0][-1][1], y0), (rows[y1][-1][1], y1)),
-        ):
-            chain: Chain = (a, b)
-            if not link_room.covers(LineString([a, b])):
-                way = along_boundary(strict, a, b, tool_radius)
-                if way is None or not link_room.covers(LineString(way)):
-                    continue
-                chain = way
-            line = LineString(chain)
-            if line.buffer(tool_radius, quad_segs=16).intersection(uncovered).area >= min_gain:
-                out.append(chain)
+        )
+    ]
+
+
+def turn_links(
+    rows: dict[float, list[Segment]],
+    regular: tuple[float, ...],
+    link_room: BaseGeometry,
+    strict: BaseGeometry,
+    tool_radius: float,
+    skip: tuple[Chain, ...] | list[Chain] = (),
+) -> list[Chain]:
+    """Moves along the boundary of the `strict` room between the ends of neighbouring regular
+    lines where the straight move would leave `link_room` (`along_boundary`, kept where the
+    way stays in the link room), but for the pairs `skip` joins (the end links). Each goes in
+    only as the turn between its own two ends (`order_segments`' detours), so a turn beside a
+    wall stays in contact whether or not it sands a scallop: `end_links` keeps a move only
+    where it does, and the turns it left out lifted (freeform sampled seed 16)."""
+    way_room = _way_room(link_room)
+    done = {frozenset((c[0], c[-1])) for c in skip}
+    out: list[Chain] = []
+    for a, b in _end_pairs(rows, regular):
+        if frozenset((a, b)) in done or link_room.covers(LineString([a, b])):
+            continue
+        way = along_boundary(strict, a, b, tool_radius)
+        if way is not None and way_room.covers(LineString(way)):
+            out.append(way)
     return out
 
 
@@ -213,6 +253,7 @@ def gap_links(
     `link_room` and is at most GAP_LINK_MAX_DETOUR_M longer than the straight gap. The pieces
     of a line are visited one after the other (`order_segments`), so each such move replaces
     a lift."""
+    way_room = _way_room(link_room)
     out: list[Chain] = []
     for y in sorted(y for y in regular if y in rows):
         for (_, x_end), (x_start, _) in pairwise(rows[y]):
@@ -220,9 +261,19 @@ def gap_links(
             if link_room.covers(LineString([a, b])):
                 continue  # the straight move stays on the surface
             way = along_boundary(strict, a, b, tool_radius, x_start - x_end + GAP_LINK_MAX_DETOUR_M)
-            if way is not None and link_room.covers(LineString(way)):
+            if way is not None and way_room.covers(LineString(way)):
                 out.append(way)
     return out
+
+
+def _way_room(link_room: BaseGeometry) -> BaseGeometry:
+    """Where a move along the room's boundary (`along_boundary`) may go: `link_room` and the
+    BOUNDARY_SIMPLIFY_M by which the simplified way may cut a concave bend of the boundary.
+    Checked against `link_room` alone, every way beside a contoured wall that the
+    simplification shortened was refused (it runs on the strict room's boundary, which the
+    wall's keep-out bounds for the link room too) and the tool lifted: 15 of 20 sampled
+    freeform seeds lifted once, each path 0.09 m longer than those of the other five."""
+    return link_room.buffer(BOUNDARY_SIMPLIFY_M, quad_segs=4)
 
 
 #: How far a move along the room's boundary may cut a concave bend of it (`along_boundary`),
@@ -353,7 +404,8 @@ def plan_rows(
         # The rooms of the rim inset on the surface are grid cells simplified by a cell: the
         # strict room can reach beyond the soft one, and `Room.segments`, which keeps a soft
         # piece with the strict pieces inside it, then dropped the whole line (freeform
-        # sampled seed 16: 2 of 4 lines, 82.9 mm apart). The strict room is in the soft one.
+        # sampled seed 16: 2 of 4 lines, 82.9 mm apart). The strict room is in the soft one
+        # (and both in the link room, below).
         parts = [g for g in shapely.get_parts(allowed.intersection(soft)) if g.area > 0.0]
         allowed = parts[0] if len(parts) == 1 else shapely.MultiPolygon(parts)
     room = Room(strict=allowed, soft=soft, end_slack=0.5 * overrun)
@@ -394,7 +446,10 @@ def plan_rows(
         _too_small(target, inset, tool_radius, cut)
     # Where a move between passes may stay in contact: footprint out of holes and keep-out
     # points, overrun of the outline at most 2 v (a short move; lifting is the alternative).
-    link_room = room_at(max(0.0, tool_radius - 2.0 * overrun)).buffer(1e-7)
+    link_room = room_at(max(0.0, tool_radius - 2.0 * overrun))
+    if surface_room is not None:  # grid cells again: it holds the soft (and strict) room
+        link_room = link_room.union(soft)
+    link_room = link_room.buffer(1e-7)
     # Moves along the ends of neighbouring lines where their end discs leave a scallop.
     left = fill_target.difference(footprints(rows, tool_radius))
     links = (
@@ -402,8 +457,10 @@ def plan_rows(
         if len(regular) > 1
         else []
     )
-    # Moves in contact round what cuts a regular line, instead of lifts.
-    gaps = gap_links(rows, regular, link_room, room.strict, tool_radius)
+    # Moves in contact round what cuts a regular line and along the room's boundary for the
+    # turns no end link makes, instead of lifts.
+    detours = gap_links(rows, regular, link_room, room.strict, tool_radius)
+    detours += turn_links(rows, regular, link_room, room.strict, tool_radius, skip=links)
     return RowPlan(
         rows=rows,
         regular=regular,
@@ -413,7 +470,7 @@ def plan_rows(
         ideal_passes=len(ys),
         contours=tuple(contours),
         end_links=tuple(links),
-        gap_links=tuple(gaps),
+        detours=tuple(detours),
     )
 
 
@@ -425,7 +482,7 @@ def order_segments(
     contours: tuple[Chain, ...] = (),
     end_links: tuple[Chain, ...] = (),
     max_link: float = float("inf"),
-    gap_links: tuple[Chain, ...] = (),
+    detours: tuple[Chain, ...] = (),
 ) -> tuple[
     list[tuple[NDArray, NDArray]], list[int], list[tuple[tuple[float, float], tuple[float, float]]]
 ]:
@@ -445,11 +502,12 @@ def order_segments(
     them), when its ends and both moves to and from it are at most `max_link` apart (the
     longest move that stays on the surface) and without splitting a contour pass; one with no such place is left out
     (it would cost a step along the neighbouring ends and back). Before the end links, each
-    gap link (`gap_links`, a move in contact round a cut between two pieces of a line) goes
-    between those two pieces where they follow each other, either way round, when they are at
-    most `max_link` apart (else, or where something else was inserted between them, the tool
-    lifts there as before). The pass rank numbers the lines (and contour passes) in visiting
-    order; end and gap links get rank -1 (they are moves, not passes).
+    detour (`detours`, a move in contact along the room's boundary between two ends:
+    `gap_links`, `turn_links`) goes between those two ends where the tour visits them one
+    after the other, either way round, when they are at most `max_link` apart (else, or where
+    something else was inserted between them, the tool lifts there as before). The pass rank
+    numbers the lines (and contour passes) in visiting order; end links and detours get rank
+    -1 (they are moves, not passes).
     """
     reg = sorted(rows) if regular is None else sorted(y for y in regular if y in rows)
     order: list[tuple[float, float, float]] = []  # (x_start, x_end, y)
@@ -500,14 +558,14 @@ def order_segments(
         assert best_c is not None
         _, pos, way = best_c
         steps[pos:pos] = [(p, q, ("contour", i)) for p, q in pairwise(way)]
-    for i, link in enumerate(gap_links):
+    for i, link in enumerate(detours):
         if dist(link[0], link[-1]) > max_link:
             continue
         for pos in range(1, len(steps)):
             ends = (steps[pos - 1][1], steps[pos][0])
             if ends in ((link[0], link[-1]), (link[-1], link[0])):
                 way = list(link) if ends[0] == link[0] else list(link)[::-1]
-                steps[pos:pos] = [(p, q, ("gap", i)) for p, q in pairwise(way)]
+                steps[pos:pos] = [(p, q, ("detour", i)) for p, q in pairwise(way)]
                 break
     for i, link in enumerate(end_links):
         if dist(link[0], link[-1]) > max_link:
@@ -536,7 +594,7 @@ def order_segments(
     seg_rect: list[tuple[tuple[float, float], tuple[float, float]]] = []
     rank: dict[object, int] = {}
     for (xs, ys), (xe, ye), key in steps:
-        is_link = isinstance(key, tuple) and key[0] in ("end", "gap")
+        is_link = isinstance(key, tuple) and key[0] in ("end", "detour")
         if not is_link:
             rank.setdefault(key, len(rank))
         seg_rect.append(((xs, ys), (xe, ye)))

@@ -612,7 +612,7 @@ def _plan_piece(
         rows.contours,
         rows.end_links,
         max_link=LINK_MAX_SPACINGS * spacing,
-        gap_links=rows.gap_links,
+        detours=rows.detours,
     )
     return _PiecePlan(rows, a, w, direction, segments_uv, seg_pass, seg_rect)
 
