@@ -186,11 +186,11 @@ def end_links(
     min_gain = END_LINK_MIN_FOOTPRINT_FRACTION * np.pi * tool_radius**2
     way_room = _way_room(link_room)
     out: list[Chain] = []
-    for a, b, side in _end_pairs(rows, regular):
+    for a, b in _end_pairs(rows, regular):
         chain: Chain = (a, b)
         if not link_room.covers(LineString([a, b])):
             way = along_boundary(strict, a, b, tool_radius)
-            if way is None or not way_room.covers(LineString(way)) or _beyond_ends(way, side):
+            if way is None or not way_room.covers(LineString(way)):
                 continue
             chain = way
         line = LineString(chain)
@@ -201,15 +201,15 @@ def end_links(
 
 def _end_pairs(
     rows: dict[float, list[Segment]], regular: tuple[float, ...]
-) -> list[tuple[tuple[float, float], tuple[float, float], int]]:
-    """The pairs of ends of neighbouring regular lines: (start, start, -1), (end, end, +1)."""
+) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """The pairs of ends of neighbouring regular lines, (start, start) and (end, end)."""
     ys = sorted(y for y in regular if y in rows)
     return [
         pair
         for y0, y1 in pairwise(ys)
         for pair in (
-            ((rows[y0][0][0], y0), (rows[y1][0][0], y1), -1),
-            ((rows[y0][-1][1], y0), (rows[y1][-1][1], y1), 1),
+            ((rows[y0][0][0], y0), (rows[y1][0][0], y1)),
+            ((rows[y0][-1][1], y0), (rows[y1][-1][1], y1)),
         )
     ]
 
@@ -231,27 +231,13 @@ def turn_links(
     way_room = _way_room(link_room)
     done = {frozenset((c[0], c[-1])) for c in skip}
     out: list[Chain] = []
-    for a, b, side in _end_pairs(rows, regular):
+    for a, b in _end_pairs(rows, regular):
         if frozenset((a, b)) in done or link_room.covers(LineString([a, b])):
             continue
         way = along_boundary(strict, a, b, tool_radius)
-        if way is not None and way_room.covers(LineString(way)) and not _beyond_ends(way, side):
+        if way is not None and way_room.covers(LineString(way)):
             out.append(way)
     return out
-
-
-def _beyond_ends(way: Chain, side: int) -> bool:
-    """Whether a move between two pass ends goes further out along the raster axis than the
-    farther of its ends: below the smaller x between pass starts (`side` -1), above the larger
-    between pass ends (+1). There the room's boundary beside a wall is where the pad and the
-    tool stack keep no more than their clearance: a pass end touches it at a point, a move
-    along it ran there in contact for centimetres, and the sander touched the freeform part's
-    ramp (sampled seeds 3, 16, 17; the turn 1.5-5 mm beyond the ends)."""
-    xs = [p[0] for p in way]
-    ends = (way[0][0], way[-1][0])
-    if side < 0:
-        return min(xs) < min(ends) - 1e-9
-    return max(xs) > max(ends) + 1e-9
 
 
 def gap_links(

@@ -77,32 +77,3 @@ def test_a_turn_round_the_bend_that_sands_nothing_new_is_made_too() -> None:
     assert seg_pass[0] == 0 and seg_pass[-1] == 1 and set(seg_pass[1:-1]) == {-1}
     assert all(p[1] == q[0] for p, q in pairwise(seg_rect))
     assert seg_rect[0][1] == (0.1, -ROW_Y) and seg_rect[-1][0] == (0.1, ROW_Y)
-
-
-def test_no_move_along_the_boundary_goes_further_out_than_its_ends() -> None:
-    # The left ends at x = -0.08 on a boundary that waves 3 mm out and 1 mm in between them
-    # (a wall's robust edge): the straight turn leaves the room at the wave's crest and the way
-    # along the boundary (1.06 x the straight line) runs 3 mm beyond both ends, where the pad
-    # and tool stack keep only their clearance from the wall (the sander touched the freeform
-    # part's ramp on such turns). No such move is made: the tool lifts there.
-    room = Polygon(
-        [
-            (-0.08, -0.1),
-            (0.1, -0.1),
-            (0.1, 0.1),
-            (-0.08, 0.1),
-            (-0.08, ROW_Y),
-            (-0.083, 0.01),
-            (-0.079, 0.0),
-            (-0.083, -0.01),
-            (-0.08, -ROW_Y),
-        ]
-    )
-    rows = {-ROW_Y: [(-0.08, 0.1)], ROW_Y: [(-0.08, 0.1)]}
-    regular = (-ROW_Y, ROW_Y)
-    link_room = room.buffer(1e-7)
-    a, b = (-0.08, -ROW_Y), (-0.08, ROW_Y)
-    assert not link_room.covers(LineString([a, b]))
-    uncovered = box(-0.083, -ROW_Y, -0.06, ROW_Y).intersection(room)
-    assert end_links(rows, regular, uncovered, link_room, room, R_TOOL) == []
-    assert turn_links(rows, regular, link_room, room, R_TOOL) == []
