@@ -627,6 +627,7 @@ def _plan_piece(
         rows.contours,
         rows.end_links,
         max_link=LINK_MAX_SPACINGS * spacing,
+        detours=rows.detours,
     )
     return _PiecePlan(rows, a, w, direction, segments_uv, seg_pass, seg_rect)
 
