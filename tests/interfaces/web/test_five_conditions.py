@@ -94,45 +94,54 @@ def test_one_participant_runs_all_five_chair_conditions_in_the_browser(tmp_path)
     answers: dict[str, dict[str, dict[str, float]]] = {}
     seen: list[str] = []
     t0 = time.monotonic()
-    with sync_api.sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
-        page = browser.new_page(viewport={"width": 900, "height": 700})
-        page.goto(server.url())
-        while True:
-            page.wait_for_function(
-                "['scene', 'questionnaire', 'end'].includes(document.body.dataset.page)"
-                " && document.body.dataset.step !== 'deploy'",
-                timeout=240_000,
-            )
-            state = page.evaluate("state")
-            if state["page"] == "end":
-                break
-            cond = state["condition"]
-            if not seen or seen[-1] != cond:
-                seen.append(cond)
-            if state["page"] == "questionnaire":
-                q = state["questionnaire"]
-                answers.setdefault(cond, {})[q["name"]] = _fill(page, cond, q)
-                page.click("#submit")
-                _next_page(page, state["seq"])
-            elif state["step"] == "contacts":
-                if cond in ("T-T", "H-H"):
-                    _tap(page, server, taps)
-                elif cond == "R-X":  # the piloting fallback, in the page
-                    page.click("#btn-demonstrate")
-                    page.wait_for_selector("#btn-done", timeout=120_000)
-                elif cond == "R-T":  # the handle's gizmo dragged with the mouse
-                    _drag_stroke(page, server, live)
-                else:  # R-H: the handle's callback, as the drag fires it
-                    _guide_stroke(page, live)
-                page.screenshot(path=str(tmp_path / f"{cond.replace('/', '_')}_s1.png"))
-                _click_until(page, "#btn-done", "document.body.dataset.step !== 'contacts'")
-            elif state["step"] == "edit":
-                _click_until(page, "#btn-done", "document.body.dataset.step !== 'edit'")
-            elif state["step"] == "plan_validate":
-                _click_until(page, "#btn-approve", "document.body.dataset.step !== 'plan_validate'")
-        thread.join(60)
-        browser.close()
+    try:
+        with sync_api.sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+            page = browser.new_page(viewport={"width": 900, "height": 700})
+            page.goto(server.url())
+            while True:
+                page.wait_for_function(
+                    "['scene', 'questionnaire', 'end'].includes(document.body.dataset.page)"
+                    " && document.body.dataset.step !== 'deploy'",
+                    timeout=240_000,
+                )
+                state = page.evaluate("state")
+                if state["page"] == "end":
+                    break
+                cond = state["condition"]
+                if not seen or seen[-1] != cond:
+                    seen.append(cond)
+                if state["page"] == "questionnaire":
+                    q = state["questionnaire"]
+                    answers.setdefault(cond, {})[q["name"]] = _fill(page, cond, q)
+                    page.click("#submit")
+                    _next_page(page, state["seq"])
+                elif state["step"] == "contacts":
+                    if cond in ("T-T", "H-H"):
+                        _tap(page, server, taps)
+                    elif cond == "R-X":  # the piloting fallback, in the page
+                        page.click("#btn-demonstrate")
+                        page.wait_for_selector("#btn-done", timeout=120_000)
+                    elif cond == "R-T":  # the handle's gizmo dragged with the mouse
+                        _drag_stroke(page, server, live)
+                    else:  # R-H: the handle's callback, as the drag fires it
+                        _guide_stroke(page, live)
+                    page.screenshot(path=str(tmp_path / f"{cond.replace('/', '_')}_s1.png"))
+                    _click_until(page, "#btn-done", "document.body.dataset.step !== 'contacts'")
+                elif state["step"] == "edit":
+                    _click_until(page, "#btn-done", "document.body.dataset.step !== 'edit'")
+                elif state["step"] == "plan_validate":
+                    _click_until(
+                        page, "#btn-approve", "document.body.dataset.step !== 'plan_validate'"
+                    )
+            thread.join(60)
+            browser.close()
+    finally:
+        if thread.is_alive():  # a failed step left the session waiting on its page: end the
+            # live robot so that no robot thread outlives this test (the next tests count them)
+            live.begin = lambda *args, **kwargs: None  # the waiting session cannot restart it
+            live.end()
+            server.stop()
     elapsed = time.monotonic() - t0
     assert result.get("rc") == 0, result
     assert seen == plan, f"conditions in the page {seen}, planned {plan}"
@@ -285,6 +294,14 @@ def _drag_axis(page, server, live, axis: np.ndarray, dist: float) -> None:
             np.linalg.norm(np.asarray(live._handles["handle"].position) + live.centre - h) > 0.01
         ),
     )
+    # the drag's last updates reach the server over the socket: on a loaded machine well
+    # after the 1 cm that ended drag_until, so wait (<= 15 s) until the handle is there
+    deadline = time.monotonic() + 15.0
+    while time.monotonic() < deadline:
+        moved = np.asarray(live._handles["handle"].position) + live.centre - h
+        if abs(moved @ axis - dist) < 0.03:
+            break
+        time.sleep(0.1)
     moved = np.asarray(live._handles["handle"].position) + live.centre - h
     assert (
         abs(moved @ axis - dist) < 0.03 and np.linalg.norm(moved - (moved @ axis) * axis) < 1e-6
