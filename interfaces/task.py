@@ -22,7 +22,6 @@ import planning
 import robot
 import segmentation
 import workpieces
-from planning.obstacles import own_surface
 
 if TYPE_CHECKING:  # pragma: no cover - imported for annotations only
     from planning import ToolPath
@@ -525,7 +524,7 @@ class TaskModel:
         """The scanned points the tool stack above the pad must clear: all but the region's
         own surface (within 3 tau, at least 1 cm, of the edited mesh, but not more than tau
         beyond its rim and tau above it: a neighbour's ridge by the rim,
-        `planning.obstacles.own_surface`)."""
+        `planning.own_surface`)."""
         pts = self._off_surface(mesh)
         if self._excluded is None:
             return pts
@@ -535,7 +534,9 @@ class TaskModel:
         pts = self.object_points
         tau = self.config.tau
         up = np.mean(mesh.vertex_normals, axis=0)
-        own = own_surface(pts, mesh, up=up, within_m=max(3.0 * tau, 0.01), beside_m=tau, rise_m=tau)
+        own = planning.own_surface(
+            pts, mesh, up=up, within_m=max(3.0 * tau, 0.01), beside_m=tau, rise_m=tau
+        )
         return pts[~own]
 
     def _near_excluded(self, pts: NDArray[np.float64]) -> NDArray[np.bool_]:

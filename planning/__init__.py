@@ -18,7 +18,7 @@ from planning.errors import PlanningError, RegionTooSmallError
 from planning.feed import curvature_feed, segment_curvatures
 from planning.frame import PlaneFrame, fit_plane_frame
 from planning.metrics import DroppedRegion, PathMetrics
-from planning.obstacles import find_obstacle_parts, find_obstacles
+from planning.obstacles import find_obstacle_parts, find_obstacles, own_surface
 from planning.raster import MIN_PIECE_FOOTPRINT_FRACTION, raster_path
 from planning.rectangle import Rectangle, canonical_sign, min_area_rectangle
 from planning.toolpath import MOVE_KINDS, ToolPath
@@ -43,6 +43,7 @@ __all__ = [
     "find_obstacles",
     "fit_plane_frame",
     "min_area_rectangle",
+    "own_surface",
     "raster_path",
     "robust_edge",
     "segment_curvatures",
