@@ -6,40 +6,13 @@ up to 25 deg, benchmarks/bench_sphere_cap_reach.py; session 7)."""
 from __future__ import annotations
 
 import numpy as np
-from sphere_model import SphereModel
+from sphere_model import DETAIL_STACK, SphereModel, stack_clearance
 
 from planning.clearance import STACK_AXIS_LAG_M, STACK_MAX_TILT_RAD
 from planning.raster import raster_path
 from planning.walls import WALL_CLEARANCE_M
 
-STACK = ((0.025, 0.008, 0.088), (0.04, 0.088, 0.123))  # the detail pad's body and F/T sensor
-
-
-def _tilted(n: np.ndarray, t: float, k: int = 12) -> np.ndarray:
-    """The normal and k axes tilted by t about it."""
-    a = np.cross(n, [0.0, 1.0, 0.0] if abs(n[1]) < 0.9 else [1.0, 0.0, 0.0])
-    a /= np.linalg.norm(a)
-    b = np.cross(n, a)
-    phi = np.linspace(0.0, 2 * np.pi, k, endpoint=False)
-    side = np.cos(phi)[:, None] * a + np.sin(phi)[:, None] * b
-    return np.vstack([n, np.cos(t) * n + np.sin(t) * side])
-
-
-def _stack_clearance(p: np.ndarray, c: np.ndarray, radius: float, pts: np.ndarray) -> float:
-    """Smallest gap between the stack and ``pts`` over the poses ``p`` on the sphere (centre
-    c), on every axis within the lag's tilt of the sphere's closed-form normal."""
-    worst = np.inf
-    for q in p:
-        n = (q - c) / np.linalg.norm(q - c)
-        for axis in _tilted(n, min(STACK_MAX_TILT_RAD, STACK_AXIS_LAG_M / radius)):
-            d = pts - q
-            h = d @ axis
-            rho = np.linalg.norm(d - h[:, None] * axis, axis=1)
-            for r, lo, hi in STACK:
-                m = (h >= lo) & (h <= hi)
-                if m.any():
-                    worst = min(worst, float((rho[m] - r).min()))
-    return worst
+STACK = DETAIL_STACK
 
 
 def test_on_the_dome_the_pad_comes_to_within_a_fine_cell_of_the_stack_clearance() -> None:
@@ -65,5 +38,5 @@ def test_on_the_dome_the_pad_comes_to_within_a_fine_cell_of_the_stack_clearance(
     )
     p = path.positions[path.in_contact]
     assert len(p) > 20
-    gap = _stack_clearance(p, c, R, block)
+    gap = stack_clearance(p, c, min(STACK_MAX_TILT_RAD, STACK_AXIS_LAG_M / R), block)
     assert WALL_CLEARANCE_M <= gap <= WALL_CLEARANCE_M + 0.0015

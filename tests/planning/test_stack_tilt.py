@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from sphere_model import SphereModel
+from sphere_model import DETAIL_STACK, SphereModel, stack_clearance
 
 from planning import PlanningError
 from planning.clearance import STACK_AXIS_LAG_M, STACK_MAX_TILT_RAD, body_blocked, lag_tilt
 from planning.raster import raster_path
 from planning.walls import WALL_CLEARANCE_M
 
-STACK = ((0.025, 0.008, 0.088), (0.04, 0.088, 0.123))  # the detail pad's body and F/T sensor
+STACK = DETAIL_STACK
 
 
 def _ball(radius: float):
@@ -83,16 +83,6 @@ def test_bad_tilt_or_lag_is_refused() -> None:
         lag_tilt(_flat, box, max_tilt_rad=1.0)
 
 
-def _tilted(n: np.ndarray, t: float, k: int = 12) -> np.ndarray:
-    """(k + 1, 3) the axis n and k axes tilted by t from it, evenly around it."""
-    a = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
-    a /= np.linalg.norm(a)
-    b = np.cross(n, a)
-    phi = np.linspace(0.0, 2 * np.pi, k, endpoint=False)
-    side = np.cos(phi)[:, None] * a + np.sin(phi)[:, None] * b
-    return np.vstack([n, np.cos(t) * n + np.sin(t) * side])
-
-
 def test_the_dome_stack_clears_the_block_wall_for_every_tilt_within_the_tolerance() -> None:
     """The test object's dome (R 6 cm, 4 cm high) 1.3 cm from a wall 2 cm taller: every
     contact pose's stack, on any axis within the lag's tilt (4 deg) of the normal, keeps the walls'
@@ -108,15 +98,5 @@ def test_the_dome_stack_clears_the_block_wall_for_every_tilt_within_the_toleranc
     path = raster_path(cap, tool_radius=0.025, model=SphereModel(c, R), walls=wall, tool_body=STACK)
     p = path.positions[path.in_contact]
     assert len(p) > 20
-    worst = np.inf
-    for q in p:
-        n = (q - c) / np.linalg.norm(q - c)  # the sphere's normal at the pad centre
-        for axis in _tilted(n, min(STACK_MAX_TILT_RAD, STACK_AXIS_LAG_M / R)):
-            dw = wall - q
-            h = dw @ axis
-            rho = np.linalg.norm(dw - h[:, None] * axis, axis=1)
-            for r, lo, hi in STACK:
-                m = (h >= lo) & (h <= hi)
-                if m.any():
-                    worst = min(worst, float((rho[m] - r).min()))
+    worst = stack_clearance(p, c, min(STACK_MAX_TILT_RAD, STACK_AXIS_LAG_M / R), wall)
     assert worst >= WALL_CLEARANCE_M
