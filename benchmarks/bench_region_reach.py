@@ -48,6 +48,7 @@ import os
 from typing import Any
 
 import numpy as np
+from bench_sphere_cap_reach import touched  # the planning.coverage footprint rule
 from scipy.spatial import cKDTree
 
 import planning
@@ -86,24 +87,6 @@ def _lag_tilt(pts: np.ndarray, nrm: np.ndarray) -> np.ndarray:
         if ok.any():
             out[k] = float((turn[ok] / gap[ok]).max())
     return np.minimum(STACK_MAX_TILT_RAD, STACK_AXIS_LAG_M * out)
-
-
-def touched(centres: np.ndarray, pts: np.ndarray, nrm: np.ndarray, r: float) -> np.ndarray:
-    """(N,) which samples a footprint centred at one of ``centres`` touches."""
-    out = np.zeros(len(pts), dtype=bool)
-    if not len(centres):
-        return out
-    d, idx = cKDTree(centres).query(
-        pts, k=min(40, len(centres)), distance_upper_bound=np.hypot(r, r / 4)
-    )
-    d, idx = d.reshape(len(pts), -1), idx.reshape(len(pts), -1)
-    for j in range(idx.shape[1]):
-        ok = np.isfinite(d[:, j])
-        off = centres[np.where(ok, idx[:, j], 0)] - pts
-        along = (off * nrm).sum(axis=1)
-        tang = np.sqrt(np.maximum((off**2).sum(axis=1) - along**2, 0.0))
-        out |= ok & (tang <= r) & (np.abs(along) <= r / 4)
-    return out
 
 
 class Geometry:

@@ -98,6 +98,8 @@ def leaned(lam: float, psi: float) -> Callable[[np.ndarray], tuple[np.ndarray, n
 
 
 def touched(centres: np.ndarray, pts: np.ndarray, nrm: np.ndarray, r: float) -> np.ndarray:
+    """(N,) which samples a footprint centred at one of ``centres`` touches (the
+    planning.coverage rule: tangential distance <= r, normal offset <= r / 4)."""
     out = np.zeros(len(pts), dtype=bool)
     if not len(centres):
         return out
