@@ -108,6 +108,7 @@ from planning.frame import PlaneFrame, fit_plane_frame
 from planning.metrics import DroppedRegion, PathMetrics, line_metrics
 from planning.pad_normals import footprint_normals
 from planning.passes import RowPlan, order_segments, plan_rows
+from planning.reach import PadRoom
 from planning.rectangle import Rectangle, canonical_sign, min_area_rectangle
 from planning.region import (
     SLIVER_AREA_M2,
@@ -298,6 +299,7 @@ def raster_path(
         keep_out_geom = keep_out_shape(
             frame.to_plane(keep_out_pts)[:, :2], tool_radius + keep_out_margin_m
         )
+    parts: dict[str, BaseGeometry | None] = {"keep_out": keep_out_geom}  # for `PadRoom`
     # The walls moved back to their robust edge in the plane (a frayed edge would decide
     # alone): the footprint and, on a fine grid, the tool stack keep the wall clearance from
     # them; the further points the stack clears by as much as they are, on the coarse grid
@@ -308,6 +310,7 @@ def raster_path(
         w_uvw[:, :2] = robust_edge(w_uvw[:, :2])
         within = shapely.union_all([p.area_shape for p in pieces]).bounds
         wall_geom = wall_keep_out(w_uvw[:, :2], tool_radius + wall_clearance_m, within)
+        parts["wall"] = wall_geom
         keep_out_geom = wall_geom if keep_out_geom is None else keep_out_geom.union(wall_geom)
         wall_edge = frame.to_world(w_uvw)
     extra = None
@@ -324,6 +327,7 @@ def raster_path(
             )
             if body is not None:
                 keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
+                parts["stack"] = body
         # Beside the walls of a flat region the stack's distance field is contoured between
         # the grid nodes (`planning.clearance.body_keep_out`), not kept out by whole cells;
         # on a curved one (the dome, the freeform part) the cells with their corners stay:
@@ -342,6 +346,7 @@ def raster_path(
             )
             if not body.is_empty:
                 keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
+                parts["stack"] = _union(parts.get("stack"), body)
         elif near_walls:
             for points, cells in (
                 (wall_edge, WALL_BODY_CELLS_PER_RADIUS),
@@ -356,12 +361,17 @@ def raster_path(
                     keep_out_geom = (
                         cell_body if keep_out_geom is None else keep_out_geom.union(cell_body)
                     )
+                    parts["stack"] = _union(parts.get("stack"), cell_body)
 
     plans: list[_PiecePlan] = []
     dropped: list[DroppedRegion] = []
     too_small: list[RegionTooSmallError] = []
     surface_lift = SurfaceProjector(frame, pts, model).lift  # the rim inset on the surface
+    rooms: list[SurfaceInset | None] = []
+    planned: list[bool] = []
     for piece in pieces:
+        rooms.append(None)
+        planned.append(False)
         shape = piece.area_shape
         c = shape.centroid
         centroid = frame.to_world(np.array([[c.x, c.y, 0.0]]))[0]
@@ -378,9 +388,11 @@ def raster_path(
             continue
         try:
             room = surface_inset(piece.outer, surface_lift, frame.normal, tool_radius)
+            rooms[-1] = room
             plans.append(
                 _plan_piece(piece, frame, tool_radius, spacing, keep_out_geom, overrun, room)
             )
+            planned[-1] = True
         except RegionTooSmallError as err:
             too_small.append(err)
             dropped.append(
@@ -416,7 +428,25 @@ def raster_path(
         tool_radius=tool_radius,
         dropped=tuple(dropped),
         notes=notes,
+        room=PadRoom(
+            frame=frame,
+            pieces=tuple(pieces),
+            surface_rooms=tuple(rooms),
+            planned=tuple(planned),
+            lift=surface_lift,
+            tool_radius_m=tool_radius,
+            overrun_m=overrun,
+            keep_out=parts.get("keep_out"),
+            wall=parts.get("wall"),
+            stack=parts.get("stack"),
+            keep_out_margin_m=keep_out_margin_m,
+            wall_clearance_m=wall_clearance_m,
+        ),
     )
+
+
+def _union(a: BaseGeometry | None, b: BaseGeometry) -> BaseGeometry:
+    return b if a is None else a.union(b)
 
 
 #: A region is flat for the tool-stack check when the pad's axis, at points 5 mm apart over
@@ -660,6 +690,7 @@ def _assemble(
     tool_radius: float,
     dropped: tuple[DroppedRegion, ...],
     notes: tuple[str, ...],
+    room: PadRoom | None = None,
 ) -> ToolPath:
     """Poses of the ordered pieces: approach, passes and links, lifts between pieces, retract."""
     lift = _pad_axis_lift(frame, pts, model, tool_radius)
@@ -747,6 +778,7 @@ def _assemble(
         metrics=metrics,
         dropped_pieces=dropped,
         notes=notes,
+        room=room,
     )
 
 

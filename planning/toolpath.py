@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,6 +11,9 @@ from numpy.typing import NDArray
 from planning.errors import PlanningError
 from planning.metrics import DroppedRegion, PathMetrics
 from workpieces import as_points
+
+if TYPE_CHECKING:
+    from planning.reach import PadRoom
 
 #: Codes of `ToolPath.move`, by index.
 MOVE_KINDS: tuple[str, ...] = ("approach", "pass", "transition", "lift", "retract")
@@ -70,6 +73,9 @@ class ToolPath:
     the cell allows (the validator holds the run to these feeds)."""
     feed_note: str = ""
     """Where and why the planned feed is below `feed_m_s` ("" when it is not)."""
+    room: PadRoom | None = field(default=None, repr=False)
+    """The pad-centre room the planner planned in (`planning.reach.PadRoom`, for
+    `planning.pad_reach`); None for a path built by hand or read back (`from_dict`)."""
 
     def __post_init__(self) -> None:
         pos = as_points(self.positions, "ToolPath positions", min_rows=1, error=PlanningError)
