@@ -220,6 +220,8 @@ def run(args: argparse.Namespace) -> int:
     s = result.summary
     (out / "result.json").write_text(json.dumps(s.to_dict(), indent=2) + "\n")
     print(s.line())
+    if s.coverage_note:
+        print(f"coverage below the goal: {s.coverage_note}")
     print(f"wrote {out / 'result.json'}" + (f" and {s.image}" if s.image else ""))
     if not s.ok:
         print(

@@ -29,9 +29,11 @@ import workpieces
 from interfaces.task import CropEdit, TaskConfig, TaskError, TaskModel
 
 __all__ = [
+    "COVERAGE_GOAL",
     "PipelineResult",
     "PipelineSummary",
     "check_out_dir",
+    "coverage_note",
     "demonstration_strokes",
     "failed_checks",
     "iou",
@@ -57,6 +59,11 @@ MAX_CONTACT_CORRECTIONS = 6
 #: the tap goes to the middle of the largest left-out patch: the left-out target point with
 #: the most left-out neighbours within this radius (metres)
 MISSED_PATCH_RADIUS_M = 0.015
+
+#: The coverage the task aims at (issue 7): below it the summary says why (`coverage_note`).
+COVERAGE_GOAL = 0.95
+#: A share of the region smaller than this is not worth a clause of the note.
+NOTE_MIN_SHARE = 0.005
 
 #: what the pipeline works on: a built-in workpiece or a user's labelled cloud
 AnyWorkpiece = workpieces.Workpiece | workpieces.UserWorkpiece
@@ -133,6 +140,20 @@ class PipelineSummary:
     `planning.curvature_feed`); None when the path runs at the requested feed."""
     feed_note: str | None = None
     """Where and why the planned feed is lower (`ToolPath.feed_note`)."""
+    reachable_fraction: float | None = None
+    """Share of the planned region (the edited surface) that footprints of all pad centres
+    the planner allows would touch (`planning.pad_reach`): what any path could cover."""
+    planned_fraction: float | None = None
+    """Share of the planned region the planned path's footprint touches (same samples)."""
+    planned_coverage: float | None = None
+    """Share of the target the planned path's footprint touches, measured as the validator
+    measures `coverage` (`robot.validation.executed_coverage` of the planned contact poses on
+    the cell's samples); None without a cell. `coverage` below it was lost in execution."""
+    unreachable: dict[str, float] | None = None
+    """The rest of the planned region by cause (`planning.CAUSES`: share of its area)."""
+    coverage_note: str | None = None
+    """Why the coverage is below `COVERAGE_GOAL`, in the user's terms (`coverage_note`);
+    None when the goal is met."""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dict for result.json; measures that do not apply are left out."""
@@ -166,12 +187,95 @@ class PipelineSummary:
             parts.append(f"off-target {self.off_target_area_m2:.4f} m²")
         if self.force_mean_n is not None:
             parts.append(f"force {self.force_mean_n:.1f} N")
+        if self.reachable_fraction is not None:
+            parts.append(f"in reach {self.reachable_fraction:.3f}")
+        if self.planned_fraction is not None:
+            parts.append(f"planned {self.planned_fraction:.3f}")
         parts.append(f"reachable {self.reachable}")
         parts.append(
             "validation ok" if self.ok else "validation FAILED: " + ", ".join(self.failed_checks)
         )
         parts.append(f"sim {self.sim_time_s:.1f} s in {self.wall_time_s:.1f} s wall")
         return "  ".join(parts)
+
+
+def _cause_text(cause: str, share: float, room: planning.PadRoom) -> str:
+    """One clause of the note: a cause of unreachable area in the user's terms."""
+    mm = 1000.0
+    pct = f"{share * 100:.0f} %" if share >= 0.01 else f"{share * 100:.1f} %"
+    inset = max(0.0, room.tool_radius_m - 1.5 * room.overrun_m) * mm
+    texts = {
+        "narrow": "in pieces too small or too narrow for the pad",
+        "rim": f"at the rim, where the pad's centre keeps {inset:.0f} mm in (the edge rule)",
+        "holes": "around excluded areas inside it, which the pad keeps out of",
+        "keep_out": (
+            f"beside an excluded area or something standing proud, which the pad keeps "
+            f"{room.keep_out_margin_m * mm:.0f} mm from"
+        ),
+        "wall": (
+            f"beside a neighbouring part or wall, which the pad keeps "
+            f"{room.wall_clearance_m * mm:.0f} mm from"
+        ),
+        "stack": (
+            f"where the tool body above the pad (sander, force sensor, flange) would come "
+            f"within {room.stack_clearance_m * mm:.0f} mm of the neighbouring part beside it"
+        ),
+    }
+    return f"{pct} {texts[cause]}"
+
+
+def coverage_note(
+    coverage: float | None,
+    reach: planning.Reach | None,
+    planned: float | None,
+    room: planning.PadRoom | None,
+    *,
+    region: str,
+    tool: str,
+    planned_coverage: float | None = None,
+    goal: float = COVERAGE_GOAL,
+) -> str | None:
+    """Why ``coverage`` (the validator's, on the target) is below ``goal``, from what the
+    run measured: the share of the planned region (the edited scan) out of the pad's reach
+    in this cell, by cause (``reach``, `planning.pad_reach` over ``room``), the share of it
+    the planned path covers (``planned``), the share of the target it covers
+    (``planned_coverage``, measured as ``coverage`` is) and so what was lost in execution.
+    None when the goal is met or there is no coverage."""
+    if not 0.0 < goal <= 1.0:
+        raise TaskError(f"the coverage goal must be a share in (0, 1]; got {goal!r}")
+    if coverage is None or coverage >= goal:
+        return None
+    spec = workpieces.get_tool(tool)
+    pad = f"Ø{spec.pad_diameter_m * 1000:.0f} mm {spec.description}"
+    parts = [f"coverage {coverage:.2f} (the goal is {goal:.2f})"]
+    if reach is not None and room is not None:
+        out = 1.0 - reach.reachable_fraction
+        if out >= NOTE_MIN_SHARE:
+            why = [_cause_text(c, s, room) for c, s in reach.lost if s >= NOTE_MIN_SHARE]
+            parts.append(
+                f"{out * 100:.0f} % of {region} is out of the {pad}'s reach in this cell"
+                + (f" ({'; '.join(why)})" if why else "")
+            )
+        else:
+            parts.append(f"all of {region} is within the {pad}'s reach")
+    if planned is not None:
+        text = f"the planned path covers {planned:.2f} of it"
+        if reach is not None and planned < reach.reachable_fraction - 0.01:
+            text += f" (of {reach.reachable_fraction:.2f} in reach)"
+        if planned_coverage is not None:
+            text += f" and {planned_coverage:.2f} of the target"
+        parts.append(text)
+    if planned_coverage is not None and coverage < planned_coverage - 0.01:
+        text = f"the run sanded {planned_coverage - coverage:.2f} of the target less than planned"
+        if reach is not None and reach.tilt_p95_deg > FLAT_TILT_DEG:
+            text += " (the pressed pad touches less of a curved surface than its disc)"
+        parts.append(text)
+    return "; ".join(parts)
+
+
+#: A region is curved for the note when its surface tilts more than this from its plane
+#: (degrees, 95th percentile; `planning.Reach.tilt_p95_deg`): the flat top 0-2, the dome 60.
+FLAT_TILT_DEG = 5.0
 
 
 @dataclass(frozen=True)
@@ -515,6 +619,25 @@ def _user_workpiece(task: TaskModel, name: str) -> workpieces.UserWorkpiece:
     return workpieces.UserWorkpiece(name, task.object_points, labels)
 
 
+def _planned_coverage(cell: robot.WorkCell, path: planning.ToolPath, target: str) -> float | None:
+    """The planned path's coverage of ``target``, measured as the validator measures the
+    executed one (its samples, `robot.validation.executed_coverage` of the contact poses)."""
+    from robot.validation import executed_coverage
+
+    samples = cell.dense_samples(VALIDATION_SAMPLE_M)
+    mask = np.asarray(samples.mask(target), dtype=bool)
+    if not mask.any() or not path.in_contact.any():
+        return None
+    cov, _ = executed_coverage(
+        samples, mask, path.positions, path.in_contact, pad_radius_m=cell.tool.pad_radius_m
+    )
+    return float(cov)
+
+
+#: The validator's sample spacing (`robot.validate`'s default), metres.
+VALIDATION_SAMPLE_M = 0.005
+
+
 def _build_cell(wp: AnyWorkpiece, config: TaskConfig, target: str | None = None) -> robot.WorkCell:
     """The robot cell carrying the task's tool, placed over ``target`` when not all reach."""
     return robot.build_cell(wp, seed=config.seed, tool=config.tool, target=target)
@@ -642,6 +765,26 @@ def run_pipeline(
         out = Path(out_dir)
         robot.render(cells["cell"], out / "cell.png", path=path)
         info["image"] = str(out / "cell.png")
+    coverage = _measure(report.coverage)
+    reach = planning.pad_reach(path.room) if path.room is not None else None
+    planned = reach.path_share(path) if reach is not None else None
+    if reach is not None:
+        info.update(
+            reachable_fraction=reach.reachable_fraction,
+            planned_fraction=planned,
+            unreachable=dict(reach.lost),
+        )
+    planned_cov = _planned_coverage(cells["cell"], path, target) if coverage is not None else None
+    info["planned_coverage"] = planned_cov
+    note = coverage_note(
+        coverage,
+        reach,
+        planned,
+        path.room,
+        region=target,
+        tool=config.tool,
+        planned_coverage=planned_cov,
+    )
     summary = PipelineSummary(
         points=len(scene.points),
         tool=config.tool,
@@ -651,7 +794,7 @@ def run_pipeline(
         score=float(seg.score),
         surface_area_m2=float(task.cropped.area_m2),
         path_length_m=float(path.length_m),
-        coverage=_measure(report.coverage),
+        coverage=coverage,
         off_target_area_m2=_measure(report.off_target_area_m2),
         force_mean_n=_measure(report.force_mean_n),
         reachable=bool(report.reachable),
@@ -664,6 +807,7 @@ def run_pipeline(
         wall_time_s=time.perf_counter() - wall0,
         planned_feed_m_s=path.planned_contact_feed_m_s if path.feed_note else None,
         feed_note=path.feed_note or None,
+        coverage_note=note,
         **info,
     )
     return PipelineResult(summary=summary, task=task, contacts=contacts)

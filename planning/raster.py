@@ -300,6 +300,7 @@ def raster_path(
             frame.to_plane(keep_out_pts)[:, :2], tool_radius + keep_out_margin_m
         )
     parts: dict[str, BaseGeometry | None] = {"keep_out": keep_out_geom}  # for `PadRoom`
+    stack_clearance = keep_out_margin_m
     # The walls moved back to their robust edge in the plane (a frayed edge would decide
     # alone): the footprint and, on a fine grid, the tool stack keep the wall clearance from
     # them; the further points the stack clears by as much as they are, on the coarse grid
@@ -347,6 +348,7 @@ def raster_path(
             if not body.is_empty:
                 keep_out_geom = body if keep_out_geom is None else keep_out_geom.union(body)
                 parts["stack"] = _union(parts.get("stack"), body)
+                stack_clearance = min(stack_clearance, wall_clearance_m)
         elif near_walls:
             for points, cells in (
                 (wall_edge, WALL_BODY_CELLS_PER_RADIUS),
@@ -362,6 +364,7 @@ def raster_path(
                         cell_body if keep_out_geom is None else keep_out_geom.union(cell_body)
                     )
                     parts["stack"] = _union(parts.get("stack"), cell_body)
+                    stack_clearance = min(stack_clearance, wall_clearance_m)
 
     plans: list[_PiecePlan] = []
     dropped: list[DroppedRegion] = []
@@ -441,6 +444,7 @@ def raster_path(
             stack=parts.get("stack"),
             keep_out_margin_m=keep_out_margin_m,
             wall_clearance_m=wall_clearance_m,
+            stack_clearance_m=stack_clearance,
         ),
     )
 

@@ -40,11 +40,13 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 from shapely.geometry.base import BaseGeometry
 
+from planning.coverage import DENSIFY_STEP_RADII, densify
 from planning.errors import PlanningError
 from planning.frame import PlaneFrame
 from planning.passes import SMOOTH_OVERRUNS
 from planning.region import Region2D, forbidden_region
 from planning.room import SurfaceInset
+from planning.toolpath import ToolPath
 
 __all__ = ["CAUSES", "SAMPLES_PER_RADIUS", "PadRoom", "Reach", "pad_reach", "touched"]
 
@@ -94,7 +96,12 @@ class PadRoom:
     stack: BaseGeometry | None = None
     """... because the tool stack would come too close to what stands beside the region."""
     keep_out_margin_m: float = 0.0
+    """The footprint's clearance from the keep-out points."""
     wall_clearance_m: float = 0.0
+    """The footprint's clearance from the walls' robust edge."""
+    stack_clearance_m: float = 0.0
+    """The smallest clearance the tool stack keeps in `stack` (the walls' or the keep-out
+    margin)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,6 +124,9 @@ class Reach:
     reachable: NDArray[np.bool_] = field(repr=False)
     """(N,) which samples some allowed centre's footprint touches."""
     tool_radius_m: float = float("nan")
+    tilt_p95_deg: float = 0.0
+    """95th percentile of the surface's tilt from the region's plane over the samples
+    (degrees): near 0 on a flat region, tens of degrees on a dome."""
 
     def share(self, cause: str) -> float:
         """The share of the region lost to ``cause`` (0 when none)."""
@@ -131,12 +141,20 @@ class Reach:
         hit = touched(c, self.points, self.normals, self.tool_radius_m)
         return float(self.weights[hit].sum() / self.weights.sum())
 
+    def path_share(self, path: ToolPath) -> float:
+        """Share of the region the in-contact polyline of ``path`` touches (densified like
+        `planning.coverage`), by the same rule and weights: at most `reachable_fraction` for
+        a path planned in the room."""
+        step = DENSIFY_STEP_RADII * self.tool_radius_m
+        return self.covered_share(densify(path.contact_segments(), step))
+
     def to_dict(self) -> dict[str, object]:
         """The figures, for JSON reports."""
         return {
             "reachable_fraction": self.reachable_fraction,
             "lost": dict(self.lost),
             "target_area_m2": self.target_area_m2,
+            "tilt_p95_deg": self.tilt_p95_deg,
         }
 
 
@@ -278,14 +296,17 @@ def pad_reach(room: PadRoom, *, samples_per_radius: float = SAMPLES_PER_RADIUS) 
     weights = np.concatenate(w_all)
     total = float(weights.sum())
     reachable = np.concatenate(hit_all)
+    normals = np.concatenate(nrm_all)
+    tilt = np.degrees(np.arccos(np.clip(np.abs(normals @ plane_n), 0.0, 1.0)))
     return Reach(
         reachable_fraction=float(weights[reachable].sum() / total),
         lost=tuple((c, lost[c] / total) for c in CAUSES if lost[c] > 0.0),
         target_area_m2=total,
         n_samples=len(weights),
         points=np.concatenate(pts_all),
-        normals=np.concatenate(nrm_all),
+        normals=normals,
         weights=weights,
         reachable=reachable,
         tool_radius_m=r,
+        tilt_p95_deg=float(np.quantile(tilt, 0.95)),
     )

@@ -96,7 +96,7 @@ def test_room_survives_the_feed_step_and_the_covered_share_is_at_most_the_reach(
     slowed = replace(path, feed_note="x")
     assert slowed.room is path.room
     reach = planning.pad_reach(path.room)
-    planned = reach.covered_share(path.positions[path.in_contact])
+    planned = reach.path_share(path)
     assert 0.9 < planned <= reach.reachable_fraction + 1e-12
 
 
