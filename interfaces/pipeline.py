@@ -774,7 +774,12 @@ def run_pipeline(
             planned_fraction=planned,
             unreachable=dict(reach.lost),
         )
-    planned_cov = _planned_coverage(cells["cell"], path, target) if coverage is not None else None
+    cell = cells.get("cell")
+    planned_cov = (
+        _planned_coverage(cell, path, target)
+        if isinstance(cell, robot.WorkCell) and coverage is not None
+        else None
+    )
     info["planned_coverage"] = planned_cov
     note = coverage_note(
         coverage,
