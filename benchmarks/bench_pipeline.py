@@ -14,10 +14,13 @@ workpiece's default tool and the sensor's suggested tau (`workpieces.SENSORS[...
 
 Stage times are measured by wrapping the `TaskModel` stages the pipeline calls (a measurement
 shim in this process only): scan, segmentation, Poisson, crop, clean + boundary, planning
-(obstacles + path), validation. Goals (issue 7): every run succeeds with coverage >= 0.95 and
-no off-target contact on the box's protectors; on the box top (rgbd): neighbouring gaps equal
-within 5 mm and none wider than nominal, no pass line run twice, contact length within 15 % of
-area / spacing, coverage >= 0.97, path length varying <= 5 % between seeds.
+(obstacles + path), reach (`planning.pad_reach`), validation. Per case the share of the
+planned region in the pad's reach (`PipelineSummary.reachable_fraction`, median and min) is
+printed beside the planned and executed coverage. Goals (issue 7): every run succeeds with
+coverage >= 0.95 and no off-target contact on the box's protectors; on the box top (rgbd):
+neighbouring gaps equal within 5 mm and none wider than nominal, no pass line run twice,
+contact length within 15 % of area / spacing, coverage >= 0.97, path length varying <= 5 %
+between seeds.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from typing import Any
 import numpy as np
 
 import interfaces
+import planning
 import workpieces
 from interfaces.task import TaskConfig, TaskModel
 
@@ -81,6 +85,7 @@ def install_timers() -> None:
     _timed_property(TaskModel, "obstacles", "planning")
     _timed_property(TaskModel, "path", "planning")
     _timed_property(TaskModel, "validation", "validation")
+    _timed_method(planning, "pad_reach", "reach")
 
 
 def _summary(result: Any) -> dict[str, Any]:
@@ -178,6 +183,10 @@ def run_case(
             iou=s.get("iou"),
             iou_after_crop=s.get("iou_after_crop"),
             corrections=s.get("contact_corrections"),
+            reachable=s.get("reachable_fraction"),
+            planned=s.get("planned_fraction"),
+            planned_coverage=s.get("planned_coverage"),
+            unreachable=s.get("unreachable") or {},
         )
         if losses and s["coverage"] is not None:
             row["losses"] = stage_losses(wp, region, result.task, seed, s["coverage"])
@@ -217,6 +226,24 @@ def report(name: str, rows: list[dict[str, Any]]) -> None:
         f"{sum(bool(r['excluded_contact']) for r in done)} runs; contacts added where the "
         f"inliers left the target out in {sum(bool(r.get('corrections')) for r in done)} runs"
     )
+    reach = [r for r in done if r.get("reachable") is not None]
+    if reach:
+
+        def med_min(key: str) -> str:
+            v = np.array([r[key] for r in reach if r.get(key) is not None], dtype=float)
+            return f"{np.median(v):.3f} (min {v.min():.3f})" if len(v) else "-"
+
+        causes: dict[str, list[float]] = defaultdict(list)
+        for r in reach:
+            for c in planning.CAUSES:
+                causes[c].append(r["unreachable"].get(c, 0.0))
+        lost = ", ".join(f"{c} {np.median(v):.3f}" for c, v in causes.items() if max(v) > 0)
+        print(
+            f"   in reach (planned region) median {med_min('reachable')}; planned path "
+            f"{med_min('planned')} of the region, {med_min('planned_coverage')} of the target; "
+            f"executed coverage {np.median(cov):.3f} (min {cov.min():.3f}); out of reach by "
+            f"cause (median): {lost or 'none'}"
+        )
     print(
         f"   path length median {np.median(length):.2f} m, range {length.min():.2f}-"
         f"{length.max():.2f} m (spread {(length.max() - length.min()) / np.median(length):.1%})"
