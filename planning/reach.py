@@ -204,14 +204,11 @@ def _grid_in(shape: BaseGeometry, step: float) -> NDArray[np.float64]:
     return g[shapely.contains_xy(shape, g[:, 0], g[:, 1])]
 
 
-def _centres_in(room: BaseGeometry, step: float) -> NDArray[np.float64]:
-    """(Q, 2) candidate pad centres: a grid inside ``room`` and its boundary every step / 2
-    (the outermost centres decide what is reachable)."""
+def _boundary_points(room: BaseGeometry, step: float) -> NDArray[np.float64]:
+    """(Q, 2) points along the boundary of ``room``, at most ``step`` apart."""
     if room.is_empty:
         return np.zeros((0, 2))
-    inner = _grid_in(room, step)
-    rings = shapely.get_coordinates(shapely.segmentize(room.boundary, 0.5 * step))
-    return np.vstack([inner, rings]) if len(rings) else inner
+    return shapely.get_coordinates(shapely.segmentize(room.boundary, step))
 
 
 def _smoothed(outer: BaseGeometry, overrun: float) -> BaseGeometry:
@@ -281,12 +278,24 @@ def pad_reach(room: PadRoom, *, samples_per_radius: float = SAMPLES_PER_RADIUS) 
             lost["narrow"] += float(w.sum())
             hit_all.append(np.zeros(len(uv), dtype=bool))
             continue
+        # Candidate centres: a grid in the rim's room (lifted once; each later room is part
+        # of it) and each room's boundary every step / 2 (the outermost centres decide).
+        steps = _room_steps(room, i)
+        grid_uv = _grid_in(steps[0], step)
+        grid_xyz = room.lift(grid_uv)[0] if len(grid_uv) else np.zeros((0, 3))
         hit = np.ones(len(uv), dtype=bool)
-        for cause, allowed in zip(CAUSES[1:], _room_steps(room, i), strict=True):
-            centres_uv = _centres_in(allowed, step)
+        previous = None
+        for cause, allowed in zip(CAUSES[1:], steps, strict=True):
+            if allowed is previous:  # the cause takes nothing away here
+                continue
+            previous = allowed
             now = np.zeros(len(uv), dtype=bool)
-            if len(centres_uv) and hit.any():
-                c, _ = room.lift(centres_uv)
+            if not allowed.is_empty and hit.any():
+                inside = shapely.contains_xy(allowed, grid_uv[:, 0], grid_uv[:, 1])
+                rim_uv = _boundary_points(allowed, 0.5 * step)
+                c = grid_xyz[inside]
+                if len(rim_uv):
+                    c = np.vstack([c, room.lift(rim_uv)[0]])
                 now[hit] = touched(c, p[hit], nrm[hit], r)
             lost[cause] += float(w[hit & ~now].sum())
             hit = now
