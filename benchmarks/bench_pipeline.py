@@ -237,7 +237,7 @@ def report(name: str, rows: list[dict[str, Any]]) -> None:
         for r in reach:
             for c in planning.CAUSES:
                 causes[c].append(r["unreachable"].get(c, 0.0))
-        lost = ", ".join(f"{c} {np.median(v):.3f}" for c, v in causes.items() if max(v) > 0)
+        lost = ", ".join(f"{c} {np.median(v):.3f}" for c, v in causes.items() if max(v) >= 0.001)
         print(
             f"   in reach (planned region) median {med_min('reachable')}; planned path "
             f"{med_min('planned')} of the region, {med_min('planned_coverage')} of the target; "
