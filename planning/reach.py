@@ -27,6 +27,15 @@ each charged with what it removes beyond the causes before it, in the order of `
 All is computed in the region's plane frame on a grid of pitch r / `SAMPLES_PER_RADIUS`; the
 target samples are lifted onto the planner's surface and weighted by their area on it
 (1 / cos of the surface's tilt from the plane), so a steep rim counts as much as it has area.
+
+Measured (2026-12-15, `benchmarks/bench_pipeline.py --seeds 3 --only "rgbd sampled"`, medians):
+the test object's dome (sphere_cap) 0.841 in reach (0.823-0.854; the tool stack 0.154, the pad
+by the walls 0.007), against 0.859 on the true geometry (`bench_sphere_cap_reach`); the same
+allowed centres touch 0.822 of the TRUE cap: the planner's stack check runs on the scan's
+noisy neighbour points, in whole cells with their corners, so its room is a little tighter
+than the true bound, and the edited scan misses part of the unreachable band at the rim.
+Freeform 0.978 (walls 0.021), slope 0.994, flat top and the chair's seat 1.000, box top 0.987
+(the corner protectors 0.011). 0.1-0.35 s a region.
 """
 
 from __future__ import annotations
