@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +15,7 @@ import robot
 import workpieces
 from interfaces.pipeline import COVERAGE_GOAL, coverage_note, run_pipeline
 from interfaces.task import TaskConfig, TaskError
+from study.cli import main
 from tests.interfaces.test_pipeline import _report
 
 R = 0.025
@@ -123,3 +125,26 @@ def test_the_dome_says_the_tool_body_keeps_the_pad_off_its_rim() -> None:
     assert "of sphere_cap is out of the Ø50 mm detail sanding pad's reach" in s.coverage_note
     assert "tool body above the pad" in s.coverage_note
     assert "the pressed pad touches less of a curved surface" in s.coverage_note
+
+
+@pytest.mark.parametrize("coverage", [0.5, 0.97])
+def test_the_command_prints_the_note_and_keeps_exit_0_for_a_valid_run(
+    monkeypatch: pytest.MonkeyPatch,
+    plane_cloud: Any,
+    coverage: float,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    _fake_robot(monkeypatch, coverage)
+    cloud, cps = plane_cloud
+    np.savetxt(cloud.parent / "cp.csv", cps, delimiter=",")
+    out = cloud.parent / "out"
+    argv = ["pipeline", str(cloud), "--contacts", str(cloud.parent / "cp.csv"), "--no-render"]
+    assert main([*argv, "--out", str(out)]) == 0  # the validation passed: exit 0 either way
+    printed = capsys.readouterr().out
+    result = json.loads((out / "result.json").read_text())
+    assert result["reachable_fraction"] == pytest.approx(1.0, abs=0.005)
+    if coverage < COVERAGE_GOAL:
+        assert f"coverage below the goal: coverage {coverage:.2f}" in printed
+        assert "all of target is within" in result["coverage_note"]
+    else:
+        assert "coverage below the goal" not in printed and "coverage_note" not in result
