@@ -17,18 +17,6 @@ the point points out of the wall. A point further out along that direction than 
 spread points the quantile lies 0.04 radii (0.4 mm) behind the true edge; the clearance
 covers that and the tracking of the compliant pad.
 
-Under the sensor's scatter a quantile drifts out with the noise (RGB-D, sigma 1.7 mm: per
-16 mm of a straight edge the frontmost moved point lay 0.5 mm in front of the true edge in
-the median, 2.0 mm at the 90th percentile, session 8), and the pad's keep-out follows the
-frontmost point. So a second step (`face_offset`) fits the edge from the neighbourhood's mean,
-which symmetric noise does not shift: around a point p, the wall points within
-`FACE_RADIUS_M` have their centroid at the offset that a straight edge t in front of p
-(closed form, the disc's circular segment behind the edge) gives; t > 0 moves p back by t,
-at most `FACE_MAX_MOVE_M` (a convex corner of a wall, where the model's straight edge does
-not hold, reads as an edge farther behind). Together the two steps put that frontmost point
-0.1 mm in front of the true edge in the median, 0.8 mm at the 90th percentile
-(10 rotated 2.5 mm lattices; noise-free edges are not moved by it).
-
 The keep-out beside a wall (`wall_keep_out`) is the set of tool centres within
 ``tool_radius + WALL_CLEARANCE_M`` of an edge point, to a few micrometres: the distance to the
 nearest point, exact on a grid of pitch `WALL_GRID_PITCH_M`, contoured at that radius with
@@ -58,11 +46,8 @@ from planning.errors import PlanningError
 __all__ = [
     "EDGE_QUANTILE",
     "EDGE_RADIUS_M",
-    "FACE_MAX_MOVE_M",
-    "FACE_RADIUS_M",
     "WALL_CLEARANCE_M",
     "WALL_GRID_PITCH_M",
-    "face_offset",
     "level_set",
     "robust_edge",
     "wall_keep_out",
@@ -83,47 +68,15 @@ _EDGE_MIN_NEIGHBOURS = 8
 #: The neighbourhood is at most this many nearest points (a 1 cm disc of a 2 mm-spaced scan
 #: holds ~80; the nearest 64 reach ~0.9 of its radius).
 _EDGE_NEIGHBOURS = 64
-#: The centroid step's neighbourhood (metres, in the plane): wider than the quantile's, as
-#: its mean averages the noise out over more points ...
-FACE_RADIUS_M = 0.015
-#: ... and the farthest it moves a point back (metres): 1.5 sigma of the RGB-D scatter.
-FACE_MAX_MOVE_M = 0.0025
-#: Its neighbourhood is at most this many nearest points (a 1.5 cm disc of a 2 mm-spaced
-#: scan holds ~180, half of it behind an edge).
-_FACE_NEIGHBOURS = 192
-#: Resolution of the tabulated inverse of the segment's centroid.
-_FACE_TABLE = 4001
-
-
-def face_offset(centroid_offset: ArrayLike, radius: float) -> NDArray[np.float64]:
-    """The signed offset t of a point in front of a straight edge (t > 0: outside the wall)
-    whose disc of `radius` holds wall (a half-plane of even density) with its centroid
-    ``centroid_offset`` (<= 0) along the edge's outward normal from the point; the inverse
-    of c(t) = -(2/3) (R² - t²)^(3/2) / A(t), A(t) = R² acos(t / R) - t sqrt(R² - t²) (the
-    circular segment behind the edge), which falls from 0 at t = -R to -R at t = R. Offsets
-    outside (-R, 0] are clipped to it."""
-    radius = float(radius)
-    if not (np.isfinite(radius) and radius > 0):
-        raise PlanningError(f"radius must be > 0 m; got {radius!r}")
-    t = np.linspace(-radius, radius, _FACE_TABLE)[:-1]
-    area = radius**2 * np.arccos(t / radius) - t * np.sqrt(radius**2 - t**2)
-    c = -(2.0 / 3.0) * (radius**2 - t**2) ** 1.5 / area
-    # c falls with t: interpolate on -c, which rises
-    return np.interp(-np.asarray(centroid_offset, dtype=float), -c, t)
 
 
 def robust_edge(
-    uv: ArrayLike,
-    *,
-    radius_m: float = EDGE_RADIUS_M,
-    quantile: float = EDGE_QUANTILE,
-    face_radius_m: float | None = FACE_RADIUS_M,
+    uv: ArrayLike, *, radius_m: float = EDGE_RADIUS_M, quantile: float = EDGE_QUANTILE
 ) -> NDArray[np.float64]:
     """(P, 2) the wall points ``uv`` (P, 2), in the region's plane, with each point that
-    frays out of the wall moved back to the robust edge of its neighbourhood, then to the
-    edge its neighbourhood's centroid gives (within `face_radius_m`, None: not; see the module
+    frays out of the wall moved back to the robust edge of its neighbourhood (see the module
     docstring). Points are only ever moved back into the wall, never out of it; a point with
-    fewer than 8 neighbours within the radius keeps its place (it may be the whole wall)."""
+    fewer than 8 neighbours within `radius_m` keeps its place (it may be the whole wall)."""
     pts = np.asarray(uv, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2 or not np.isfinite(pts).all():
         raise PlanningError(f"wall points must be finite (P, 2) plane points; got {pts.shape}")
@@ -148,29 +101,6 @@ def robust_edge(
     edge = np.nanquantile(offsets, quantile, axis=1)
     move = (count >= _EDGE_MIN_NEIGHBOURS) & (length > 1e-12) & (length > edge)
     out[move] = mean[move] + edge[move, None] * out_dir[move]
-    if face_radius_m is not None:
-        out = _face_step(out, float(face_radius_m))
-    return out
-
-
-def _face_step(pts: NDArray[np.float64], radius: float) -> NDArray[np.float64]:
-    """Each point moved back by the offset in front of the edge that its neighbourhood's
-    centroid gives (`face_offset`), at most FACE_MAX_MOVE_M; never out of the wall."""
-    if not (np.isfinite(radius) and radius > 0):
-        raise PlanningError(f"face_radius_m must be > 0 m or None; got {radius!r}")
-    k = min(_FACE_NEIGHBOURS, len(pts))
-    d, j = cKDTree(pts).query(pts, k=k, distance_upper_bound=radius)
-    d, j = d.reshape(len(pts), k), j.reshape(len(pts), k)
-    ok = np.isfinite(d)
-    count = ok.sum(axis=1)
-    mean = (pts[np.where(ok, j, 0)] * ok[:, :, None]).sum(axis=1) / count[:, None]
-    out_dir = pts - mean
-    length = np.linalg.norm(out_dir, axis=1)
-    out_dir /= np.maximum(length, 1e-12)[:, None]
-    t = face_offset(-length, radius)
-    move = (count >= _EDGE_MIN_NEIGHBOURS) & (length > 1e-12) & (t > 0)
-    out = pts.copy()
-    out[move] -= np.minimum(t[move], FACE_MAX_MOVE_M)[:, None] * out_dir[move]
     return out
 
 
