@@ -123,7 +123,7 @@ from planning.room import SurfaceInset, surface_inset
 from planning.surface import SurfaceProjector, check_model, project_with_model
 from planning.tangents import tangents as pose_tangents
 from planning.toolpath import APPROACH, LIFT, PASS, RETRACT, TRANSITION, ToolPath
-from planning.walls import WALL_CLEARANCE_M, robust_edge, wall_keep_out
+from planning.walls import WALL_CLEARANCE_M, PadTilt, robust_edge, wall_keep_out
 from workpieces import as_points
 
 __all__ = ["MIN_PIECE_FOOTPRINT_FRACTION", "raster_path"]
@@ -307,7 +307,8 @@ def raster_path(
         w_uvw = frame.to_plane(wall_pts)
         w_uvw[:, :2] = robust_edge(w_uvw[:, :2])
         within = shapely.union_all([p.area_shape for p in pieces]).bounds
-        wall_geom = wall_keep_out(w_uvw[:, :2], tool_radius + wall_clearance_m, within)
+        tilt = _pad_tilt(frame, pts, model, tool_radius, tool_body, within)
+        wall_geom = wall_keep_out(w_uvw[:, :2], tool_radius + wall_clearance_m, within, tilt=tilt)
         keep_out_geom = wall_geom if keep_out_geom is None else keep_out_geom.union(wall_geom)
         wall_edge = frame.to_world(w_uvw)
     extra = None
@@ -788,6 +789,29 @@ def _metrics(
         ideal_contact_length_m=area / spacing,
         n_lifts=n_lifts,
     )
+
+
+def _pad_tilt(
+    frame: PlaneFrame,
+    pts: NDArray,
+    model: Any,
+    tool_radius: float,
+    tool_body: Sequence[tuple[float, float, float]] | None,
+    bounds: tuple[float, float, float, float],
+) -> PadTilt | None:
+    """The pad's tilt for the wall keep-out (`planning.walls.PadTilt`): its axis from the
+    stack's lift and the axis lag, its thickness where the stack begins; None without a
+    tool body (the pad's thickness unknown: the untilted disc is kept out)."""
+    if not tool_body:
+        return None
+    lift = _pad_axis_lift(frame, pts, model, tool_radius, iterations=1)
+
+    def axis(uv: NDArray) -> NDArray:
+        n = lift(uv)[1]
+        return np.column_stack([n @ frame.u, n @ frame.v, n @ frame.normal])
+
+    thickness = min(float(start) for _, start, _ in _cylinders(tool_body))
+    return PadTilt(tool_radius, thickness, axis, lag_tilt(lift, bounds))
 
 
 def _pad_axis_lift(

@@ -25,11 +25,29 @@ linear interpolation (`level_set`). The excluded regions' grid dilation
 pad) so as never to under-cover, which with a 2 mm clearance left a strip along every wall
 (session 6: for a 2 mm clearance the pad kept 3.4 mm from the slope's block without the
 tool stack, 3-6 mm with it).
+
+The pad is tilted (`PadTilt`): on a curved region its axis leans from the region's normal,
+and a tilted pad reaches less far in the plane than its radius. Seen in the plane the pad
+(a disc of radius r and thickness T on the axis a, whose in-plane part is g, |g| = sin of the
+tilt) reaches r sqrt(1 - (g . e)²) + T max(g . e, 0) in the direction e; a wall point q at
+v = q - c from the pad centre c is then kept out by the pad's reach towards it instead of r:
+the keep-out is contoured on f(c) = min over q of |v| - reach(v / |v|) + r (= |v| untilted),
+which keeps the clearance from the pad's shadow in the plane, exactly towards each point
+and so never less than it (a point beyond its direction's reach is clear of the convex
+shadow). The executed axis may lag the planned one by a tilt lambda
+(`planning.clearance.lag_tilt`): g . e then ranges over g . e -+ sin lambda, and the reach is
+taken at its worst. On the freeform part the pad leans 12-13 degrees from the plane's normal
+at the ramp's wall (away from it), so it reaches 0.6 mm less far towards it (session 8);
+the wall's face below its scanned top edge is assumed, as before, to stand along the plane's
+normal.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import cast
 
 import contourpy
@@ -48,6 +66,7 @@ __all__ = [
     "EDGE_RADIUS_M",
     "WALL_CLEARANCE_M",
     "WALL_GRID_PITCH_M",
+    "PadTilt",
     "level_set",
     "robust_edge",
     "wall_keep_out",
@@ -107,6 +126,65 @@ def robust_edge(
 #: Grid pitch of the wall keep-out's distance field (metres): the contour's error is about
 #: pitch² / (8 radius), 1 µm for the 50 mm pad.
 WALL_GRID_PITCH_M = 0.0005
+#: The tilted pad's reach is evaluated at the nodes whose distance to the nearest wall point
+#: lies within this below the keep-out's radius (metres); nodes deeper inside stay kept out
+#: (the reach is shorter than r by more only beyond a 33 degree tilt, for the 50 mm pad).
+TILT_BAND_M = 0.004
+
+
+@dataclass(frozen=True)
+class PadTilt:
+    """The pad's tilt over the region's plane, for the wall keep-out (module docstring).
+
+    Attributes:
+        radius_m: the pad's radius.
+        thickness_m: the pad's thickness along its axis (the stack above it is checked in
+            3-D on its own).
+        axis: (Q, 2) plane points -> (Q, 3) the pad's unit axis there, in the plane frame
+            (u, v, normal).
+        lag: optional (Q, 2) plane points -> (Q,) the tilt (rad) by which the executed axis
+            may lag the planned one there.
+    """
+
+    radius_m: float
+    thickness_m: float
+    axis: Callable[[NDArray[np.float64]], NDArray[np.float64]]
+    lag: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.radius_m) and self.radius_m > 0):
+            raise PlanningError(f"PadTilt.radius_m must be > 0 m; got {self.radius_m!r}")
+        if not (np.isfinite(self.thickness_m) and self.thickness_m >= 0):
+            raise PlanningError(f"PadTilt.thickness_m must be >= 0 m; got {self.thickness_m!r}")
+
+    def lean(self, nodes: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(Q, 2) the in-plane part g of the pad's axis at the plane points ``nodes`` (Q, 2)
+        and (Q,) the sine of its lag there."""
+        a = np.asarray(self.axis(nodes), dtype=float)
+        if a.shape != (len(nodes), 3) or not np.isfinite(a).all():
+            raise PlanningError(f"PadTilt.axis must give finite (Q, 3) axes; got {a.shape}")
+        g = a[:, :2] / np.maximum(np.linalg.norm(a, axis=1), 1e-12)[:, None]
+        lag = np.zeros(len(nodes)) if self.lag is None else np.asarray(self.lag(nodes), float)
+        return g, np.sin(np.clip(lag, 0.0, np.pi / 2))
+
+    def reach(
+        self, g: NDArray[np.float64], sin_lag: NDArray[np.float64], e: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """(N,) how far the pad whose axis leans by ``g`` (N, 2) (lag ``sin_lag`` (N,),
+        `lean`) reaches in the plane along the unit directions ``e`` (N, 2), on every axis
+        within the lag of the planned one."""
+        ge = np.einsum("nj,nj->n", g, e)
+        low = np.minimum(np.maximum(np.abs(ge) - sin_lag, 0.0), 1.0)
+        return self.radius_m * np.sqrt(1.0 - low**2) + self.thickness_m * np.maximum(
+            ge + sin_lag, 0.0
+        )
+
+    def longest(self, g: NDArray[np.float64], sin_lag: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(N,) the most the pad reaches in any direction: r sqrt(1 - s²) + T s over
+        s = g . e <= |g| + sin lag, which peaks at s = T / sqrt(r² + T²)."""
+        r, t = self.radius_m, self.thickness_m
+        s = np.minimum(np.linalg.norm(g, axis=1) + sin_lag, t / math.hypot(r, t))
+        return r * np.sqrt(1.0 - s**2) + t * s
 
 
 def level_set(
@@ -144,12 +222,18 @@ def level_set(
 
 
 def wall_keep_out(
-    uv: ArrayLike, radius_m: float, within: tuple[float, float, float, float] | None = None
+    uv: ArrayLike,
+    radius_m: float,
+    within: tuple[float, float, float, float] | None = None,
+    *,
+    tilt: PadTilt | None = None,
 ) -> BaseGeometry:
     """Everything within ``radius_m`` of the (P, 2) wall points ``uv`` (plane frame), as
     polygons that cover the exact union of discs to within 1e-6 m (see the module
     docstring); ``within`` (x0, y0, x1, y1) limits it to where it matters (the region's
-    bounds), else the points' bounds grown by the radius."""
+    bounds), else the points' bounds grown by the radius. With ``tilt`` the pad centres
+    whose tilted pad comes within ``radius_m - tilt.radius_m`` of a wall point in the plane
+    (the module docstring), which the discs contain."""
     pts = np.asarray(uv, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2 or not np.isfinite(pts).all():
         raise PlanningError(f"wall points must be finite (P, 2) plane points; got {pts.shape}")
@@ -158,8 +242,10 @@ def wall_keep_out(
     if len(pts) == 0:
         return Polygon()
     h = WALL_GRID_PITCH_M
-    lo = pts.min(axis=0) - radius_m - 2.0 * h
-    hi = pts.max(axis=0) + radius_m + 2.0 * h
+    # a tilted pad's thick rim reaches up to its thickness beyond its radius
+    grow = radius_m + (tilt.thickness_m if tilt is not None else 0.0)
+    lo = pts.min(axis=0) - grow - 2.0 * h
+    hi = pts.max(axis=0) + grow + 2.0 * h
     if within is not None:
         lo = np.maximum(lo, np.asarray(within[:2], dtype=float) - 2.0 * h)
         hi = np.minimum(hi, np.asarray(within[2:], dtype=float) + 2.0 * h)
@@ -170,7 +256,45 @@ def wall_keep_out(
     gi, gj = np.meshgrid(np.arange(n[0]), np.arange(n[1]), indexing="ij")
     nodes = lo + h * np.column_stack([gi.ravel(), gj.ravel()])
     # Nodes farther than this are never next to a node inside (the field is 1-Lipschitz).
-    d, _ = cKDTree(pts).query(nodes, distance_upper_bound=radius_m + 3.0 * h)
+    d, _ = cKDTree(pts).query(nodes, distance_upper_bound=grow + 3.0 * h)
+    if tilt is not None:
+        d = _tilted_field(pts, nodes, d, radius_m, tilt)
     # A straight contour segment between two nodes cuts inside the arc by <= pitch² / (4 r).
     tol = h * h / radius_m
     return level_set(d.reshape(int(n[0]), int(n[1])), lo, h, radius_m + tol)
+
+
+def _tilted_field(
+    pts: NDArray[np.float64],
+    nodes: NDArray[np.float64],
+    d: NDArray[np.float64],
+    radius_m: float,
+    tilt: PadTilt,
+) -> NDArray[np.float64]:
+    """The field d (distance to the nearest wall point) with, at the nodes within
+    TILT_BAND_M below ``radius_m`` of it, min over the nearest wall points of
+    |v| - reach + r instead (module docstring), over the points that can decide it."""
+    if tilt.radius_m > radius_m:
+        raise PlanningError(
+            f"the pad's radius {tilt.radius_m} m exceeds the keep-out's radius {radius_m} m"
+        )
+    band = np.flatnonzero(np.isfinite(d) & (d > radius_m - TILT_BAND_M))
+    if not len(band):
+        return d
+    g, sl = tilt.lean(nodes[band])
+    # the nearest point's value is at most d + r - shortest reach; a point beyond that plus
+    # the longest reach's excess over r cannot undercut it
+    shortest = tilt.radius_m * np.sqrt(1.0 - np.minimum(np.linalg.norm(g, axis=1) + sl, 1.0) ** 2)
+    reach_r = d[band] + tilt.longest(g, sl) - shortest + 1e-9
+    lists = cKDTree(pts).query_ball_point(nodes[band], r=reach_r)
+    counts = np.array([len(x) for x in lists])
+    which = np.repeat(np.arange(len(band)), counts)
+    q = np.concatenate([np.asarray(x, dtype=np.intp) for x in lists])
+    v = pts[q] - nodes[band][which]
+    dist = np.linalg.norm(v, axis=1)
+    e = v / np.maximum(dist, 1e-12)[:, None]
+    value = dist - tilt.reach(g[which], sl[which], e) + tilt.radius_m
+    f = np.minimum.reduceat(value, np.concatenate([[0], np.cumsum(counts)[:-1]]))
+    out = d.copy()
+    out[band] = f
+    return out
