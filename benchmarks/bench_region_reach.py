@@ -71,6 +71,35 @@ RIM_NEAR_M = 0.003
 CORNER_ANGLE_RAD = math.radians(60.0)
 
 CATEGORIES = ("by a wall", "corner", "pass end", "side", "between passes")
+#: a rim sample farther than this from every wall point is on an open rim (m; the rim
+#: beside a wall lies within it of the wall's proud points)
+OPEN_RIM_M = WALL_NEAR_M
+
+
+def stack_clearance(
+    centre: np.ndarray,
+    normal: np.ndarray,
+    points: np.ndarray,
+    cylinders: tuple[tuple[float, float, float], ...],
+) -> np.ndarray:
+    """(C,) per cylinder (radius, start, end along ``normal`` from ``centre``) the least
+    distance of ``points`` (P, 3) from it, metres, negative when a point lies inside (by its
+    depth); inf without points."""
+    q = points - centre
+    t = q @ normal
+    rho = np.linalg.norm(q - t[:, None] * normal, axis=1)
+    out = np.full(len(cylinders), np.inf)
+    for c, (radius, start, end) in enumerate(cylinders):
+        if not len(points):
+            continue
+        axial = np.maximum(np.maximum(start - t, t - end), 0.0)
+        radial = np.maximum(rho - radius, 0.0)
+        d = np.hypot(axial, radial)
+        inside = (t >= start) & (t <= end) & (rho <= radius)
+        depth = np.minimum(np.minimum(t - start, end - t), radius - rho)
+        d[inside] = -depth[inside]
+        out[c] = float(d.min())
+    return out
 
 
 def _lag_tilt(pts: np.ndarray, nrm: np.ndarray) -> np.ndarray:
@@ -109,6 +138,9 @@ class Geometry:
         self.proud = others[proud]
         self.walls = others[proud & (d <= WALL_NEAR_M)]
         self.rim = self.centres[cKDTree(others).query(self.centres)[0] <= RIM_NEAR_M]
+        self.open_rim = self.rim
+        if len(self.walls):
+            self.open_rim = self.rim[cKDTree(self.walls).query(self.rim)[0] > OPEN_RIM_M]
         self._others = others
         tool = robot.ToolSpec.of(wp.default_tool)
         self.r = tool.pad_radius_m
@@ -163,6 +195,27 @@ class Geometry:
             d_wall, _ = cKDTree(self.walls).query(pts)
             out[d_wall <= r + 2 * WALL_CLEARANCE_M] = CATEGORIES.index("by a wall")
         return out
+
+    def wall_at_rim(self, pts: np.ndarray) -> np.ndarray:
+        """(N,) whether a sample lies within the pad's radius of an open rim (a wall sample
+        there is in the corner where the wall meets the region's open side)."""
+        if not len(self.open_rim):
+            return np.zeros(len(pts), dtype=bool)
+        return cKDTree(self.open_rim).query(pts)[0] <= self.r
+
+    def clearances(self, path: planning.ToolPath) -> np.ndarray:
+        """(2,) the least true clearance (m) over the path's in-contact poses of the pad and
+        of the sander body (the first stack cylinder) from the proud surface points."""
+        stack = (self.pad[0], self.cylinders[0])
+        reach = self.r + 0.05
+        tree = cKDTree(self.proud)
+        best = np.full(2, np.inf)
+        for k in np.flatnonzero(path.in_contact):
+            idx = tree.query_ball_point(path.positions[k], r=reach)
+            if idx:
+                c = stack_clearance(path.positions[k], path.normals[k], self.proud[idx], stack)
+                best = np.minimum(best, c)
+        return best
 
     def _rim_directions(self) -> np.ndarray:
         if not hasattr(self, "_rim_dir"):
@@ -288,6 +341,7 @@ def main() -> None:
         rep = res.summary
         cov = rep.coverage if hasattr(rep, "coverage") else rep["coverage"]
         rows.append((bound.mean(), planned.mean(), executed.mean(), cov, policy.mean()))
+        clear = geo.clearances(path)
         print(
             f"seed {seed}: bound {bound.mean():.3f} (edge policy {policy.mean():.3f}), planned "
             f"{planned.mean():.3f}, executed "
@@ -297,6 +351,14 @@ def main() -> None:
         print(f"   out of reach: {_shares(~bound, cat, n)}")
         print(f"   reachable, beyond the edge policy: {_shares(bound & ~policy, cat, n)}")
         print(f"   within the edge policy, not planned: {_shares(policy & ~planned, cat, n)}")
+        wall_lost = policy & ~planned & (cat == CATEGORIES.index("by a wall"))
+        at_rim = geo.wall_at_rim(tp)
+        print(
+            f"      of it by a wall: along the wall {np.count_nonzero(wall_lost & ~at_rim) / n:.3f}"
+            f", where it meets an open rim {np.count_nonzero(wall_lost & at_rim) / n:.3f}; "
+            f"planned pad's least true clearance from the proud surface "
+            f"{clear[0] * 1000:.2f} mm, the sander body's {clear[1] * 1000:.2f} mm"
+        )
         print(f"   planned, not executed: {_shares(planned & ~executed, cat, n)}")
         print(f"   executed beyond the plan: {np.count_nonzero(executed & ~planned) / n:.3f}")
     a = np.array(rows)

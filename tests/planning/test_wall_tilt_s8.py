@@ -98,3 +98,73 @@ def test_pad_tilt_refuses_bad_input() -> None:
         wall_keep_out(_wall(), R + W, tilt=bad)
     with pytest.raises(PlanningError, match="exceeds the keep-out's radius"):
         wall_keep_out(_wall(), R - 0.001, tilt=_constant((0.0, 0.0, 1.0)))
+
+
+class _Trough:
+    """z = B x + C x²: the surface dips away from a wall at x < 0 and then rises, so the
+    region's plane leans towards the wall (17 degrees) while the pad beside it stands upright
+    (as on the freeform part beside the ramp, by 5 and 7 degrees)."""
+
+    B, C = -0.3, 5.0
+
+    def height(self, x: np.ndarray) -> np.ndarray:
+        return self.B * x + self.C * x**2
+
+    def project(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p = np.atleast_2d(np.asarray(p, dtype=float))
+        x = p[:, 0]
+        slope = self.B + 2.0 * self.C * x
+        n = np.column_stack([-slope, np.zeros(len(p)), np.ones(len(p))])
+        return np.column_stack([x, p[:, 1], self.height(x)]), n / np.linalg.norm(
+            n, axis=1, keepdims=True
+        )
+
+
+STACK = ((0.025, T, 0.088), (0.04, 0.088, 0.123), (0.05, 0.123, 0.249))
+
+
+def test_raster_path_brings_a_leaning_pad_nearer_the_wall_but_keeps_the_clearance() -> None:
+    from planning import raster_path
+    from planning.frame import fit_plane_frame
+
+    model = _Trough()
+    g = np.mgrid[0.0:0.12:0.002, 0.0:0.12:0.002].reshape(2, -1).T
+    pts = model.project(np.column_stack([g, np.zeros(len(g))]))[0]
+    # the wall: a block's top 3 cm above the trough's bottom, its edge at x = 0
+    w = np.mgrid[-0.02:0.0001:0.002, -0.02:0.1401:0.002].reshape(2, -1).T
+    wall = np.column_stack([w, np.full(len(w), 0.03)])
+    loop = np.array([[0, 0, 0], [0.12, 0, 0], [0.12, 0.12, 0], [0, 0.12, 0]], float)
+    loop = model.project(loop)[0]
+    path = raster_path(
+        pts,
+        tool_radius=R,
+        overlap=0.2,
+        boundary=[loop],
+        model=model,
+        walls=wall,
+        wall_clearance_m=W,
+        tool_body=STACK,
+    )
+    frame = fit_plane_frame(pts)
+    on = path.in_contact
+    c = frame.to_plane(path.positions[on])
+    a = np.stack([path.normals[on] @ ax for ax in (frame.u, frame.v, frame.normal)], axis=1)
+    q = frame.to_plane(wall)[:, :2]
+    # in the plane, the pad centres by the wall come nearer than r + W to its points ...
+    near = np.array([np.linalg.norm(q - ci[:2], axis=1).min() for ci in c])
+    assert near.min() < R + W - 0.0003
+    # ... but the pad itself, a disc on the executed axis with its thickness, seen in the
+    # plane (the wall's face stands along the plane's normal below its top), keeps W from
+    # every wall point (independent of the planner: its shadow sampled on its rims)
+    phi = np.linspace(0.0, 2.0 * np.pi, 181, endpoint=False)
+    wall_pts = shapely.MultiPoint(q)
+    worst = np.inf
+    for ci, ai in zip(c[near < R + W + 0.002], a[near < R + W + 0.002], strict=True):
+        ai = ai / np.linalg.norm(ai)
+        e1 = np.cross(ai, [0.0, 1.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(ai, e1)
+        rim = ci + R * (np.outer(np.cos(phi), e1) + np.outer(np.sin(phi), e2))
+        shadow = shapely.convex_hull(shapely.MultiPoint(np.vstack([rim, rim + T * ai])[:, :2]))
+        worst = min(worst, float(shapely.distance(wall_pts, shadow)))
+    assert worst >= W - 0.0002
