@@ -48,10 +48,8 @@ SurfaceInset = Callable[[float], BaseGeometry]
 #: The outermost raster lines lie where the strict room covers at least this share of the
 #: soft room's cross-section (see `Room.span`).
 ROW_MIN_SHARE = 0.95
-#: Cross-sections sampled per metre across the raster direction (0.25 mm apart: at 1 mm the
-#: outer lines sat 1-2 mm inside where the share is met, which on the freeform part left the
-#: corners by the ramp's wall unsanded; session 8, 20 seeds: coverage median 0.947 -> 0.952).
-_SPAN_SAMPLES_PER_M = 4000
+#: Cross-sections sampled per metre across the raster direction (1 mm apart).
+_SPAN_SAMPLES_PER_M = 1000
 
 Segment = tuple[float, float]  # (x_start, x_end) along the raster axis in the rectangle frame
 
@@ -99,7 +97,7 @@ class Room:
     def span(self, y_lo: float, y_hi: float, x_lo: float, x_hi: float) -> tuple[float, float]:
         """The lowest and highest y in [y_lo, y_hi] where the strict room covers at least
         ROW_MIN_SHARE of the soft room's cross-section less `end_slack` at both ends
-        (sampled 0.25 mm apart, then one sample further in). Without the slack a short row
+        (sampled 1 mm apart, then one sample further in). Without the slack a short row
         (the chair's seat, 0.2 m) fails the share everywhere but where the outline happens
         to wiggle, and the outer lines end up a millimetre apart.
 
