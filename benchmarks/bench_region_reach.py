@@ -38,6 +38,25 @@ front of the true face, and the scallops between pass ends there, which no pass 
 contour pass along the wall took +0.4 % median but runs where the wall points are missing,
 y 0.04-0.09 on seeds 0 and 19, and the sander touched the ramp on seed 19), corners and
 pass ends 0-0.006.
+
+Session 8 (freeform, sampled, seeds 0-4; the split of the wall's loss and the planned pad's true
+clearance are new here). The ramp's face is not in the scan (both cameras stand at x = 0, in
+its plane): its wall points are the ramp's top edge, 12-25 mm above the freeform surface,
+spread by the noise (sigma 1.7 mm: 1-4 % of them lie in front of the true face, by at most
+2.3-2.9 mm). The planner takes the face below its edge to stand along the region's mean
+normal, which leans 5 degrees towards the ramp, so the keep-out line lay 1.3-2 mm further out
+than the edge's x, plus 0-3 mm where a noisy edge point stood out: pass ends and turns at
+x = 28-32 mm for a bound of 27.8 mm. The pad there leans 12-13 degrees from that normal, away
+from the ramp, and reaches 0.6 mm less far than its radius: `planning.walls.PadTilt` keeps the
+wall clearance from its shadow (commit 3a9be06): planned 0.944 -> 0.949 median (0.942-0.955
+-> 0.946-0.960), validator 0.947 -> 0.951, the planned pad's least true clearance from the
+proud surface 3.17-4.78 mm (3.41-5.33 before), the sander body's 4.00-5.43 mm. Still within
+the edge policy but not planned by the wall: along it 0.005-0.009, where it meets the open
+rims (the corners) 0.003-0.009 (seeds 7, 12, 15, 17: 0.006-0.014 each). A centroid fit of the
+wall's edge against the noise (tried, reverted: bc1d9c7) gained nothing and took seed 3's true
+pad clearance to 2.4 mm, since the edge's points are no even half-plane (gaps along it); 0.25 mm
+sampling in `Room.span` (tried, reverted) raised sampled runs to 0.950 but lowered demonstrated
+ones 0.951 -> 0.949 and added fill passes (slope: 5 -> 7 passes).
 """
 
 from __future__ import annotations
