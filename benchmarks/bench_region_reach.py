@@ -42,8 +42,8 @@ pass ends 0-0.006.
 Session 8 (freeform, sampled, seeds 0-4; the split of the wall's loss and the planned pad's true
 clearance are new here). The ramp's face is not in the scan (both cameras stand at x = 0, in
 its plane): its wall points are the ramp's top edge, 12-25 mm above the freeform surface,
-spread by the noise (sigma 1.7 mm: 1-4 % of them lie in front of the true face, by at most
-2.3-2.9 mm). The planner takes the face below its edge to stand along the region's mean
+spread by the noise (sigma 1.7 mm; seeds 0, 1, 4: 3-4 % of them lie in front of the true
+face, by at most 2.3-2.9 mm). The planner takes the face below its edge to stand along the region's mean
 normal, which leans 5 degrees towards the ramp, so the keep-out line lay 1.3-2 mm further out
 than the edge's x, plus 0-3 mm where a noisy edge point stood out: pass ends and turns at
 x = 28-32 mm for a bound of 27.8 mm. The pad there leans 12-13 degrees from that normal, away
