@@ -38,6 +38,25 @@ front of the true face, and the scallops between pass ends there, which no pass 
 contour pass along the wall took +0.4 % median but runs where the wall points are missing,
 y 0.04-0.09 on seeds 0 and 19, and the sander touched the ramp on seed 19), corners and
 pass ends 0-0.006.
+
+Session 8 (freeform, sampled, seeds 0-4; the split of the wall's loss and the planned pad's true
+clearance are new here). The ramp's face is not in the scan (both cameras stand at x = 0, in
+its plane): its wall points are the ramp's top edge, 12-25 mm above the freeform surface,
+spread by the noise (sigma 1.7 mm; seeds 0, 1, 4: 3-4 % of them lie in front of the true
+face, by at most 2.3-2.9 mm). The planner takes the face below its edge to stand along the region's mean
+normal, which leans 5 degrees towards the ramp, so the keep-out line lay 1.3-2 mm further out
+than the edge's x, plus 0-3 mm where a noisy edge point stood out: pass ends and turns at
+x = 28-32 mm for a bound of 27.8 mm. The pad there leans 12-13 degrees from that normal, away
+from the ramp, and reaches 0.6 mm less far than its radius: `planning.walls.PadTilt` keeps the
+wall clearance from its shadow (commit 3a9be06): planned 0.944 -> 0.949 median (0.942-0.955
+-> 0.946-0.960), validator 0.947 -> 0.951, the planned pad's least true clearance from the
+proud surface 3.17-4.78 mm (3.41-5.33 before), the sander body's 4.00-5.43 mm. Still within
+the edge policy but not planned by the wall: along it 0.005-0.009, where it meets the open
+rims (the corners) 0.003-0.009 (seeds 7, 12, 15, 17: 0.006-0.014 each). A centroid fit of the
+wall's edge against the noise (tried, reverted: bc1d9c7) gained nothing and took seed 3's true
+pad clearance to 2.4 mm, since the edge's points are no even half-plane (gaps along it); 0.25 mm
+sampling in `Room.span` (tried, reverted) raised sampled runs to 0.950 but lowered demonstrated
+ones 0.951 -> 0.949 and added fill passes (slope: 5 -> 7 passes).
 """
 
 from __future__ import annotations
@@ -71,6 +90,35 @@ RIM_NEAR_M = 0.003
 CORNER_ANGLE_RAD = math.radians(60.0)
 
 CATEGORIES = ("by a wall", "corner", "pass end", "side", "between passes")
+#: a rim sample farther than this from every wall point is on an open rim (m; the rim
+#: beside a wall lies within it of the wall's proud points)
+OPEN_RIM_M = WALL_NEAR_M
+
+
+def stack_clearance(
+    centre: np.ndarray,
+    normal: np.ndarray,
+    points: np.ndarray,
+    cylinders: tuple[tuple[float, float, float], ...],
+) -> np.ndarray:
+    """(C,) per cylinder (radius, start, end along ``normal`` from ``centre``) the least
+    distance of ``points`` (P, 3) from it, metres, negative when a point lies inside (by its
+    depth); inf without points."""
+    q = points - centre
+    t = q @ normal
+    rho = np.linalg.norm(q - t[:, None] * normal, axis=1)
+    out = np.full(len(cylinders), np.inf)
+    for c, (radius, start, end) in enumerate(cylinders):
+        if not len(points):
+            continue
+        axial = np.maximum(np.maximum(start - t, t - end), 0.0)
+        radial = np.maximum(rho - radius, 0.0)
+        d = np.hypot(axial, radial)
+        inside = (t >= start) & (t <= end) & (rho <= radius)
+        depth = np.minimum(np.minimum(t - start, end - t), radius - rho)
+        d[inside] = -depth[inside]
+        out[c] = float(d.min())
+    return out
 
 
 def _lag_tilt(pts: np.ndarray, nrm: np.ndarray) -> np.ndarray:
@@ -109,6 +157,9 @@ class Geometry:
         self.proud = others[proud]
         self.walls = others[proud & (d <= WALL_NEAR_M)]
         self.rim = self.centres[cKDTree(others).query(self.centres)[0] <= RIM_NEAR_M]
+        self.open_rim = self.rim
+        if len(self.walls):
+            self.open_rim = self.rim[cKDTree(self.walls).query(self.rim)[0] > OPEN_RIM_M]
         self._others = others
         tool = robot.ToolSpec.of(wp.default_tool)
         self.r = tool.pad_radius_m
@@ -163,6 +214,27 @@ class Geometry:
             d_wall, _ = cKDTree(self.walls).query(pts)
             out[d_wall <= r + 2 * WALL_CLEARANCE_M] = CATEGORIES.index("by a wall")
         return out
+
+    def wall_at_rim(self, pts: np.ndarray) -> np.ndarray:
+        """(N,) whether a sample lies within the pad's radius of an open rim (a wall sample
+        there is in the corner where the wall meets the region's open side)."""
+        if not len(self.open_rim):
+            return np.zeros(len(pts), dtype=bool)
+        return cKDTree(self.open_rim).query(pts)[0] <= self.r
+
+    def clearances(self, path: planning.ToolPath) -> np.ndarray:
+        """(2,) the least true clearance (m) over the path's in-contact poses of the pad and
+        of the sander body (the first stack cylinder) from the proud surface points."""
+        stack = (self.pad[0], self.cylinders[0])
+        reach = self.r + 0.05
+        tree = cKDTree(self.proud)
+        best = np.full(2, np.inf)
+        for k in np.flatnonzero(path.in_contact):
+            idx = tree.query_ball_point(path.positions[k], r=reach)
+            if idx:
+                c = stack_clearance(path.positions[k], path.normals[k], self.proud[idx], stack)
+                best = np.minimum(best, c)
+        return best
 
     def _rim_directions(self) -> np.ndarray:
         if not hasattr(self, "_rim_dir"):
@@ -288,6 +360,7 @@ def main() -> None:
         rep = res.summary
         cov = rep.coverage if hasattr(rep, "coverage") else rep["coverage"]
         rows.append((bound.mean(), planned.mean(), executed.mean(), cov, policy.mean()))
+        clear = geo.clearances(path)
         print(
             f"seed {seed}: bound {bound.mean():.3f} (edge policy {policy.mean():.3f}), planned "
             f"{planned.mean():.3f}, executed "
@@ -297,6 +370,14 @@ def main() -> None:
         print(f"   out of reach: {_shares(~bound, cat, n)}")
         print(f"   reachable, beyond the edge policy: {_shares(bound & ~policy, cat, n)}")
         print(f"   within the edge policy, not planned: {_shares(policy & ~planned, cat, n)}")
+        wall_lost = policy & ~planned & (cat == CATEGORIES.index("by a wall"))
+        at_rim = geo.wall_at_rim(tp)
+        print(
+            f"      of it by a wall: along the wall {np.count_nonzero(wall_lost & ~at_rim) / n:.3f}"
+            f", where it meets an open rim {np.count_nonzero(wall_lost & at_rim) / n:.3f}; "
+            f"planned pad's least true clearance from the proud surface "
+            f"{clear[0] * 1000:.2f} mm, the sander body's {clear[1] * 1000:.2f} mm"
+        )
         print(f"   planned, not executed: {_shares(planned & ~executed, cat, n)}")
         print(f"   executed beyond the plan: {np.count_nonzero(executed & ~planned) / n:.3f}")
     a = np.array(rows)
