@@ -31,6 +31,7 @@ __all__ = [
     "GAP_LINK_MAX_DETOUR_M",
     "RowPlan",
     "along_boundary",
+    "corner_moves",
     "end_links",
     "end_reach",
     "even_rows",
@@ -82,6 +83,9 @@ class RowPlan:
     """Moves in contact along the room's boundary that replace a lift between two ends the
     tour visits one after the other: round a cut of a regular line (`gap_links`), or a turn
     whose straight move would leave the room (`turn_links`); rectangle frame."""
+    corners: tuple[Chain, ...] = ()
+    """Moves in contact from an outer line's end out across the lines to the strict room's
+    edge (`corner_moves`): (pass end, corner point), rectangle frame."""
 
 
 def _too_small(target: BaseGeometry, inset: float, tool_radius: float, cut: bool) -> None:
@@ -197,6 +201,76 @@ def end_links(
         if line.buffer(tool_radius, quad_segs=16).intersection(uncovered).area >= min_gain:
             out.append(chain)
     return out
+
+
+def corner_moves(
+    rows: dict[float, list[Segment]],
+    regular: tuple[float, ...],
+    uncovered: BaseGeometry,
+    link_room: BaseGeometry,
+    strict: BaseGeometry,
+    tool_radius: float,
+) -> list[Chain]:
+    """Moves from the ends of the two outer regular lines straight out across the lines (away
+    from the neighbouring line) to the `strict` room's point farthest out (`_corner_point`): straight, or along the strict
+    room's boundary where the straight move would leave `link_room` (as `end_links`), kept
+    where the room reaches at least 0.1 mm beyond the line and the move's footprint sands at least END_LINK_MIN_FOOTPRINT_FRACTION of a
+    footprint of `uncovered`; each as (pass end, corner point).
+
+    The outer lines lie where the strict room is whole along them (`Room.span`); where its
+    edge runs askew to the lines (the rim inset measured on the surface of a region whose rim
+    tilts unevenly: the freeform part's strict room reaches 3-5 mm further out at the ramp's
+    wall than at the other end), a straight line cannot follow it, and the corner between the
+    outer line's end and the rim was left unsanded, no pass end getting within r of it. The
+    move goes out and back (or starts or ends the tour there: `order_segments`)."""
+    ys = sorted(y for y in regular if y in rows)
+    if not ys:
+        return []
+    min_gain = END_LINK_MIN_FOOTPRINT_FRACTION * np.pi * tool_radius**2
+    way_room = _way_room(link_room)
+    out: list[Chain] = []
+    outer = [(ys[0], -1.0), (ys[-1], 1.0)] if len(ys) > 1 else [(ys[0], -1.0), (ys[0], 1.0)]
+    for y, side in outer:
+        for x, inward in ((rows[y][0][0], 1.0), (rows[y][-1][1], -1.0)):
+            corner = _corner_point(strict, (x, y), side, inward, tool_radius)
+            if corner is None:
+                continue
+            move: Chain = ((x, y), corner)
+            if not link_room.covers(LineString(move)):
+                way = along_boundary(strict, (x, y), corner, tool_radius)
+                if way is None or not way_room.covers(LineString(way)):
+                    continue
+                move = way
+            gain = LineString(move).buffer(tool_radius, quad_segs=16).intersection(uncovered)
+            if gain.area >= min_gain:
+                out.append(move)
+    return out
+
+
+def _corner_point(
+    strict: BaseGeometry,
+    end: tuple[float, float],
+    side: float,
+    inward: float,
+    tool_radius: float,
+) -> tuple[float, float] | None:
+    """The point of `strict` beyond the outer line through `end` (``side`` +1: above it, -1:
+    below) and within `tool_radius` of the end along the line, towards the line's inside
+    (``inward``), that lies farthest out across the lines (of those within 0.1 mm of that, the
+    nearest to the end along the line); None when the room reaches less than 0.1 mm beyond."""
+    x, y = end
+    x_a, x_b = sorted((x, x + inward * tool_radius))
+    y_a, y_b = (y, y + tool_radius) if side > 0 else (y - tool_radius, y)
+    beyond = strict.intersection(shapely.box(x_a - 1e-9, y_a, x_b + 1e-9, y_b))
+    pts = shapely.get_coordinates(shapely.get_exterior_ring(shapely.get_parts(beyond)))
+    if len(pts) == 0:
+        return None
+    out = side * (pts[:, 1] - y)
+    if out.max() < 1e-4:
+        return None
+    near = pts[out >= out.max() - 1e-4]
+    best = near[np.argmin(np.abs(near[:, 0] - x))]
+    return (float(best[0]), float(best[1]))
 
 
 def _end_pairs(
@@ -461,6 +535,14 @@ def plan_rows(
     # turns no end link makes, instead of lifts.
     detours = gap_links(rows, regular, link_room, room.strict, tool_radius)
     detours += turn_links(rows, regular, link_room, room.strict, tool_radius, skip=links)
+    # Moves from the outer lines' ends into the strict room's corners where its edge runs
+    # askew to the lines (the rim inset on the surface; the plane's inset keeps its edge
+    # parallel to the outer lines).
+    corners: list[Chain] = []
+    if surface_room is not None and regular:
+        moved = [LineString(c).buffer(tool_radius, quad_segs=16) for c in (*links, *detours)]
+        rest = left.difference(shapely.union_all(moved)) if moved else left
+        corners = corner_moves(rows, regular, rest, link_room, room.strict, tool_radius)
     return RowPlan(
         rows=rows,
         regular=regular,
@@ -471,6 +553,7 @@ def plan_rows(
         contours=tuple(contours),
         end_links=tuple(links),
         detours=tuple(detours),
+        corners=tuple(corners),
     )
 
 
@@ -483,6 +566,7 @@ def order_segments(
     end_links: tuple[Chain, ...] = (),
     max_link: float = float("inf"),
     detours: tuple[Chain, ...] = (),
+    corners: tuple[Chain, ...] = (),
 ) -> tuple[
     list[tuple[NDArray, NDArray]], list[int], list[tuple[tuple[float, float], tuple[float, float]]]
 ]:
@@ -507,7 +591,10 @@ def order_segments(
     after the other, either way round, when they are at most `max_link` apart (else, or where
     something else was inserted between them, the tool lifts there as before). The pass rank
     numbers the lines (and contour passes) in visiting order; end links and detours get rank
-    -1 (they are moves, not passes).
+    -1 (they are moves, not passes). Each corner move (`corners`, from a pass end out into
+    the room's corner: `corner_moves`) goes in last, rank -1 too: it starts or ends the tour
+    where the tour starts or ends at its pass end, else out and back where the tour reaches
+    that end.
     """
     reg = sorted(rows) if regular is None else sorted(y for y in regular if y in rows)
     order: list[tuple[float, float, float]] = []  # (x_start, x_end, y)
@@ -589,12 +676,26 @@ def order_segments(
         if best_l is not None:
             _, pos, way = best_l
             steps[pos:pos] = [(p, q, ("end", i)) for p, q in pairwise(way)]
+    for i, chain in enumerate(corners):
+        pts = [(float(x), float(y)) for x, y in chain]
+        if not steps:
+            break
+        if steps[0][0] == pts[0]:
+            way, pos = pts[::-1], 0
+        elif steps[-1][1] == pts[0]:
+            way, pos = pts, len(steps)
+        else:
+            at = [k for k in range(len(steps)) if steps[k][0] == pts[0]]
+            if not at:
+                continue
+            way, pos = [*pts, *pts[-2::-1]], at[0]
+        steps[pos:pos] = [(p, q, ("corner", i)) for p, q in pairwise(way)]
     segments_uv: list[tuple[NDArray, NDArray]] = []
     seg_pass: list[int] = []
     seg_rect: list[tuple[tuple[float, float], tuple[float, float]]] = []
     rank: dict[object, int] = {}
     for (xs, ys), (xe, ye), key in steps:
-        is_link = isinstance(key, tuple) and key[0] in ("end", "detour")
+        is_link = isinstance(key, tuple) and key[0] in ("end", "detour", "corner")
         if not is_link:
             rank.setdefault(key, len(rank))
         seg_rect.append(((xs, ys), (xe, ye)))

@@ -663,6 +663,7 @@ def _plan_piece(
         rows.end_links,
         max_link=LINK_MAX_SPACINGS * spacing,
         detours=rows.detours,
+        corners=rows.corners,
     )
     return _PiecePlan(rows, a, w, direction, segments_uv, seg_pass, seg_rect)
 
