@@ -686,9 +686,10 @@ def order_segments(
             way, pos = pts, len(steps)
         else:
             at = [k for k in range(len(steps)) if steps[k][0] == pts[0]]
+            at += [k + 1 for k in range(len(steps)) if steps[k][1] == pts[0]]
             if not at:
                 continue
-            way, pos = [*pts, *pts[-2::-1]], at[0]
+            way, pos = [*pts, *pts[-2::-1]], min(at)
         steps[pos:pos] = [(p, q, ("corner", i)) for p, q in pairwise(way)]
     segments_uv: list[tuple[NDArray, NDArray]] = []
     seg_pass: list[int] = []
