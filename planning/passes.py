@@ -254,10 +254,12 @@ def _corner_point(
     inward: float,
     tool_radius: float,
 ) -> tuple[float, float] | None:
-    """The point of `strict` beyond the outer line through `end` (``side`` +1: above it, -1:
-    below) and within `tool_radius` of the end along the line, towards the line's inside
-    (``inward``), that lies farthest out across the lines (of those within 0.1 mm of that, the
-    nearest to the end along the line); None when the room reaches less than 0.1 mm beyond."""
+    """The vertex of `strict` beyond the outer line through `end` (``side`` +1: above it, -1:
+    below), towards the line's inside (``inward``) no further from the end along the line than
+    across it (the room's corner beyond the end, not its edge along the line: on the dome's
+    round room that would be a move 8-25 mm along the line for 1 mm out), that lies farthest
+    out across the lines (of those within 0.1 mm of that, the nearest to the end along the
+    line); None when the room reaches less than 0.1 mm beyond the line there."""
     x, y = end
     x_a, x_b = sorted((x, x + inward * tool_radius))
     y_a, y_b = (y, y + tool_radius) if side > 0 else (y - tool_radius, y)
@@ -266,7 +268,9 @@ def _corner_point(
     if len(pts) == 0:
         return None
     out = side * (pts[:, 1] - y)
-    if out.max() < 1e-4:
+    cone = np.abs(pts[:, 0] - x) <= out + 1e-9
+    pts, out = pts[cone], out[cone]
+    if len(pts) == 0 or out.max() < 1e-4:
         return None
     near = pts[out >= out.max() - 1e-4]
     best = near[np.argmin(np.abs(near[:, 0] - x))]
