@@ -84,6 +84,42 @@ def densify(segments: NDArray[np.float64], step: float) -> NDArray[np.float64]:
     return a + t[:, None] * (b - a)
 
 
+def footprint_touched(
+    centres: NDArray[np.float64],
+    points: NDArray[np.float64],
+    normals: NDArray[np.float64],
+    radius: float,
+    depth: float,
+    candidates: int = TANGENTIAL_CANDIDATES,
+) -> NDArray[np.bool_]:
+    """(N,) which of ``points`` (unit ``normals``) a footprint centred at one of ``centres``
+    touches: tangential distance <= ``radius`` and normal offset <= ``depth``.
+
+    The ``candidates`` nearest centres are tested first; a point whose candidates all fail
+    but reach as far as the last may be touched by a farther centre (a nearer pass too deep
+    along its normal, on a dome), so every centre within reach is tested for those."""
+    out = np.zeros(len(points), dtype=bool)
+    if len(centres) == 0 or len(points) == 0:
+        return out
+    reach = float(np.hypot(radius, depth)) * (1 + 1e-9)
+    tree = cKDTree(centres)
+    k = int(min(candidates, len(centres)))
+    dist, idx = tree.query(points, k=k, distance_upper_bound=reach)
+    dist, idx = dist.reshape(len(points), k), idx.reshape(len(points), k)
+    ok = np.isfinite(dist)
+    offset = centres[np.where(ok, idx, 0)] - points[:, None, :]  # (N, k, 3)
+    along_n = np.einsum("nkj,nj->nk", offset, normals)
+    tangential = np.sqrt(np.maximum(np.einsum("nkj,nkj->nk", offset, offset) - along_n**2, 0))
+    out = np.any(ok & (tangential <= radius) & (np.abs(along_n) <= depth), axis=1)
+    for i in np.flatnonzero(~out & ok[:, -1]):
+        near = np.asarray(tree.query_ball_point(points[i], reach), dtype=int)
+        off = centres[near] - points[i]
+        along = off @ normals[i]
+        tang = np.sqrt(np.maximum(np.einsum("kj,kj->k", off, off) - along**2, 0))
+        out[i] = bool(np.any((tang <= radius) & (np.abs(along) <= depth)))
+    return out
+
+
 def coverage(
     path: ToolPath | ArrayLike,
     sample_points: ArrayLike,
@@ -138,32 +174,12 @@ def coverage(
     dense = densify(_contact_segments(path, in_contact), DENSIFY_STEP_RADII * tool_radius)
     covered = np.zeros(len(pts), bool)
     if len(dense):
-        tree = cKDTree(dense)
         if nrm is None:
+            tree = cKDTree(dense)
             dist, _ = tree.query(pts, k=1, distance_upper_bound=tool_radius * (1 + 1e-9))
             covered = np.isfinite(dist)
         else:
-            reach = float(np.hypot(tool_radius, depth)) * (1 + 1e-9)
-            k = int(min(TANGENTIAL_CANDIDATES, len(dense)))
-            dist, idx = tree.query(pts, k=k, distance_upper_bound=reach)
-            dist, idx = dist.reshape(len(pts), k), idx.reshape(len(pts), k)
-            ok = np.isfinite(dist)
-            idx = np.where(ok, idx, 0)
-            offset = dense[idx] - pts[:, None, :]  # (N, k, 3)
-            along_n = np.einsum("nkj,nj->nk", offset, nrm)
-            tangential = np.sqrt(
-                np.maximum(np.einsum("nkj,nkj->nk", offset, offset) - along_n**2, 0)
-            )
-            covered = np.any(ok & (tangential <= tool_radius) & (np.abs(along_n) <= depth), axis=1)
-            # A sample whose k candidates all fail but reach as far as the k-th may be touched
-            # by a farther path point (a nearer pass too deep along its normal, on a dome):
-            # test every path point within reach for those.
-            for i in np.flatnonzero(~covered & ok[:, -1]):
-                near = np.asarray(tree.query_ball_point(pts[i], reach), dtype=int)
-                off = dense[near] - pts[i]
-                along = off @ nrm[i]
-                tang = np.sqrt(np.maximum(np.einsum("kj,kj->k", off, off) - along**2, 0))
-                covered[i] = bool(np.any((tang <= tool_radius) & (np.abs(along) <= depth)))
+            covered = footprint_touched(dense, pts, nrm, tool_radius, depth)
     target_fraction = float(np.count_nonzero(covered & mask) / np.count_nonzero(mask))
     off_area = float(np.count_nonzero(covered & ~mask) * area)
     covered.setflags(write=False)

@@ -46,10 +46,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 from shapely.geometry.base import BaseGeometry
 
-from planning.coverage import DENSIFY_STEP_RADII, densify
+from planning.coverage import DENSIFY_STEP_RADII, densify, footprint_touched
 from planning.errors import PlanningError
 from planning.frame import PlaneFrame
 from planning.passes import SMOOTH_OVERRUNS
@@ -176,28 +175,7 @@ def touched(
     """(N,) which of ``points`` (with unit ``normals``) a footprint centred at one of
     ``centres`` touches: tangential distance <= radius, normal offset <= radius / 4 (the
     `planning.coverage` rule)."""
-    out = np.zeros(len(points), dtype=bool)
-    if len(centres) == 0 or len(points) == 0:
-        return out
-    depth = radius / 4.0
-    reach = float(np.hypot(radius, depth)) * (1 + 1e-9)
-    tree = cKDTree(centres)
-    k = min(CANDIDATES, len(centres))
-    d, idx = tree.query(points, k=k, distance_upper_bound=reach)
-    d, idx = d.reshape(len(points), k), idx.reshape(len(points), k)
-    ok = np.isfinite(d)
-    off = centres[np.where(ok, idx, 0)] - points[:, None, :]
-    along = np.einsum("nkj,nj->nk", off, normals)
-    tang = np.sqrt(np.maximum(np.einsum("nkj,nkj->nk", off, off) - along**2, 0.0))
-    out = np.any(ok & (tang <= radius) & (np.abs(along) <= depth), axis=1)
-    # all k candidates failed but the k-th is within reach: a farther centre may pass
-    for i in np.flatnonzero(~out & ok[:, -1]):
-        near = np.asarray(tree.query_ball_point(points[i], reach), dtype=int)
-        o = centres[near] - points[i]
-        a = o @ normals[i]
-        t = np.sqrt(np.maximum(np.einsum("kj,kj->k", o, o) - a**2, 0.0))
-        out[i] = bool(np.any((t <= radius) & (np.abs(a) <= depth)))
-    return out
+    return footprint_touched(centres, points, normals, radius, radius / 4.0, CANDIDATES)
 
 
 def _grid_in(shape: BaseGeometry, step: float) -> NDArray[np.float64]:
