@@ -191,16 +191,33 @@ def end_links(
     way_room = _way_room(link_room)
     out: list[Chain] = []
     for a, b in _end_pairs(rows, regular):
-        chain: Chain = (a, b)
-        if not link_room.covers(LineString([a, b])):
-            way = along_boundary(strict, a, b, tool_radius)
-            if way is None or not way_room.covers(LineString(way)):
-                continue
-            chain = way
-        line = LineString(chain)
-        if line.buffer(tool_radius, quad_segs=16).intersection(uncovered).area >= min_gain:
+        chain = _contact_move(a, b, link_room, way_room, strict, tool_radius)
+        if chain is not None and _sands(chain, uncovered, tool_radius) >= min_gain:
             out.append(chain)
     return out
+
+
+def _contact_move(
+    a: tuple[float, float],
+    b: tuple[float, float],
+    link_room: BaseGeometry,
+    way_room: BaseGeometry,
+    strict: BaseGeometry,
+    tool_radius: float,
+) -> Chain | None:
+    """The move from ``a`` to ``b`` in contact: straight where it stays in `link_room`, else
+    along the `strict` room's boundary where that way stays in ``way_room``; None if neither."""
+    if link_room.covers(LineString([a, b])):
+        return (a, b)
+    way = along_boundary(strict, a, b, tool_radius)
+    if way is None or not way_room.covers(LineString(way)):
+        return None
+    return way
+
+
+def _sands(chain: Chain, uncovered: BaseGeometry, tool_radius: float) -> float:
+    """Area of ``uncovered`` the footprint along ``chain`` sands (m²)."""
+    return float(LineString(chain).buffer(tool_radius, quad_segs=16).intersection(uncovered).area)
 
 
 def corner_moves(
@@ -235,14 +252,8 @@ def corner_moves(
             corner = _corner_point(strict, (x, y), side, inward, tool_radius)
             if corner is None:
                 continue
-            move: Chain = ((x, y), corner)
-            if not link_room.covers(LineString(move)):
-                way = along_boundary(strict, (x, y), corner, tool_radius)
-                if way is None or not way_room.covers(LineString(way)):
-                    continue
-                move = way
-            gain = LineString(move).buffer(tool_radius, quad_segs=16).intersection(uncovered)
-            if gain.area >= min_gain:
+            move = _contact_move((x, y), corner, link_room, way_room, strict, tool_radius)
+            if move is not None and _sands(move, uncovered, tool_radius) >= min_gain:
                 out.append(move)
     return out
 
